@@ -1,0 +1,23 @@
+//! # raycheck — a ray tracer built to be checked
+//!
+//! Every intersector is written once, generic over a scalar type [`Real`], and runs in `f32`,
+//! `f64` and MPFR ([`Mp<BITS>`]). An exact [`oracle`] answers the same queries (rational arithmetic
+//! where the maths is rational, MPFR with a proven rounding where a square root appears), so the
+//! difference between an intersector and the oracle is a *measured* error.
+//!
+//! The map:
+//! - [`real`]: the scalar trait, its impls, and outward-rounded [`Interval`]s.
+//! - [`geometry`]: [`Vec3`], [`Ray`].
+//! - [`shapes`]: one primitive per file, every textbook formulation side by side
+//!   ([`shapes::Formulation::ALL`]).
+//! - [`oracle`]: exact answers and ULP errors against them.
+
+pub mod geometry;
+pub mod oracle;
+pub mod probe;
+pub mod real;
+pub mod shapes;
+
+pub use geometry::{Ray, Vec3};
+pub use real::{Interval, Mp, Real};
+pub use shapes::{Formulation, Hit, Shape};

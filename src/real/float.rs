@@ -1,0 +1,167 @@
+//! [`Real`] for the hardware types `f32` and `f64`: one macro, two instantiations.
+
+use rug::float::Round;
+use rug::{Float, Rational};
+
+use super::Real;
+use crate::real::Mp;
+
+/// `q` rounded to the nearest `f32` (ties to even), subnormals and overflow included.
+///
+/// `rug`'s own `Rational::to_f32` rounds towards zero, which is not what IEEE arithmetic does and
+/// would bias every oracle comparison by up to one ulp; this rounds once at 24 bits with MPFR and
+/// then re-rounds into IEEE single's subnormal range (MPFR's `subnormalize`, which accounts for the
+/// first rounding so the result is still correctly rounded).
+#[must_use]
+pub fn rational_to_f32(q: &Rational) -> f32 {
+    let (mut f, dir) = Float::with_val_round(24, q, Round::Nearest);
+    f.subnormalize_ieee_round(dir, Round::Nearest);
+    // Now exactly representable (or beyond the range, which to_f32 maps to ±∞/±MAX correctly).
+    f.to_f32()
+}
+
+/// `q` rounded to the nearest `f64` (ties to even), subnormals and overflow included; see
+/// [`rational_to_f32`].
+#[must_use]
+pub fn rational_to_f64(q: &Rational) -> f64 {
+    let (mut f, dir) = Float::with_val_round(53, q, Round::Nearest);
+    f.subnormalize_ieee_round(dir, Round::Nearest);
+    f.to_f64()
+}
+
+macro_rules! impl_real_for_ieee {
+    ($t:ty, $bits_ty:ty, $name:literal, $wide:ty, $to_wide:expr, $from_wide:expr, $to_rat_f:ident) => {
+        impl Real for $t {
+            const NAME: &'static str = $name;
+            const MANTISSA_BITS: u32 = <$t>::MANTISSA_DIGITS;
+            type Wide = $wide;
+
+            #[inline]
+            fn lit(x: f64) -> Self {
+                x as $t
+            }
+            #[inline]
+            fn to_f64(&self) -> f64 {
+                f64::from(*self)
+            }
+            #[inline]
+            fn to_rational(&self) -> Option<Rational> {
+                Rational::from_f64(f64::from(*self))
+            }
+            #[inline]
+            fn from_rational(q: &Rational) -> Self {
+                $to_rat_f(q)
+            }
+            #[inline]
+            fn to_wide(&self) -> Self::Wide {
+                ($to_wide)(*self)
+            }
+            #[inline]
+            fn from_wide(w: &Self::Wide) -> Self {
+                ($from_wide)(w)
+            }
+            #[inline]
+            fn sqrt(&self) -> Self {
+                <$t>::sqrt(*self)
+            }
+            #[inline]
+            fn abs(&self) -> Self {
+                <$t>::abs(*self)
+            }
+            #[inline]
+            fn mul_add(&self, a: &Self, b: &Self) -> Self {
+                <$t>::mul_add(*self, *a, *b)
+            }
+            #[inline]
+            fn next_up(&self) -> Self {
+                <$t>::next_up(*self)
+            }
+            #[inline]
+            fn next_down(&self) -> Self {
+                <$t>::next_down(*self)
+            }
+            #[inline]
+            fn ulp(&self) -> Self {
+                if !self.is_finite() {
+                    return <$t>::NAN;
+                }
+                let a = <$t>::abs(*self);
+                if a == <$t>::MAX {
+                    // The gap below MAX: the next value up would be +∞.
+                    return a - a.next_down();
+                }
+                a.next_up() - a
+            }
+            #[inline]
+            fn step_ulps(&self, k: i64) -> Self {
+                // Walk the ordered integer image of the float: for x ≥ 0 the bits grow with x,
+                // for x < 0 they grow with |x|, so map to a monotone integer first.
+                if self.is_nan() {
+                    return *self;
+                }
+                let bits = self.to_bits() as $bits_ty as i128;
+                let sign = 1i128 << (<$bits_ty>::BITS - 1);
+                let ordered = if bits & sign != 0 {
+                    -(bits & (sign - 1))
+                } else {
+                    bits
+                };
+                let max_ord = <$t>::INFINITY.to_bits() as i128;
+                let moved = (ordered + i128::from(k)).clamp(-max_ord, max_ord);
+                let out = if moved < 0 { (-moved) | sign } else { moved };
+                <$t>::from_bits(out as $bits_ty)
+            }
+            #[inline]
+            fn is_finite(&self) -> bool {
+                <$t>::is_finite(*self)
+            }
+            #[inline]
+            fn is_nan(&self) -> bool {
+                <$t>::is_nan(*self)
+            }
+            #[inline]
+            fn is_sign_negative(&self) -> bool {
+                <$t>::is_sign_negative(*self)
+            }
+            #[inline]
+            fn infinity() -> Self {
+                <$t>::INFINITY
+            }
+            #[inline]
+            fn max_finite() -> Self {
+                <$t>::MAX
+            }
+            #[inline]
+            fn zero() -> Self {
+                0.0
+            }
+            #[inline]
+            fn one() -> Self {
+                1.0
+            }
+            #[inline]
+            fn epsilon() -> Self {
+                <$t>::EPSILON
+            }
+        }
+    };
+}
+
+impl_real_for_ieee!(
+    f32,
+    u32,
+    "f32",
+    f64,
+    f64::from,
+    |w: &f64| *w as f32,
+    rational_to_f32
+);
+impl_real_for_ieee!(
+    f64,
+    u64,
+    "f64",
+    Mp<113>,
+    |x: f64| Mp::<113>::from_f64(x),
+    |w: &Mp<113>| w.0.to_f64(),
+    rational_to_f64
+);

@@ -1,0 +1,315 @@
+//! [`Interval<R>`]: an enclosure `[lo, hi]` of an exact real, kept sound by outward rounding.
+//!
+//! Each operation computes its endpoints rounded to nearest in `R` and then steps them one value
+//! outward (pbrt-v4's `Interval` does the same with `NextFloatDown/Up`): the exact result of a
+//! correctly rounded operation lies within half an ulp of the rounded one, so one step is always
+//! enough. This is the same generic code for every `R`, which keeps `Interval<f32>` and
+//! `Interval<Mp<24>>` bit-identical as the rest of the crate is.
+
+use std::fmt;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+use rug::Rational;
+
+use super::Real;
+
+/// A closed interval `[lo, hi]` that contains the exact value of a computation.
+#[derive(Clone, PartialEq)]
+pub struct Interval<R: Real> {
+    /// Lower bound.
+    pub lo: R,
+    /// Upper bound.
+    pub hi: R,
+}
+
+impl<R: Real> fmt::Debug for Interval<R> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "[{:?}, {:?}]", self.lo, self.hi)
+    }
+}
+
+/// The next value down, except for an exact zero. A sum, difference or quotient that rounds to
+/// zero is exactly zero in IEEE arithmetic with gradual underflow (and always in MPFR), so it needs
+/// no widening; products are handled in `Mul`, where underflow to zero is possible. Keeping exact
+/// zeros exact also keeps `Interval<f32>` and `Interval<Mp<24>>` identical: their next values
+/// after 0 differ (the exponent ranges differ).
+fn down<R: Real>(x: R) -> R {
+    if x.is_zero() {
+        x
+    } else {
+        x.next_down()
+    }
+}
+/// The next value up, except for an exact zero (see [`down`]).
+fn up<R: Real>(x: R) -> R {
+    if x.is_zero() {
+        x
+    } else {
+        x.next_up()
+    }
+}
+
+impl<R: Real> Interval<R> {
+    /// The interval `[lo, hi]`; the endpoints are swapped if given in the wrong order.
+    #[must_use]
+    pub fn new(lo: R, hi: R) -> Self {
+        if hi < lo {
+            Interval { lo: hi, hi: lo }
+        } else {
+            Interval { lo, hi }
+        }
+    }
+    /// The degenerate interval `[x, x]` of an exactly known value.
+    #[must_use]
+    pub fn point(x: R) -> Self {
+        Interval {
+            lo: x.clone(),
+            hi: x,
+        }
+    }
+    /// `[v − err, v + err]`, rounded outward.
+    #[must_use]
+    pub fn with_error(v: &R, err: &R) -> Self {
+        let e = err.abs();
+        Interval {
+            lo: down(v.clone() - &e),
+            hi: up(v.clone() + &e),
+        }
+    }
+    /// `(−∞, +∞)`: what an operation returns when it cannot bound its result (division by an
+    /// interval holding 0, NaN inputs).
+    #[must_use]
+    pub fn entire() -> Self {
+        Interval {
+            lo: -R::infinity(),
+            hi: R::infinity(),
+        }
+    }
+    /// True when the interval holds NaN endpoints (never produced by the operations here).
+    #[must_use]
+    pub fn is_nan(&self) -> bool {
+        self.lo.is_nan() || self.hi.is_nan()
+    }
+    /// The midpoint, rounded.
+    #[must_use]
+    pub fn midpoint(&self) -> R {
+        (self.lo.clone() + &self.hi) * R::lit(0.5)
+    }
+    /// `hi − lo`, rounded up.
+    #[must_use]
+    pub fn width(&self) -> R {
+        up(self.hi.clone() - &self.lo)
+    }
+    /// True when `x` lies in `[lo, hi]`.
+    #[must_use]
+    pub fn contains(&self, x: &R) -> bool {
+        self.lo <= *x && *x <= self.hi
+    }
+    /// True when the exact rational `q` lies in `[lo, hi]`.
+    #[must_use]
+    pub fn contains_rational(&self, q: &Rational) -> bool {
+        let ge_lo = match self.lo.to_rational() {
+            Some(lo) => lo <= *q,
+            None => self.lo.is_sign_negative() && !self.lo.is_nan(),
+        };
+        let le_hi = match self.hi.to_rational() {
+            Some(hi) => *q <= hi,
+            None => !self.hi.is_sign_negative() && !self.hi.is_nan(),
+        };
+        ge_lo && le_hi
+    }
+    /// True when 0 lies in `[lo, hi]`: the sign of the exact value is not decided.
+    #[must_use]
+    pub fn contains_zero(&self) -> bool {
+        self.lo <= R::zero() && R::zero() <= self.hi
+    }
+    /// The square, tighter than `self * self` when the interval straddles 0.
+    #[must_use]
+    pub fn sqr(&self) -> Self {
+        let alo = self.lo.abs();
+        let ahi = self.hi.abs();
+        let (small, large) = if alo < ahi { (alo, ahi) } else { (ahi, alo) };
+        // An underflowed square is the one way a non-zero value squares to zero.
+        let l2 = large.sqr();
+        let hi = if l2.is_zero() && !large.is_zero() {
+            l2.next_up()
+        } else {
+            up(l2)
+        };
+        if self.contains_zero() {
+            return Interval { lo: R::zero(), hi };
+        }
+        Interval {
+            lo: down(small.sqr()).max_of(R::zero()),
+            hi,
+        }
+    }
+    /// The square root of the non-negative part (an interval entirely below 0 gives `[0, 0]`
+    /// widened to its rounding; callers check signs first).
+    #[must_use]
+    pub fn sqrt(&self) -> Self {
+        let lo = self.lo.clone().max_of(R::zero());
+        let hi = self.hi.clone().max_of(R::zero());
+        Interval {
+            lo: down(lo.sqrt()).max_of(R::zero()),
+            hi: up(hi.sqrt()),
+        }
+    }
+    /// Absolute value.
+    #[must_use]
+    pub fn abs(&self) -> Self {
+        if self.lo >= R::zero() {
+            self.clone()
+        } else if self.hi <= R::zero() {
+            -self.clone()
+        } else {
+            Interval {
+                lo: R::zero(),
+                hi: (-self.lo.clone()).max_of(self.hi.clone()),
+            }
+        }
+    }
+    /// The larger absolute value of the endpoints: a bound on `|x|` for every `x` inside.
+    #[must_use]
+    pub fn max_abs(&self) -> R {
+        self.lo.abs().max_of(self.hi.abs())
+    }
+}
+
+impl<R: Real> Neg for Interval<R> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Interval {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+}
+
+impl<R: Real> Add for &Interval<R> {
+    type Output = Interval<R>;
+    fn add(self, o: Self) -> Interval<R> {
+        Interval {
+            lo: down(self.lo.clone() + &o.lo),
+            hi: up(self.hi.clone() + &o.hi),
+        }
+    }
+}
+
+impl<R: Real> Sub for &Interval<R> {
+    type Output = Interval<R>;
+    fn sub(self, o: Self) -> Interval<R> {
+        Interval {
+            lo: down(self.lo.clone() - &o.hi),
+            hi: up(self.hi.clone() - &o.lo),
+        }
+    }
+}
+
+impl<R: Real> Mul for &Interval<R> {
+    type Output = Interval<R>;
+    fn mul(self, o: Self) -> Interval<R> {
+        // The extremes of a product of intervals are among the four endpoint products.
+        let p = [
+            self.lo.clone() * &o.lo,
+            self.lo.clone() * &o.hi,
+            self.hi.clone() * &o.lo,
+            self.hi.clone() * &o.hi,
+        ];
+        if p.iter().any(Real::is_nan) {
+            return Interval::entire();
+        }
+        // A product that rounded to zero from two non-zero factors underflowed: widen by hand.
+        let underflow = |x: &R, y: &R, p: &R| p.is_zero() && !x.is_zero() && !y.is_zero();
+        if underflow(&self.lo, &o.lo, &p[0])
+            || underflow(&self.lo, &o.hi, &p[1])
+            || underflow(&self.hi, &o.lo, &p[2])
+            || underflow(&self.hi, &o.hi, &p[3])
+        {
+            let mut lo = p[0].clone();
+            let mut hi = p[0].clone();
+            for v in &p[1..] {
+                lo = lo.min_of(v.clone());
+                hi = hi.max_of(v.clone());
+            }
+            return Interval {
+                lo: lo.next_down(),
+                hi: hi.next_up(),
+            };
+        }
+        let mut lo = p[0].clone();
+        let mut hi = p[0].clone();
+        for v in &p[1..] {
+            if *v < lo {
+                lo = v.clone();
+            }
+            if *v > hi {
+                hi = v.clone();
+            }
+        }
+        Interval {
+            lo: down(lo),
+            hi: up(hi),
+        }
+    }
+}
+
+impl<R: Real> Div for &Interval<R> {
+    type Output = Interval<R>;
+    fn div(self, o: Self) -> Interval<R> {
+        if o.contains_zero() || self.is_nan() || o.is_nan() {
+            return Interval::entire();
+        }
+        let q = [
+            self.lo.clone() / &o.lo,
+            self.lo.clone() / &o.hi,
+            self.hi.clone() / &o.lo,
+            self.hi.clone() / &o.hi,
+        ];
+        if q.iter().any(Real::is_nan) {
+            return Interval::entire();
+        }
+        if !self.contains_zero() && q.iter().any(Real::is_zero) {
+            // A non-zero numerator over a huge divisor underflowed to zero: widen by hand.
+            let mut lo = q[0].clone();
+            let mut hi = q[0].clone();
+            for v in &q[1..] {
+                lo = lo.min_of(v.clone());
+                hi = hi.max_of(v.clone());
+            }
+            return Interval {
+                lo: lo.next_down(),
+                hi: hi.next_up(),
+            };
+        }
+        let mut lo = q[0].clone();
+        let mut hi = q[0].clone();
+        for v in &q[1..] {
+            if *v < lo {
+                lo = v.clone();
+            }
+            if *v > hi {
+                hi = v.clone();
+            }
+        }
+        Interval {
+            lo: down(lo),
+            hi: up(hi),
+        }
+    }
+}
+
+macro_rules! by_value {
+    ($tr:ident, $m:ident) => {
+        impl<R: Real> $tr for Interval<R> {
+            type Output = Interval<R>;
+            fn $m(self, o: Self) -> Interval<R> {
+                (&self).$m(&o)
+            }
+        }
+    };
+}
+by_value!(Add, add);
+by_value!(Sub, sub);
+by_value!(Mul, mul);
+by_value!(Div, div);

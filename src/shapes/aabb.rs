@@ -1,0 +1,180 @@
+//! Axis-aligned box: the slabs test (lecture slide 59), plain and robust (Ize, JCGT 2013).
+//!
+//! ## IEEE behaviour for zero direction components
+//! With `d_i = ±0`, `1/d_i = ±∞` and the slab distances are `±∞` — or NaN, `0·∞`, when the origin
+//! lies exactly on a slab plane. The near bound is chosen by the *sign bit* of `1/d_i` (Williams et
+//! al. 2005), and every update is written `if t0 > t_near { t_near = t0 }`, which ignores NaN. The
+//! outcome, the same for `+0` and `−0`: a ray parallel to a slab counts as inside it when its origin
+//! is inside or *on* the slab's planes, and misses the box otherwise.
+
+use crate::geometry::{Ray, Vec3};
+use crate::real::Real;
+
+use super::{Hit, ShapeError};
+
+/// The box `[min, max]` (closed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aabb<R> {
+    /// Lower corner.
+    pub min: Vec3<R>,
+    /// Upper corner.
+    pub max: Vec3<R>,
+}
+
+/// How to intersect a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BoxMethod {
+    /// The slabs test as on slide 59.
+    Slabs,
+    /// Ize's robust slabs: `t_far` scaled by `1 + 2·γ(3)` so rounding cannot open a gap between
+    /// `t_near` and `t_far` (Ize 2013; Embree's `1 + 3·FLT_EPSILON`, pbrt-v4's `Bounds3::IntersectP`).
+    RobustSlabs,
+}
+
+/// The factor `1 + 2·γ(3)` of the robust slab test, in `R`.
+///
+/// Computed from [`Real::gamma`], never from a decimal literal: ports of the watertight paper
+/// wrote `1.0f + 2e-23f` for `1 + 2⁻²³`, which in `f32` is exactly `1.0` (2e-23 is far below half
+/// an ulp of 1) and silently turns the widening off. The tests check this factor is `> 1`.
+#[must_use]
+pub fn robust_far_scale<R: Real>() -> R {
+    R::one() + R::lit(2.0) * R::gamma(3)
+}
+
+/// The slab distances of a ray through a box: `t_near ≤ t_far` when they overlap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlabSpan<R> {
+    /// Entry distance (−∞ when the origin is inside every slab).
+    pub t_near: R,
+    /// Exit distance.
+    pub t_far: R,
+    /// The exit distance the overlap test used: `t_far` itself for [`BoxMethod::Slabs`],
+    /// `t_far·(1 + 2γ(3))` for [`BoxMethod::RobustSlabs`]. Traversal compares this one with the
+    /// ray's `t_min`.
+    pub t_far_test: R,
+    /// Axis of the entry plane (`None` when no slab constrained the entry).
+    pub near_axis: Option<usize>,
+    /// Axis of the exit plane.
+    pub far_axis: Option<usize>,
+}
+
+impl<R: Real> Aabb<R> {
+    /// A box; corners finite and `min ≤ max` componentwise.
+    ///
+    /// # Errors
+    /// [`ShapeError::NotFinite`] or [`ShapeError::InvertedBox`].
+    pub fn new(min: Vec3<R>, max: Vec3<R>) -> Result<Self, ShapeError> {
+        if !min.is_finite() {
+            return Err(ShapeError::NotFinite { field: "min" });
+        }
+        if !max.is_finite() {
+            return Err(ShapeError::NotFinite { field: "max" });
+        }
+        for axis in 0..3 {
+            if min[axis] > max[axis] {
+                return Err(ShapeError::InvertedBox { axis });
+            }
+        }
+        Ok(Aabb { min, max })
+    }
+
+    /// True when `p` lies in the closed box.
+    #[must_use]
+    pub fn contains(&self, p: &Vec3<R>) -> bool {
+        (0..3).all(|i| self.min[i] <= p[i] && p[i] <= self.max[i])
+    }
+
+    /// The slab distances along the ray with the reciprocal direction `inv_d` precomputed
+    /// (`1/d_i`, ±∞ for zero components); `None` when the slabs do not overlap (`t_near >
+    /// t_far_test`).
+    #[must_use]
+    pub fn slabs(&self, o: &Vec3<R>, inv_d: &Vec3<R>, m: BoxMethod) -> Option<SlabSpan<R>> {
+        let mut t_near = -R::infinity();
+        let mut t_far = R::infinity();
+        let mut near_axis = None;
+        let mut far_axis = None;
+        for axis in 0..3 {
+            let inv = &inv_d[axis];
+            // Near and far planes by the sign bit of 1/d (so −0 and +0 behave alike).
+            let (near_b, far_b) = if inv.is_sign_negative() {
+                (&self.max[axis], &self.min[axis])
+            } else {
+                (&self.min[axis], &self.max[axis])
+            };
+            let t0 = (near_b.clone() - &o[axis]) * inv;
+            let t1 = (far_b.clone() - &o[axis]) * inv;
+            // NaN (origin on the plane, d_i = 0) fails both comparisons and is ignored.
+            if t0 > t_near {
+                t_near = t0;
+                near_axis = Some(axis);
+            }
+            if t1 < t_far {
+                t_far = t1;
+                far_axis = Some(axis);
+            }
+        }
+        // Scaling the minimum equals the minimum of the scaled values: rounding is monotone.
+        let t_far_test = match m {
+            BoxMethod::Slabs => t_far.clone(),
+            BoxMethod::RobustSlabs => t_far.clone() * robust_far_scale::<R>(),
+        };
+        if t_near > t_far_test {
+            return None;
+        }
+        Some(SlabSpan {
+            t_near,
+            t_far,
+            t_far_test,
+            near_axis,
+            far_axis,
+        })
+    }
+
+    /// The nearest hit in `(t_min, t_max)`: the entry point if it is in range, else the exit point
+    /// (a ray starting inside). The hit point is `o + t·d` clamped into the box with the hit face's
+    /// coordinate set exactly to the face: it then lies exactly on the box surface, so `p_error` is
+    /// zero (as pbrt-v4 does for its disk by setting `z = height`).
+    #[must_use]
+    pub fn intersect(&self, m: BoxMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        if !ray.is_valid() {
+            return None;
+        }
+        let inv_d = ray.d.map(|c| R::one() / c);
+        let span = self.slabs(&ray.o, &inv_d, m)?;
+        let (t, axis, entering) = if span.t_near > *t_min && span.t_near < *t_max {
+            (span.t_near, span.near_axis?, true)
+        } else if span.t_far > *t_min && span.t_far < *t_max {
+            (span.t_far, span.far_axis?, false)
+        } else {
+            return None;
+        };
+        let d_neg = ray.d[axis].is_sign_negative();
+        // Entering through the face the ray faces; leaving through the opposite one.
+        let on_max = entering == d_neg;
+        let face = if on_max {
+            self.max[axis].clone()
+        } else {
+            self.min[axis].clone()
+        };
+        let p = ray.at(&t).max(&self.min).min(&self.max);
+        let p = match axis {
+            0 => Vec3::new(face, p.y, p.z),
+            1 => Vec3::new(p.x, face, p.z),
+            _ => Vec3::new(p.x, p.y, face),
+        };
+        let sign = if on_max { R::one() } else { -R::one() };
+        let mut n = Vec3::zero();
+        match axis {
+            0 => n.x = sign,
+            1 => n.y = sign,
+            _ => n.z = sign,
+        }
+        Some(Hit {
+            t,
+            p,
+            n,
+            bary: None,
+            p_error: Vec3::zero(),
+        })
+    }
+}

@@ -1,0 +1,338 @@
+//! Ray–primitive intersectors, one primitive per file, every textbook formulation side by side.
+//!
+//! Every intersector is generic over [`Real`] and answers one question: the nearest hit of a ray
+//! in the *open* interval `(t_min, t_max)`. It returns the hit's `t` (in units of the ray's
+//! direction, which need not be normalised), the hit point, the unit geometric normal, the
+//! barycentrics where the formulation has them, and a componentwise error bound on the hit point.
+//!
+//! ## What `p_error` promises
+//! The box `[p − p_error, p + p_error]` contains a point of the exact surface (the shape as
+//! represented in `R`). The offset strategies rely on exactly that: a spawned ray whose origin is
+//! pushed out of the box along the normal starts strictly off the surface. How each formulation
+//! gets its bound is named in its file: pbrt-v4's a-priori bounds where the formulation computes
+//! the point in the way those bounds assume (re-projected sphere points, barycentric triangle
+//! points, snapped box faces), otherwise an a-posteriori bound from evaluating the surface's
+//! implicit function at the computed point in interval arithmetic.
+//!
+//! ## Invalid input
+//! A ray with a NaN or infinite component, or a zero direction, never panics and never hits:
+//! every intersector returns `None` for it (checked up front, so the answer does not depend on how
+//! NaN happens to propagate through a formulation).
+
+pub mod aabb;
+pub mod disc;
+pub mod plane;
+pub mod quadric;
+pub mod sphere;
+pub mod triangle;
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::geometry::{Ray, Vec3};
+use crate::real::{Interval, Real};
+
+pub use aabb::{Aabb, BoxMethod};
+pub use disc::Disc;
+pub use plane::Plane;
+pub use quadric::Quadric;
+pub use sphere::{Sphere, SphereMethod};
+pub use triangle::{Triangle, TriangleMethod};
+
+/// The nearest intersection of a ray with a primitive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hit<R> {
+    /// Ray parameter of the hit, in `(t_min, t_max)`.
+    pub t: R,
+    /// The hit point as the formulation computes it.
+    pub p: Vec3<R>,
+    /// Unit geometric normal. Spheres, quadrics and boxes: outward; planes and discs: the given
+    /// normal; triangles: `(v1 − v0) × (v2 − v0)`, normalised.
+    pub n: Vec3<R>,
+    /// Barycentric weights of `v0, v1, v2` (triangles only).
+    pub bary: Option<[R; 3]>,
+    /// Componentwise bound: `[p − p_error, p + p_error]` holds a point of the exact surface.
+    pub p_error: Vec3<R>,
+}
+
+/// Errors when constructing a primitive from user data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// A coordinate, radius or coefficient is NaN or infinite.
+    #[error("{field} is not finite")]
+    NotFinite {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// A normal or direction of zero length.
+    #[error("{field} has zero length")]
+    ZeroVector {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// A radius that is zero or negative.
+    #[error("{field} must be positive")]
+    NotPositive {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// A triangle whose vertices are collinear (zero area in `R`).
+    #[error("degenerate triangle (zero area)")]
+    Degenerate,
+    /// A box with `min > max` on some axis.
+    #[error("box min exceeds max on axis {axis}")]
+    InvertedBox {
+        /// 0, 1 or 2.
+        axis: usize,
+    },
+}
+
+/// Picks the nearer of two ordered roots `t0 ≤ t1` that lies in the open interval `(t_min, t_max)`.
+#[must_use]
+pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_min: &R, t_max: &R) -> Option<R> {
+    if t0 > *t_min && t0 < *t_max {
+        Some(t0)
+    } else if t1 > *t_min && t1 < *t_max {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+/// `t` if it lies in the open interval `(t_min, t_max)` (false for NaN).
+#[must_use]
+pub(crate) fn in_range<R: Real>(t: &R, t_min: &R, t_max: &R) -> bool {
+    *t > *t_min && *t < *t_max
+}
+
+/// The point `p` as an interval vector (each component exact).
+#[must_use]
+pub(crate) fn interval_vec<R: Real>(p: &Vec3<R>) -> [Interval<R>; 3] {
+    [
+        Interval::point(p.x.clone()),
+        Interval::point(p.y.clone()),
+        Interval::point(p.z.clone()),
+    ]
+}
+
+/// `a·b` for interval vectors.
+#[must_use]
+pub(crate) fn interval_dot<R: Real>(a: &[Interval<R>; 3], b: &[Interval<R>; 3]) -> Interval<R> {
+    &(&(&a[0] * &b[0]) + &(&a[1] * &b[1])) + &(&a[2] * &b[2])
+}
+
+/// A-posteriori bound for a point `p` near the plane `n·x = dist` (`dist` given as an enclosure): encloses the residual
+/// `r = n·p − dist` in interval arithmetic; the point `p − r·n/|n|²` lies exactly on the plane, so
+/// `|r|·|n_i| / |n|²` bounds each component's distance to it.
+#[must_use]
+pub(crate) fn plane_residual_bound<R: Real>(
+    p: &Vec3<R>,
+    n: &Vec3<R>,
+    dist: &Interval<R>,
+) -> Vec3<R> {
+    let ni = interval_vec(n);
+    let r = &interval_dot(&interval_vec(p), &ni) - dist;
+    let nn = &(&ni[0].sqr() + &ni[1].sqr()) + &ni[2].sqr();
+    let scale = &r.abs() / &nn;
+    let s = scale.hi;
+    let bound = |c: &R| (s.clone() * c.abs()).next_up();
+    n.map(bound)
+}
+
+/// The primitives, each in the representation its intersectors use.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape<R: Real> {
+    /// A sphere.
+    Sphere(Sphere<R>),
+    /// An infinite plane.
+    Plane(Plane<R>),
+    /// A disc.
+    Disc(Disc<R>),
+    /// A triangle.
+    Triangle(Triangle<R>),
+    /// A quadric clipped to a box.
+    Quadric(Quadric<R>),
+    /// An axis-aligned box.
+    Box(Aabb<R>),
+}
+
+impl<R: Real> Shape<R> {
+    /// The primitive's kind.
+    #[must_use]
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            Shape::Sphere(_) => ShapeKind::Sphere,
+            Shape::Plane(_) => ShapeKind::Plane,
+            Shape::Disc(_) => ShapeKind::Disc,
+            Shape::Triangle(_) => ShapeKind::Triangle,
+            Shape::Quadric(_) => ShapeKind::Quadric,
+            Shape::Box(_) => ShapeKind::Box,
+        }
+    }
+
+    /// Intersects with formulation `f`.
+    ///
+    /// # Panics
+    /// When `f` is a formulation of another kind of primitive.
+    #[must_use]
+    pub fn intersect(&self, f: Formulation, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        match (self, f) {
+            (Shape::Sphere(s), Formulation::Sphere(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Plane(s), Formulation::Plane) => s.intersect(ray, t_min, t_max),
+            (Shape::Disc(s), Formulation::Disc) => s.intersect(ray, t_min, t_max),
+            (Shape::Triangle(s), Formulation::Triangle(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Quadric(s), Formulation::Quadric) => s.intersect(ray, t_min, t_max),
+            (Shape::Box(s), Formulation::Box(m)) => s.intersect(m, ray, t_min, t_max),
+            (s, f) => panic!("formulation {f} does not apply to a {:?}", s.kind()),
+        }
+    }
+
+    /// Converts the shape's parameters to another `Real` type (correctly rounded).
+    #[must_use]
+    pub fn cast<S: Real>(&self) -> Shape<S> {
+        match self {
+            Shape::Sphere(s) => Shape::Sphere(Sphere {
+                center: s.center.cast(),
+                radius: cast_real(&s.radius),
+            }),
+            Shape::Plane(s) => Shape::Plane(Plane {
+                normal: s.normal.cast(),
+                dist: cast_real(&s.dist),
+            }),
+            Shape::Disc(s) => Shape::Disc(Disc {
+                center: s.center.cast(),
+                normal: s.normal.cast(),
+                radius: cast_real(&s.radius),
+            }),
+            Shape::Triangle(s) => Shape::Triangle(Triangle {
+                v: [s.v[0].cast(), s.v[1].cast(), s.v[2].cast()],
+            }),
+            Shape::Quadric(s) => Shape::Quadric(Quadric {
+                coef: std::array::from_fn(|i| cast_real(&s.coef[i])),
+                bounds: Aabb {
+                    min: s.bounds.min.cast(),
+                    max: s.bounds.max.cast(),
+                },
+            }),
+            Shape::Box(s) => Shape::Box(Aabb {
+                min: s.min.cast(),
+                max: s.max.cast(),
+            }),
+        }
+    }
+}
+
+/// `x` in another `Real` type, correctly rounded (non-finite values go through `f64`).
+#[must_use]
+pub fn cast_real<R: Real, S: Real>(x: &R) -> S {
+    match x.to_rational() {
+        Some(q) => S::from_rational(&q),
+        None => S::lit(x.to_f64()),
+    }
+}
+
+/// The kinds of primitive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShapeKind {
+    /// Sphere.
+    Sphere,
+    /// Plane.
+    Plane,
+    /// Disc.
+    Disc,
+    /// Triangle.
+    Triangle,
+    /// Clipped quadric.
+    Quadric,
+    /// Axis-aligned box.
+    Box,
+}
+
+/// One intersection formulation of one primitive: the unit the harness measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Formulation {
+    /// A sphere formulation.
+    Sphere(SphereMethod),
+    /// The plane in Hesse normal form.
+    Plane,
+    /// The disc: plane, then distance to the centre.
+    Disc,
+    /// A triangle formulation.
+    Triangle(TriangleMethod),
+    /// The quadric clipped to its box.
+    Quadric,
+    /// A box formulation.
+    Box(BoxMethod),
+}
+
+impl Formulation {
+    /// Every formulation, in table order.
+    pub const ALL: [Formulation; 12] = [
+        Formulation::Sphere(SphereMethod::Algebraic),
+        Formulation::Sphere(SphereMethod::Geometric),
+        Formulation::Sphere(SphereMethod::Haines),
+        Formulation::Plane,
+        Formulation::Disc,
+        Formulation::Triangle(TriangleMethod::PlaneBased),
+        Formulation::Triangle(TriangleMethod::EdgeBased),
+        Formulation::Triangle(TriangleMethod::MollerTrumbore),
+        Formulation::Triangle(TriangleMethod::Watertight),
+        Formulation::Quadric,
+        Formulation::Box(BoxMethod::Slabs),
+        Formulation::Box(BoxMethod::RobustSlabs),
+    ];
+
+    /// The kind of primitive this formulation intersects.
+    #[must_use]
+    pub fn kind(self) -> ShapeKind {
+        match self {
+            Formulation::Sphere(_) => ShapeKind::Sphere,
+            Formulation::Plane => ShapeKind::Plane,
+            Formulation::Disc => ShapeKind::Disc,
+            Formulation::Triangle(_) => ShapeKind::Triangle,
+            Formulation::Quadric => ShapeKind::Quadric,
+            Formulation::Box(_) => ShapeKind::Box,
+        }
+    }
+
+    /// The name used in tables and on the command line, e.g. `triangle/watertight`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Sphere(SphereMethod::Algebraic) => "sphere/algebraic",
+            Formulation::Sphere(SphereMethod::Geometric) => "sphere/geometric",
+            Formulation::Sphere(SphereMethod::Haines) => "sphere/haines",
+            Formulation::Plane => "plane/hesse",
+            Formulation::Disc => "disc/hesse",
+            Formulation::Triangle(TriangleMethod::PlaneBased) => "triangle/plane-based",
+            Formulation::Triangle(TriangleMethod::EdgeBased) => "triangle/edge-based",
+            Formulation::Triangle(TriangleMethod::MollerTrumbore) => "triangle/moller-trumbore",
+            Formulation::Triangle(TriangleMethod::Watertight) => "triangle/watertight",
+            Formulation::Quadric => "quadric/clipped",
+            Formulation::Box(BoxMethod::Slabs) => "box/slabs",
+            Formulation::Box(BoxMethod::RobustSlabs) => "box/robust-slabs",
+        }
+    }
+}
+
+impl fmt::Display for Formulation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Formulation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Formulation::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Formulation::ALL.iter().map(|f| f.name()).collect();
+                format!(
+                    "unknown formulation `{s}`; expected one of: {}",
+                    names.join(", ")
+                )
+            })
+    }
+}

@@ -1,0 +1,182 @@
+//! Sphere: the algebraic, geometric and Haines et al. formulations.
+
+use crate::geometry::{Ray, Vec3};
+use crate::real::{Interval, Real};
+
+use super::{interval_vec, nearest_root, Hit, ShapeError};
+
+/// A sphere `|x − center| = radius`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sphere<R> {
+    /// Centre.
+    pub center: Vec3<R>,
+    /// Radius (> 0).
+    pub radius: R,
+}
+
+/// How to intersect a sphere.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SphereMethod {
+    /// The quadratic formula on `|o + t·d − c|² = r²` (lecture slide 43).
+    Algebraic,
+    /// Project the centre onto the ray and solve in the plane of ray and centre (slide 44).
+    Geometric,
+    /// Haines et al., RTG ch. 7: cancellation-free discriminant `r² − |f − (f·d̂)d̂|²`, the stable
+    /// root `q`, and the hit point re-projected onto the sphere (as pbrt-v4 and Mitsuba 3 do).
+    Haines,
+}
+
+impl<R: Real> Sphere<R> {
+    /// A sphere; the centre must be finite and the radius finite and positive.
+    ///
+    /// # Errors
+    /// [`ShapeError`] naming the bad field.
+    pub fn new(center: Vec3<R>, radius: R) -> Result<Self, ShapeError> {
+        if !center.is_finite() {
+            return Err(ShapeError::NotFinite { field: "center" });
+        }
+        if !radius.is_finite() {
+            return Err(ShapeError::NotFinite { field: "radius" });
+        }
+        if radius <= R::zero() {
+            return Err(ShapeError::NotPositive { field: "radius" });
+        }
+        Ok(Sphere { center, radius })
+    }
+
+    /// The nearest hit in `(t_min, t_max)` with formulation `m`; `None` for invalid rays.
+    #[must_use]
+    pub fn intersect(&self, m: SphereMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        if !ray.is_valid() {
+            return None;
+        }
+        match m {
+            SphereMethod::Algebraic => self.intersect_algebraic(ray, t_min, t_max),
+            SphereMethod::Geometric => self.intersect_geometric(ray, t_min, t_max),
+            SphereMethod::Haines => self.intersect_haines(ray, t_min, t_max),
+        }
+    }
+
+    /// Slide 43: `a t² + b t + c = 0` with `a = d·d`, `b = 2 d·(o − c)`, `c = |o − c|² − r²`, and
+    /// the textbook roots `(−b ± √(b² − 4ac)) / 2a`. Both known weaknesses are kept on purpose:
+    /// `b² − 4ac` cancels for grazing rays and `−b + √…` cancels for the far root.
+    fn intersect_algebraic(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let oc = &ray.o - &self.center;
+        let a = ray.d.length_squared();
+        let b = R::lit(2.0) * ray.d.dot(&oc);
+        let c = oc.length_squared() - self.radius.sqr();
+        // The discriminant, as written on the slide.
+        let disc = b.sqr() - R::lit(4.0) * &a * &c;
+        if disc < R::zero() {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let two_a = R::lit(2.0) * &a;
+        let t0 = (-b.clone() - &sq) / &two_a;
+        let t1 = (-b + &sq) / &two_a;
+        let t = nearest_root(t0, t1, t_min, t_max)?;
+        Some(self.hit_on_ray(ray, t))
+    }
+
+    /// Slide 44: `L = c − o`, `t_ca = L·d / d·d` (the foot of the perpendicular from the centre),
+    /// `d² = |L|² − t_ca²·(d·d)` (squared distance from centre to the line), miss when `d² > r²`,
+    /// otherwise `t_hc = √((r² − d²) / d·d)` and the roots `t_ca ∓ t_hc`.
+    fn intersect_geometric(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let l = &self.center - &ray.o;
+        let dd = ray.d.length_squared();
+        let tca = l.dot(&ray.d) / &dd;
+        let d2 = l.length_squared() - tca.sqr() * &dd;
+        let r2 = self.radius.sqr();
+        if d2 > r2 {
+            return None;
+        }
+        let thc = ((r2 - d2) / &dd).sqrt();
+        let t0 = tca.clone() - &thc;
+        let t1 = tca + &thc;
+        let t = nearest_root(t0, t1, t_min, t_max)?;
+        Some(self.hit_on_ray(ray, t))
+    }
+
+    /// Haines et al. (RTG ch. 7), with pbrt-v4's factored form of the discriminant.
+    fn intersect_haines(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let f = &ray.o - &self.center;
+        let a = ray.d.length_squared();
+        // Half of the usual b, negated: roots are (b' ± √Δ') / a with Δ' = b'² − a·c.
+        let b_half = -f.dot(&ray.d);
+        let c = f.length_squared() - self.radius.sqr();
+        // l = f − (f·d / d·d)·d is the vector from the centre to the closest point of the line;
+        // Δ' = a·(r² − |l|²) = a·(r − |l|)(r + |l|). Forming |l| first and factoring the
+        // difference of squares avoids the cancellation of b'² − a·c for grazing rays.
+        let l = f.add_scaled(&ray.d, &(b_half.clone() / &a));
+        let l_len = l.length();
+        let disc = a.clone() * ((self.radius.clone() - &l_len) * (self.radius.clone() + &l_len));
+        if disc < R::zero() {
+            return None;
+        }
+        // The stable root: q = b' + sign(b')·√Δ' never cancels; the roots are q/a and c/q.
+        let sq = disc.sqrt();
+        let q = if b_half.is_sign_negative() {
+            b_half - &sq
+        } else {
+            b_half + &sq
+        };
+        let (mut t0, mut t1) = if q.is_zero() {
+            // b' = Δ' = 0: the origin is on the sphere and the ray grazes it there.
+            (R::zero(), R::zero())
+        } else {
+            (c / &q, q.clone() / &a)
+        };
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+        }
+        let t = nearest_root(t0, t1, t_min, t_max)?;
+        // Re-project the hit point onto the sphere: p ← c + (p − c)·r/|p − c|. The projected
+        // point's error no longer grows with the error of t (pbrt-v4, Mitsuba 3).
+        let p_ray = ray.at(&t);
+        let local = &p_ray - &self.center;
+        let local = local.scale(&(self.radius.clone() / local.length()));
+        let p = &self.center + &local;
+        // pbrt-v4's bound for the re-projected point is γ(5)·|p_local|; adding the centre back
+        // rounds once more, which γ(1)·|p| covers.
+        let g5 = R::gamma(5);
+        let g1 = R::gamma(1);
+        let p_error = Vec3::new(
+            g5.clone() * local.x.abs() + g1.clone() * p.x.abs(),
+            g5.clone() * local.y.abs() + g1.clone() * p.y.abs(),
+            g5 * local.z.abs() + g1 * p.z.abs(),
+        );
+        let n = local.normalize();
+        Some(Hit {
+            t,
+            p,
+            n,
+            bary: None,
+            p_error,
+        })
+    }
+
+    /// The hit at `t` with `p = o + t·d` left on the ray (no re-projection), its normal, and an
+    /// a-posteriori error bound: the residual `|p − c|² − r²` enclosed in interval arithmetic,
+    /// divided by `|p − c| + r ≥ r`, bounds the distance from `p` to the exact sphere (the radial
+    /// projection of `p` is a sphere point at exactly that distance).
+    fn hit_on_ray(&self, ray: &Ray<R>, t: R) -> Hit<R> {
+        let p = ray.at(&t);
+        let local = &p - &self.center;
+        let n = local.normalize();
+        let pi = interval_vec(&p);
+        let ci = interval_vec(&self.center);
+        let d0 = &pi[0] - &ci[0];
+        let d1 = &pi[1] - &ci[1];
+        let d2 = &pi[2] - &ci[2];
+        let r2 = Interval::point(self.radius.clone()).sqr();
+        let residual = &(&(&d0.sqr() + &d1.sqr()) + &d2.sqr()) - &r2;
+        let dist = (residual.max_abs() / &self.radius).next_up();
+        Hit {
+            t,
+            p,
+            n,
+            bary: None,
+            p_error: Vec3::new(dist.clone(), dist.clone(), dist),
+        }
+    }
+}

@@ -1,0 +1,305 @@
+//! Triangle: plane-based barycentric, 3D edge functions, Möller–Trumbore, and the watertight
+//! algorithm of Woop, Benthin & Wald (JCGT 2013).
+//!
+//! Every formulation reports the same things: `t`, the barycentrics `(b0, b1, b2)` of `v0, v1, v2`,
+//! the hit point interpolated from them, `p = b0·v0 + b1·v1 + b2·v2`, and pbrt-v4's bound on that
+//! point, `γ(7)·Σ|bᵢ·vᵢ|`: the interpolated point lies within it of the plane point with the same
+//! barycentrics. Rays in the triangle's plane have no isolated hit; the formulations and the oracle
+//! report a miss for them, except where rounding makes a formulation think otherwise (a measured
+//! error, not a defined answer).
+
+use crate::geometry::{Ray, Vec3};
+use crate::real::Real;
+
+use super::{in_range, Hit, ShapeError};
+
+/// A triangle with vertices `v[0], v[1], v[2]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Triangle<R> {
+    /// The vertices, counter-clockwise seen from the side the normal points to.
+    pub v: [Vec3<R>; 3],
+}
+
+/// How to intersect a triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TriangleMethod {
+    /// Slide 51: intersect the supporting plane, project the hit onto the dominant axis plane,
+    /// solve for 2D barycentrics.
+    PlaneBased,
+    /// Slides 52–56: signed volumes of the tetrahedra (o, vᵢ, vⱼ, o + d) decide inside/outside;
+    /// normalised, they are the barycentrics.
+    EdgeBased,
+    /// Möller–Trumbore (1997), as Embree's default: no epsilon, `det == 0` is a miss.
+    MollerTrumbore,
+    /// Woop, Benthin & Wald (2013): translate to the origin, permute so the dominant direction
+    /// axis is z, shear, and test 2D edge functions, recomputed in [`Real::Wide`] when one is
+    /// exactly zero; conservative `t` test (pbrt-v4).
+    Watertight,
+}
+
+impl<R: Real> Triangle<R> {
+    /// A triangle; vertices must be finite and not collinear (non-zero `(v1−v0)×(v2−v0)` in `R`).
+    ///
+    /// # Errors
+    /// [`ShapeError::NotFinite`] or [`ShapeError::Degenerate`].
+    pub fn new(v0: Vec3<R>, v1: Vec3<R>, v2: Vec3<R>) -> Result<Self, ShapeError> {
+        if !(v0.is_finite() && v1.is_finite() && v2.is_finite()) {
+            return Err(ShapeError::NotFinite { field: "vertices" });
+        }
+        let t = Triangle { v: [v0, v1, v2] };
+        let n = t.unnormalised_normal();
+        if n.is_zero() || !n.is_finite() {
+            return Err(ShapeError::Degenerate);
+        }
+        Ok(t)
+    }
+
+    /// `(v1 − v0) × (v2 − v0)` (FMA-accurate cross product).
+    #[must_use]
+    pub fn unnormalised_normal(&self) -> Vec3<R> {
+        (&self.v[1] - &self.v[0]).cross(&(&self.v[2] - &self.v[0]))
+    }
+
+    /// The nearest hit in `(t_min, t_max)` with formulation `m`; `None` for invalid rays.
+    #[must_use]
+    pub fn intersect(
+        &self,
+        m: TriangleMethod,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
+        if !ray.is_valid() {
+            return None;
+        }
+        match m {
+            TriangleMethod::PlaneBased => self.intersect_plane_based(ray, t_min, t_max),
+            TriangleMethod::EdgeBased => self.intersect_edge_based(ray, t_min, t_max),
+            TriangleMethod::MollerTrumbore => self.intersect_moller_trumbore(ray, t_min, t_max),
+            TriangleMethod::Watertight => self.intersect_watertight(ray, t_min, t_max),
+        }
+    }
+
+    /// The hit record from `t` and barycentrics: interpolated point, its bound, unit normal.
+    fn make_hit(&self, t: R, b: [R; 3]) -> Hit<R> {
+        let [v0, v1, v2] = &self.v;
+        let p = &(&v0.scale(&b[0]) + &v1.scale(&b[1])) + &v2.scale(&b[2]);
+        // pbrt-v4: each component of Σ bᵢ·vᵢ is three products and two sums, γ(7) with slack.
+        let g7 = R::gamma(7);
+        let mag = &(&v0.scale(&b[0]).abs() + &v1.scale(&b[1]).abs()) + &v2.scale(&b[2]).abs();
+        let p_error = mag.scale(&g7);
+        let n = self.unnormalised_normal().normalize();
+        Hit {
+            t,
+            p,
+            n,
+            bary: Some(b),
+            p_error,
+        }
+    }
+
+    /// Slide 51. Plane: `n = e1 × e2`, `t = n·(v0 − o) / n·d`; the point `p = o + t·d` is
+    /// projected onto the coordinate plane that drops the dominant axis of `n`, and the 2D system
+    /// `p − v0 = β·e1 + γ·e2` is solved by Cramer's rule.
+    fn intersect_plane_based(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let [v0, v1, v2] = &self.v;
+        let e1 = v1 - v0;
+        let e2 = v2 - v0;
+        let n = e1.cross_naive(&e2);
+        let nd = n.dot(&ray.d);
+        if nd.is_zero() {
+            return None;
+        }
+        let t = n.dot(&(v0 - &ray.o)) / nd;
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        let p = ray.at(&t);
+        let k = n.max_abs_axis();
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let w = &p - v0;
+        // The 2D determinant is ±n_k, the largest component: the best conditioned projection.
+        let den = e1[i].clone() * &e2[j] - e1[j].clone() * &e2[i];
+        let beta = (w[i].clone() * &e2[j] - w[j].clone() * &e2[i]) / &den;
+        let gamma = (e1[i].clone() * &w[j] - e1[j].clone() * &w[i]) / &den;
+        let zero = R::zero();
+        if !(beta >= zero && gamma >= zero && beta.clone() + &gamma <= R::one()) {
+            return None;
+        }
+        let b0 = R::one() - &beta - &gamma;
+        Some(self.make_hit(t, [b0, beta, gamma]))
+    }
+
+    /// Slides 52–56. For each edge `(vᵢ, vⱼ)` the signed volume `V = d · ((vᵢ − o) × (vⱼ − o))`
+    /// says on which side of the plane through `o`, `vᵢ`, `vⱼ` the ray passes; the ray is inside
+    /// when the three volumes share a sign. Normalised by their sum they are the barycentrics.
+    /// `t` comes from the supporting plane, as on the slides.
+    fn intersect_edge_based(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let [v0, v1, v2] = &self.v;
+        let a = v0 - &ray.o;
+        let b = v1 - &ray.o;
+        let c = v2 - &ray.o;
+        // Volume opposite each vertex: edge (v1, v2) weighs v0, and so on.
+        let w0 = ray.d.dot(&b.cross_naive(&c));
+        let w1 = ray.d.dot(&c.cross_naive(&a));
+        let w2 = ray.d.dot(&a.cross_naive(&b));
+        let zero = R::zero();
+        let all_nonneg = w0 >= zero && w1 >= zero && w2 >= zero;
+        let all_nonpos = w0 <= zero && w1 <= zero && w2 <= zero;
+        if !(all_nonneg || all_nonpos) {
+            return None;
+        }
+        let sum = w0.clone() + &w1 + &w2;
+        if sum.is_zero() {
+            return None;
+        }
+        let n = (v1 - v0).cross_naive(&(v2 - v0));
+        let nd = n.dot(&ray.d);
+        if nd.is_zero() {
+            return None;
+        }
+        let t = n.dot(&a) / nd;
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        let b = [w0 / &sum, w1 / &sum, w2 / &sum];
+        Some(self.make_hit(t, b))
+    }
+
+    /// Möller & Trumbore (1997): `p = d × e2`, `det = e1·p`; `u = s·p / det` with `s = o − v0`;
+    /// `q = s × e1`, `v = d·q / det`, `t = e2·q / det`. No epsilon: only `det == 0` is rejected
+    /// (Embree's default intersector does the same).
+    fn intersect_moller_trumbore(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let [v0, v1, v2] = &self.v;
+        let e1 = v1 - v0;
+        let e2 = v2 - v0;
+        let pv = ray.d.cross_naive(&e2);
+        let det = e1.dot(&pv);
+        if det.is_zero() {
+            return None;
+        }
+        let inv_det = R::one() / det;
+        let s = &ray.o - v0;
+        let u = s.dot(&pv) * &inv_det;
+        let zero = R::zero();
+        if u < zero || u > R::one() {
+            return None;
+        }
+        let qv = s.cross_naive(&e1);
+        let v = ray.d.dot(&qv) * &inv_det;
+        if v < zero || u.clone() + &v > R::one() {
+            return None;
+        }
+        let t = e2.dot(&qv) * &inv_det;
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        let b0 = R::one() - &u - &v;
+        Some(self.make_hit(t, [b0, u, v]))
+    }
+
+    /// Woop, Benthin & Wald, "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013.
+    fn intersect_watertight(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        // Permute: kz is the dominant axis of d; swapping kx and ky when d_kz < 0 keeps the
+        // winding (and so the sign of the edge functions) independent of the ray's direction.
+        let kz = ray.d.max_abs_axis();
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if ray.d[kz] < R::zero() {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let d = ray.d.permute(kx, ky, kz);
+        // Shear constants: the ray becomes the +z axis.
+        let sz = R::one() / &d.z;
+        let sx = d.x.clone() * &sz;
+        let sy = d.y.clone() * &sz;
+        // Translate the vertices to the ray origin and permute.
+        let a = (&self.v[0] - &ray.o).permute(kx, ky, kz);
+        let b = (&self.v[1] - &ray.o).permute(kx, ky, kz);
+        let c = (&self.v[2] - &ray.o).permute(kx, ky, kz);
+        // Shear x and y. A vertex shared by two triangles gets exactly the same sheared
+        // coordinates in both, which is what makes the test watertight.
+        let shear = |p: &Vec3<R>| {
+            (
+                p.x.clone() - sx.clone() * &p.z,
+                p.y.clone() - sy.clone() * &p.z,
+            )
+        };
+        let (ax, ay) = shear(&a);
+        let (bx, by) = shear(&b);
+        let (cx, cy) = shear(&c);
+        // 2D edge functions. Written as plain products, as in the paper: fl(x·y − z·w) is exactly
+        // −fl(z·w − x·y), so the two triangles sharing an edge see exactly opposite values. (An
+        // FMA-based difference of products rounds asymmetrically and would lose that property.)
+        let mut u = cx.clone() * &by - cy.clone() * &bx;
+        let mut v = ax.clone() * &cy - ay.clone() * &cx;
+        let mut w = bx.clone() * &ay - by.clone() * &ax;
+        // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
+        // three in the wide type, where each product of two R values is exact and the difference
+        // rounds once: the sign is then exact. Rounding back to R keeps the sign.
+        let zero = R::zero();
+        if u.is_zero() || v.is_zero() || w.is_zero() {
+            let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
+                let p1 = x1.to_wide() * &y1.to_wide();
+                let p2 = x2.to_wide() * &y2.to_wide();
+                R::from_wide(&(p1 - p2))
+            };
+            u = ew(&cx, &by, &cy, &bx);
+            v = ew(&ax, &cy, &ay, &cx);
+            w = ew(&bx, &ay, &by, &ax);
+        }
+        // Inside when the three edge functions share a sign (zero counts as either side, so
+        // points exactly on an edge or a vertex are hits).
+        if (u < zero || v < zero || w < zero) && (u > zero || v > zero || w > zero) {
+            return None;
+        }
+        let det = u.clone() + &v + &w;
+        if det.is_zero() {
+            return None;
+        }
+        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z; t = T/det.
+        let az = sz.clone() * &a.z;
+        let bz = sz.clone() * &b.z;
+        let cz = sz * &c.z;
+        let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
+        // Range test on T before dividing, with det's sign folded in (no division needed to
+        // reject): t_min·|det| < T·sign(det) < t_max·|det|.
+        let (t_signed, det_abs) = if det < zero {
+            (-tt.clone(), -det.clone())
+        } else {
+            (tt.clone(), det.clone())
+        };
+        if !(t_signed > t_min.clone() * &det_abs && t_signed < t_max.clone() * &det_abs) {
+            return None;
+        }
+        let inv_det = R::one() / &det;
+        let t = tt * &inv_det;
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): reject hits
+        // whose t is not provably positive, so a ray spawned from this triangle cannot hit it again
+        // at a rounded-positive t.
+        let max_abs3 = |x: &R, y: &R, z: &R| x.abs().max_of(y.abs()).max_of(z.abs());
+        let max_zt = max_abs3(&az, &bz, &cz);
+        let max_xt = max_abs3(&ax, &bx, &cx);
+        let max_yt = max_abs3(&ay, &by, &cy);
+        // Error of the sheared z, x, y coordinates.
+        let delta_z = R::gamma(3) * &max_zt;
+        let delta_x = R::gamma(5) * (max_xt.clone() + &max_zt);
+        let delta_y = R::gamma(5) * (max_yt.clone() + &max_zt);
+        // Error of the edge functions.
+        let delta_e =
+            R::lit(2.0) * (R::gamma(2) * &max_xt * &max_yt + delta_y * &max_xt + delta_x * &max_yt);
+        let max_e = max_abs3(&u, &v, &w);
+        // Error of t = T/det.
+        let delta_t = R::lit(3.0)
+            * (R::gamma(3) * &max_e * &max_zt + delta_e * &max_zt + delta_z * &max_e)
+            * inv_det.abs();
+        if t <= delta_t {
+            return None;
+        }
+        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
+        Some(self.make_hit(t, b))
+    }
+}

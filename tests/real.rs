@@ -1,0 +1,149 @@
+//! The scalar trait: constants, rounding, conversions, stepping — once per precision.
+
+#[macro_use]
+mod support;
+
+use proptest::prelude::*;
+use raycheck::real::float::{rational_to_f32, rational_to_f64};
+use raycheck::real::{difference_of_products, Mp, Precision, Real};
+use rug::Rational;
+
+fn constants<R: Real>() {
+    let one = R::one();
+    let eps = R::epsilon();
+    // ε is the gap above 1, and u = ε/2 vanishes next to 1 (ties to even).
+    assert!(one.clone() + &eps > one);
+    assert_eq!(one.clone() + &R::unit_roundoff(), one);
+    assert_eq!(
+        eps.to_rational().unwrap(),
+        Rational::from(1) >> (R::MANTISSA_BITS - 1)
+    );
+    // γ(n) ≥ n·u and grows with n.
+    for n in [1u32, 2, 3, 5, 7] {
+        let nu = R::lit(f64::from(n)) * R::unit_roundoff();
+        assert!(R::gamma(n) >= nu, "gamma({n})");
+        assert!(R::gamma(n + 1) > R::gamma(n));
+    }
+    assert_eq!(R::lit(0.5) + R::lit(0.25), R::lit(0.75));
+}
+
+fn stepping<R: Real>() {
+    for x in [1.0, -1.0, 3.5, 1e-3, -7e5, 0.75] {
+        let v = R::lit(x);
+        assert!(v.next_up() > v && v.next_down() < v);
+        assert_eq!(v.next_up().next_down(), v);
+        assert_eq!(v.step_ulps(5), (0..5).fold(v.clone(), |a, _| a.next_up()));
+        assert_eq!(
+            v.step_ulps(-3),
+            (0..3).fold(v.clone(), |a, _| a.next_down())
+        );
+        // ulp is the gap to the next value away from zero.
+        let away = if v.is_sign_negative() {
+            v.next_down()
+        } else {
+            v.next_up()
+        };
+        assert_eq!((away - &v).abs(), v.ulp());
+    }
+    // Across a binade boundary, ulp halves below the power of two.
+    let two = R::lit(2.0);
+    assert_eq!(two.ulp(), two.next_down().ulp() * R::lit(2.0));
+}
+
+fn conversions<R: Real>() {
+    for x in [0.1, -2.5, 1e10, 3.0e-7, 123456.789] {
+        let v = R::lit(x);
+        let q = v.to_rational().unwrap();
+        assert_eq!(R::from_rational(&q), v, "rational round trip of {x}");
+        assert_eq!(R::from_wide(&v.to_wide()), v, "wide round trip of {x}");
+        assert_eq!(v.to_wide().to_rational().unwrap(), q, "widening is exact");
+    }
+    assert!(R::infinity().to_rational().is_none());
+    assert!((R::zero() / R::zero()).is_nan());
+    // 1/3 rounds to nearest.
+    let third = R::from_rational(&Rational::from((1, 3)));
+    let err = (third.to_rational().unwrap() - Rational::from((1, 3))).abs();
+    assert!(err <= Rational::from(1) >> (R::MANTISSA_BITS + 1));
+}
+
+fn difference_of_products_is_accurate<R: Real>() {
+    // a·b − c·d with heavy cancellation: (1 + ε)(1 − ε) − 1 = −ε², exactly representable.
+    let eps = R::epsilon();
+    let a = R::one() + &eps;
+    let b = R::one() - &eps;
+    let got = difference_of_products(&a, &b, &R::one(), &R::one());
+    assert_eq!(got, -(eps.clone() * &eps));
+    // The naive form loses it entirely.
+    assert!((a * &b - R::one()).is_zero() || R::MANTISSA_BITS > 1000);
+}
+
+per_precision!(
+    constants,
+    stepping,
+    conversions,
+    difference_of_products_is_accurate
+);
+
+#[test]
+fn precision_parsing() {
+    assert_eq!(Precision::parse("f32"), Ok(Precision::F32));
+    assert_eq!(Precision::parse("mp:256"), Ok(Precision::Mp(256)));
+    assert_eq!(Precision::parse("mp1024"), Ok(Precision::Mp(1024)));
+    let err = Precision::parse("mp:100").unwrap_err();
+    assert!(err.contains("24, 53, 64, 113, 256, 1024"), "{err}");
+    assert!(Precision::parse("f16").is_err());
+    for w in raycheck::real::mp::MP_WIDTHS {
+        let p = Precision::Mp(w);
+        assert_eq!(raycheck::with_real!(p, R => R::MANTISSA_BITS), w);
+        assert_eq!(raycheck::with_real!(p, R => R::NAME), p.name());
+    }
+}
+
+#[test]
+fn names() {
+    assert_eq!(<f32 as Real>::NAME, "f32");
+    assert_eq!(<Mp<113> as Real>::NAME, "mp113");
+}
+
+proptest! {
+    /// IEEE division is correctly rounded, so it is an independent reference for rounding a
+    /// rational: a/b as a rational, rounded, must equal the hardware quotient — subnormal results
+    /// included (this caught rug's truncating `Rational::to_f64`).
+    #[test]
+    fn rational_rounding_matches_ieee_division(a in any::<f64>(), b in any::<f64>()) {
+        prop_assume!(a.is_finite() && b.is_finite() && b != 0.0);
+        let q = Rational::from_f64(a).unwrap() / Rational::from_f64(b).unwrap();
+        let r = rational_to_f64(&q);
+        // −0 and +0 both come out as the rational 0; compare values for zero results.
+        if a / b == 0.0 {
+            prop_assert_eq!(r, 0.0);
+        } else {
+            prop_assert_eq!(r.to_bits(), (a / b).to_bits(), "{} / {}", a, b);
+        }
+    }
+
+    #[test]
+    fn rational_rounding_matches_ieee_division_f32(a in any::<f32>(), b in any::<f32>()) {
+        prop_assume!(a.is_finite() && b.is_finite() && b != 0.0);
+        let q = Rational::from_f32(a).unwrap() / Rational::from_f32(b).unwrap();
+        let r = rational_to_f32(&q);
+        // −0 and +0 both come out as the rational 0; compare values for zero results.
+        if a / b == 0.0 {
+            prop_assert_eq!(r, 0.0);
+        } else {
+            prop_assert_eq!(r.to_bits(), (a / b).to_bits(), "{} / {}", a, b);
+        }
+    }
+
+    /// Values in and below f64's subnormal range round to the nearest representable value.
+    #[test]
+    fn subnormal_rounding(m in 1u64..(1u64 << 60), e in 1030u32..1100) {
+        let q = Rational::from(m) >> e;
+        let r = rational_to_f64(&q);
+        let dist = |x: f64| (Rational::from_f64(x).unwrap() - &q).abs();
+        prop_assert!(
+            dist(r) <= dist(r.next_up()) && dist(r) <= dist(r.next_down()),
+            "{} is not the nearest f64 to {}·2^-{}", r, m, e
+        );
+    }
+}
