@@ -12,7 +12,10 @@
 //!   ([`shapes::Formulation::ALL`]).
 //! - [`oracle`]: exact answers and ULP errors against them.
 
+pub mod accel;
 pub mod geometry;
+pub mod image;
+pub mod metrics;
 pub mod oracle;
 pub mod probe;
 pub mod real;
