@@ -11,14 +11,20 @@
 //! - [`shapes`]: one primitive per file, every textbook formulation side by side
 //!   ([`shapes::Formulation::ALL`]).
 //! - [`oracle`]: exact answers and ULP errors against them.
+//! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
+//! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
+//! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
 
 pub mod accel;
 pub mod geometry;
 pub mod image;
 pub mod metrics;
+pub mod offset;
 pub mod oracle;
 pub mod probe;
 pub mod real;
+pub mod render;
+pub mod scene;
 pub mod shapes;
 
 pub use geometry::{Ray, Vec3};

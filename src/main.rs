@@ -1,14 +1,22 @@
 //! The `raycheck` command line (thin: parsing and printing; the work lives in the library).
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 use raycheck::geometry::{Ray, Vec3};
+use raycheck::offset::OffsetStrategy;
 use raycheck::oracle::{exact_hit, ulp_error};
 use raycheck::real::{Precision, Real};
-use raycheck::shapes::{Formulation, Shape, Sphere};
+use raycheck::render::{render_loaded, IntegratorKind, JobResult, RenderOptions};
+use raycheck::scene::{load_scene, parse_scene, IntersectConfig, LoadedScene};
+use raycheck::shapes::{Formulation, Shape, Sphere, SphereMethod, TriangleMethod};
 use raycheck::with_real;
+
+/// The scene embedded in the binary: the lecture's slide-19 scene.
+const DEFAULT_SCENE: &str = include_str!("../scenes/slide19.toml");
+const DEFAULT_SCENE_NAME: &str = "<embedded default: scenes/slide19.toml>";
 
 #[derive(Parser)]
 #[command(name = "raycheck", version, about = "A ray tracer built to be checked")]
@@ -19,44 +27,282 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The same ray against a sphere far from the origin, in every precision: each formulation's
-    /// t, the exact t, and the error in ULPs.
+    /// Render a scene (the embedded default when SCENE is omitted).
+    Render(RenderArgs),
+    /// The precision demo: one grazing ray against a far sphere in every precision (t, exact t,
+    /// ULP error), then the default scene rendered and checked: f32 against MPFR AOVs and the
+    /// self-intersection rate of each offset strategy.
     Demo {
         /// Distance of the sphere from the origin.
         #[arg(long, default_value_t = 1e5)]
         distance: f64,
-        /// Precisions to run (f32, f64, mp:BITS).
+        /// Precisions of the single-ray table (f32, f64, mp:BITS).
         #[arg(
             long,
             value_delimiter = ',',
             default_value = "f32,f64,mp:64,mp:113,mp:256"
         )]
         precisions: Vec<Precision>,
+        /// Where to write the demo images.
+        #[arg(long, default_value = "reports/demo")]
+        out_dir: PathBuf,
     },
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Scene file (TOML); omitted: the embedded default scene.
+    scene: Option<PathBuf>,
+    /// Output image: `.exr` (linear, all channels) or `.png` (sRGB colour); default
+    /// `<scene>_<integrator>_<precision>.exr`, with a PNG preview beside colour renders.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Precision: f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024).
+    #[arg(long)]
+    precision: Option<Precision>,
+    /// Integrator: whitted or aov.
+    #[arg(long)]
+    integrator: Option<IntegratorKind>,
+    /// Offset strategy for secondary rays: none, epsilon[:E], scaled, error-bound, int-offset,
+    /// skip-self.
+    #[arg(long)]
+    offset: Option<OffsetStrategy>,
+    /// Samples per pixel (1 = exact pixel centres).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Maximum recursion depth.
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Override the image width.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the image height.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Seed of the per-pixel random numbers.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Sphere formulation: algebraic, geometric, haines.
+    #[arg(long, default_value = "haines", value_parser = parse_sphere)]
+    sphere: SphereMethod,
+    /// Triangle formulation: plane-based, edge-based, moller-trumbore, watertight.
+    #[arg(long, default_value = "watertight", value_parser = parse_triangle)]
+    triangle: TriangleMethod,
+}
+
+fn parse_sphere(s: &str) -> Result<SphereMethod, String> {
+    match format!("sphere/{s}").parse::<Formulation>()? {
+        Formulation::Sphere(m) => Ok(m),
+        _ => unreachable!(),
+    }
+}
+
+fn parse_triangle(s: &str) -> Result<TriangleMethod, String> {
+    match format!("triangle/{s}").parse::<Formulation>() {
+        Ok(Formulation::Triangle(m)) => Ok(m),
+        _ => Err(format!(
+            "unknown triangle formulation `{s}`; expected plane-based, edge-based, moller-trumbore or watertight"
+        )),
+    }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
+        Command::Render(args) => cmd_render(&args),
         Command::Demo {
             distance,
             precisions,
-        } => demo(distance, &precisions),
+            out_dir,
+        } => cmd_demo(distance, &precisions, &out_dir),
+    };
+    match result {
+        Ok(code) => code,
+        Err(msg) => {
+            eprintln!("raycheck: error: {msg}");
+            ExitCode::from(2)
+        }
     }
 }
 
-fn demo(distance: f64, precisions: &[Precision]) -> ExitCode {
-    if !distance.is_finite() || distance.abs() > 1e30 {
-        eprintln!("raycheck demo: --distance must be finite and at most 1e30, got {distance}");
-        return ExitCode::from(2);
+/// Loads the scene argument, or the embedded default.
+fn load(scene: Option<&Path>) -> Result<LoadedScene, String> {
+    let loaded = match scene {
+        Some(p) => load_scene(p),
+        None => parse_scene(DEFAULT_SCENE, Path::new(DEFAULT_SCENE_NAME)),
     }
-    // A unit sphere `distance` away from a ray that starts at the origin and passes the centre at
-    // 0.8 radii: the textbook discriminant b² − 4ac cancels badly (Haines et al., RTG ch. 7).
+    .map_err(|e| e.to_string())?;
+    for w in &loaded.warnings {
+        eprintln!("raycheck: warning: {w}");
+    }
+    Ok(loaded)
+}
+
+fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
+    let mut loaded = load(args.scene.as_deref())?;
+    let d = loaded.render.clone();
+    for (name, v, slot) in [
+        ("--width", args.width, &mut loaded.camera.width),
+        ("--height", args.height, &mut loaded.camera.height),
+    ] {
+        if let Some(v) = v {
+            *slot = raycheck::scene::check_resolution(v).map_err(|m| format!("{name}: {m}"))?;
+        }
+    }
+    let precision = args.precision.or(d.precision).unwrap_or(Precision::F64);
+    let options = RenderOptions {
+        integrator: args
+            .integrator
+            .or(d.integrator)
+            .unwrap_or(IntegratorKind::Whitted),
+        spp: args.spp.or(d.spp).unwrap_or(1),
+        max_depth: args.max_depth.or(d.max_depth).unwrap_or(8),
+        offset: args
+            .offset
+            .or(d.offset)
+            .unwrap_or(OffsetStrategy::ErrorBound),
+        seed: args.seed,
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    };
+    if options.spp == 0 || options.spp > 1 << 20 {
+        return Err(format!(
+            "--spp: must be in 1..=1048576, got {}",
+            options.spp
+        ));
+    }
+    let config = IntersectConfig {
+        sphere: args.sphere,
+        triangle: args.triangle,
+        ..IntersectConfig::default()
+    };
+    let job = run_with_threads(args.threads, || {
+        render_loaded(&loaded, precision, config, &options)
+    })?;
+    for w in &job.warnings {
+        eprintln!("raycheck: warning: {w}");
+    }
+    let stem = args.scene.as_deref().and_then(Path::file_stem).map_or_else(
+        || "default".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let out = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "{stem}_{}_{}.exr",
+            options.integrator,
+            precision.name()
+        ))
+    });
+    let written = write_image(&out, &job, options.integrator)?;
+    println!("{}", summary(&loaded, precision, &options, &job));
+    for w in written {
+        println!("wrote {}", w.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `f` on a rayon pool of `threads` workers (default: all cores).
+fn run_with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, String> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err("--threads: must be at least 1".into()),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| format!("--threads: {e}"))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+/// Writes the image (EXR or PNG by extension; a PNG preview beside a colour EXR).
+fn write_image(
+    out: &Path,
+    job: &JobResult,
+    integrator: IntegratorKind,
+) -> Result<Vec<PathBuf>, String> {
+    let img = &job.output.image;
+    let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let mut written = Vec::new();
+    match ext {
+        "png" => {
+            if img.rgb().is_none() {
+                return Err(format!(
+                    "{}: PNG needs a colour render; write the AOVs as .exr",
+                    out.display()
+                ));
+            }
+            raycheck::image::write_png(out, img, 0.0).map_err(|e| e.to_string())?;
+            written.push(out.to_path_buf());
+        }
+        "exr" => {
+            raycheck::image::write_exr(out, img).map_err(|e| e.to_string())?;
+            written.push(out.to_path_buf());
+            if integrator != IntegratorKind::Aov {
+                let png = out.with_extension("png");
+                raycheck::image::write_png(&png, img, 0.0).map_err(|e| e.to_string())?;
+                written.push(png);
+            }
+        }
+        _ => {
+            return Err(format!(
+                "{}: output must end in .exr or .png",
+                out.display()
+            ))
+        }
+    }
+    Ok(written)
+}
+
+/// The one-line summary: resolution, precision, rays traced, rays/s, wall time.
+fn summary(
+    loaded: &LoadedScene,
+    precision: Precision,
+    o: &RenderOptions,
+    job: &JobResult,
+) -> String {
+    let s = &job.output.stats;
+    let secs = s.wall.as_secs_f64();
+    format!(
+        "{}×{} {} {} spp={} offset={}: {} prims (build {:.1} ms); {} rays ({} primary, {} secondary, {} shadow; shadow self-hits {:.4}%), {:.3} Mrays/s, {:.3} s",
+        loaded.camera.width,
+        loaded.camera.height,
+        precision,
+        o.integrator,
+        o.spp,
+        o.offset,
+        job.primitives,
+        job.build.as_secs_f64() * 1e3,
+        s.rays(),
+        s.primary_rays,
+        s.secondary_rays,
+        s.shadow_rays,
+        100.0 * s.self_hit_fraction(),
+        s.rays() as f64 / secs.max(1e-9) / 1e6,
+        secs
+    )
+}
+
+fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<ExitCode, String> {
+    if !distance.is_finite() || distance.abs() > 1e30 {
+        return Err(format!(
+            "--distance must be finite and at most 1e30, got {distance}"
+        ));
+    }
+    // Part 1: a unit sphere `distance` away from a ray that starts at the origin and passes the
+    // centre at 0.8 radii: the textbook discriminant b² − 4ac cancels badly (Haines et al.).
     let c = [distance, distance / 3.0, -distance / 7.0];
     let o = [0.0, 0.0, 0.0];
     let d = [c[0], c[1] + 0.8, c[2]];
     let shape = Shape::Sphere(Sphere::new(Vec3::from_f64(c), 1.0).expect("valid sphere"));
     let ray = Ray::from_f64(o, d);
+    println!("== one ray, every formulation and precision ==");
     println!("sphere r = 1 at {c:?}; ray o = {o:?}, d = {d:?} (each rounded to the precision)");
     println!(
         "{:<18} {:<6} {:>26} {:>26} {:>12}",
@@ -65,7 +311,81 @@ fn demo(distance: f64, precisions: &[Precision]) -> ExitCode {
     for &p in precisions {
         with_real!(p, R => demo_rows::<R>(&shape, &ray));
     }
-    ExitCode::SUCCESS
+    // Part 2: the default scene, rendered and checked.
+    let loaded = load(None)?;
+    println!("\n== the default scene (slide 19) ==");
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let whitted = RenderOptions::default();
+    let job = render_loaded(
+        &loaded,
+        Precision::F64,
+        IntersectConfig::default(),
+        &whitted,
+    );
+    println!("{}", summary(&loaded, Precision::F64, &whitted, &job));
+    for w in write_image(
+        &out_dir.join("slide19_whitted_f64.exr"),
+        &job,
+        IntegratorKind::Whitted,
+    )? {
+        println!("wrote {}", w.display());
+    }
+    // Geometric check: f32 and f64 AOVs against MPFR (113 bits) at the same pixel centres.
+    let aov = RenderOptions {
+        integrator: IntegratorKind::Aov,
+        ..RenderOptions::default()
+    };
+    let reference = render_loaded(
+        &loaded,
+        Precision::Mp(113),
+        IntersectConfig::default(),
+        &aov,
+    );
+    for p in [Precision::F32, Precision::F64] {
+        let got = render_loaded(&loaded, p, IntersectConfig::default(), &aov);
+        let (mism, max_rel) = aov_diff(&got, &reference);
+        println!(
+            "aov {p} vs mp113: {mism} mask/shape mismatches, max relative t error {max_rel:.2e}"
+        );
+    }
+    // Acne check: shadow rays hitting their own primitive, per offset strategy, in f32.
+    for off in OffsetStrategy::ALL {
+        let o = RenderOptions {
+            offset: off,
+            ..RenderOptions::default()
+        };
+        let job = render_loaded(&loaded, Precision::F32, IntersectConfig::default(), &o);
+        println!(
+            "f32 whitted offset={off:<12} shadow self-hits {:>8.4}% of {} shadow rays",
+            100.0 * job.output.stats.self_hit_fraction(),
+            job.output.stats.shadow_rays
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Mask/shape mismatches and the largest relative `t` difference between two AOV renders.
+fn aov_diff(a: &JobResult, b: &JobResult) -> (usize, f64) {
+    let (ia, ib) = (&a.output.image, &b.output.image);
+    let ch = |img: &raycheck::image::Image, n: &str| img.channel(n).expect("aov channel").to_vec();
+    let (ma, mb, sa, sb, ta, tb) = (
+        ch(ia, "mask"),
+        ch(ib, "mask"),
+        ch(ia, "shape"),
+        ch(ib, "shape"),
+        ch(ia, "t"),
+        ch(ib, "t"),
+    );
+    let mut mism = 0;
+    let mut max_rel = 0f64;
+    for i in 0..ma.len() {
+        if ma[i] != mb[i] || sa[i] != sb[i] {
+            mism += 1;
+        } else if mb[i] > 0.0 {
+            max_rel = max_rel.max(f64::from((ta[i] - tb[i]).abs() / tb[i]));
+        }
+    }
+    (mism, max_rel)
 }
 
 fn demo_rows<R: Real>(shape: &Shape<f64>, ray: &Ray<f64>) {

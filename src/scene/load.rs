@@ -1,0 +1,578 @@
+//! Parsing and validating a scene file: every error names the file, the line of the table and the
+//! field.
+
+use std::path::Path;
+
+use toml::Spanned;
+
+use super::desc::{CameraDesc, Color, LightDesc, MaterialDesc, RenderDesc, SceneDesc, ShapeDesc};
+use super::obj::load_obj;
+use super::{
+    CameraSpec, Geometry, LightSpec, LoadedScene, Material, RenderDefaults, SceneError, ShapeSpec,
+};
+use crate::offset::OffsetStrategy;
+use crate::real::Precision;
+use crate::render::IntegratorKind;
+
+/// The largest accepted image width or height.
+pub const MAX_RESOLUTION: u32 = 16384;
+/// The largest accepted absolute coordinate: beyond it even `f64` squares overflow.
+pub const MAX_COORDINATE: f64 = 1e30;
+
+/// Reads and validates a scene file; OBJ paths resolve against the file's folder.
+///
+/// # Errors
+/// [`SceneError`] naming the file, line and field.
+pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse_scene(&text, path)
+}
+
+/// Validates scene text; `file` names it in errors and its folder anchors relative OBJ paths.
+///
+/// # Errors
+/// [`SceneError`] naming the file, line and field.
+pub fn parse_scene(text: &str, file: &Path) -> Result<LoadedScene, SceneError> {
+    let desc: SceneDesc = toml::from_str(text).map_err(|e| SceneError::Syntax {
+        file: file.to_path_buf(),
+        line: e.span().map_or(1, |s| line_of(text, s.start)),
+        message: e.message().trim().to_string(),
+    })?;
+    let v = Validator { file, text };
+    v.scene(desc)
+}
+
+/// 1-based line of byte offset `pos`.
+fn line_of(text: &str, pos: usize) -> usize {
+    text[..pos.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+struct Validator<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+/// Where a value sits: the line of its table and its dotted field path.
+struct At<'a> {
+    line: usize,
+    path: &'a str,
+}
+
+impl Validator<'_> {
+    fn err(&self, at: &At<'_>, field: &str, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_path_buf(),
+            line: at.line,
+            field: if field.is_empty() {
+                at.path.to_string()
+            } else {
+                format!("{}.{field}", at.path)
+            },
+            message: message.into(),
+        }
+    }
+
+    fn line<T>(&self, s: &Spanned<T>) -> usize {
+        line_of(self.text, s.span().start)
+    }
+
+    fn finite(&self, at: &At<'_>, field: &str, x: f64) -> Result<f64, SceneError> {
+        if !x.is_finite() {
+            return Err(self.err(at, field, format!("must be finite, got {x}")));
+        }
+        if x.abs() > MAX_COORDINATE {
+            return Err(self.err(
+                at,
+                field,
+                format!("magnitude {x:e} exceeds {MAX_COORDINATE:e}"),
+            ));
+        }
+        Ok(x)
+    }
+
+    fn vec3(&self, at: &At<'_>, field: &str, v: [f64; 3]) -> Result<[f64; 3], SceneError> {
+        for x in v {
+            self.finite(at, field, x)?;
+        }
+        Ok(v)
+    }
+
+    fn nonzero(&self, at: &At<'_>, field: &str, v: [f64; 3]) -> Result<[f64; 3], SceneError> {
+        let v = self.vec3(at, field, v)?;
+        let l2 = v.iter().map(|x| x * x).sum::<f64>();
+        if l2 == 0.0 || !l2.is_finite() {
+            return Err(self.err(at, field, "must be a non-zero vector"));
+        }
+        Ok(v)
+    }
+
+    fn positive(&self, at: &At<'_>, field: &str, x: f64) -> Result<f64, SceneError> {
+        let x = self.finite(at, field, x)?;
+        if x <= 0.0 {
+            return Err(self.err(at, field, format!("must be positive, got {x}")));
+        }
+        Ok(x)
+    }
+
+    fn color(
+        &self,
+        at: &At<'_>,
+        field: &str,
+        c: Color,
+        max: Option<f64>,
+    ) -> Result<[f64; 3], SceneError> {
+        for x in c.0 {
+            self.finite(at, field, x)?;
+            if x < 0.0 {
+                return Err(self.err(at, field, format!("must be non-negative, got {x}")));
+            }
+            if let Some(m) = max {
+                if x > m {
+                    return Err(self.err(at, field, format!("must be at most {m}, got {x}")));
+                }
+            }
+        }
+        Ok(c.0)
+    }
+
+    fn scene(&self, desc: SceneDesc) -> Result<LoadedScene, SceneError> {
+        let mut warnings = Vec::new();
+        let camera = self.camera(&desc.camera)?;
+        let mut materials = Vec::new();
+        for (name, m) in &desc.materials {
+            let path = format!("materials.{name}");
+            let at = At {
+                line: self.line(m),
+                path: &path,
+            };
+            materials.push((name.clone(), self.material(&at, m.get_ref())?));
+        }
+        let mut shapes = Vec::new();
+        for (i, s) in desc.shapes.iter().enumerate() {
+            let path = format!("shapes[{i}]");
+            let at = At {
+                line: self.line(s),
+                path: &path,
+            };
+            shapes.push(self.shape(&at, s.get_ref(), &materials, &mut warnings)?);
+        }
+        let mut lights = Vec::new();
+        for (i, l) in desc.lights.iter().enumerate() {
+            let path = format!("lights[{i}]");
+            let at = At {
+                line: self.line(l),
+                path: &path,
+            };
+            lights.push(self.light(&at, l.get_ref(), &shapes)?);
+        }
+        let ambient = match desc.ambient {
+            Some(c) => Some(self.color(
+                &At {
+                    line: 1,
+                    path: "ambient",
+                },
+                "",
+                c,
+                None,
+            )?),
+            None => None,
+        };
+        let render = match &desc.render {
+            Some(r) => self.render(
+                &At {
+                    line: self.line(r),
+                    path: "render",
+                },
+                r.get_ref(),
+            )?,
+            None => RenderDefaults::default(),
+        };
+        Ok(LoadedScene {
+            file: self.file.to_path_buf(),
+            camera,
+            materials,
+            shapes,
+            lights,
+            ambient,
+            render,
+            warnings,
+        })
+    }
+
+    fn camera(&self, c: &Spanned<CameraDesc>) -> Result<CameraSpec, SceneError> {
+        let at = At {
+            line: self.line(c),
+            path: "camera",
+        };
+        let d = c.get_ref();
+        let origin = self.vec3(&at, "origin", d.origin)?;
+        let target = self.vec3(&at, "target", d.target)?;
+        let up = self.nonzero(&at, "up", d.up)?;
+        let view = [
+            target[0] - origin[0],
+            target[1] - origin[1],
+            target[2] - origin[2],
+        ];
+        let vl = view.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if vl == 0.0 {
+            return Err(self.err(&at, "target", "must differ from origin"));
+        }
+        let ul = up.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let cross = [
+            view[1] * up[2] - view[2] * up[1],
+            view[2] * up[0] - view[0] * up[2],
+            view[0] * up[1] - view[1] * up[0],
+        ];
+        let sin = cross.iter().map(|x| x * x).sum::<f64>().sqrt() / (vl * ul);
+        if sin < 1e-9 {
+            return Err(self.err(&at, "up", "must not be parallel to the view direction"));
+        }
+        if !(d.fov > 0.0 && d.fov < 180.0) {
+            return Err(self.err(
+                &at,
+                "fov",
+                format!("must be in (0, 180) degrees, got {}", d.fov),
+            ));
+        }
+        for (field, v) in [("width", d.width), ("height", d.height)] {
+            check_resolution(v).map_err(|m| self.err(&at, field, m))?;
+        }
+        Ok(CameraSpec {
+            origin,
+            target,
+            up,
+            fov: d.fov,
+            width: d.width,
+            height: d.height,
+        })
+    }
+
+    fn material(&self, at: &At<'_>, m: &MaterialDesc) -> Result<Material, SceneError> {
+        Ok(match m {
+            MaterialDesc::Diffuse { albedo } => Material::Diffuse {
+                albedo: self.color(at, "albedo", *albedo, Some(1.0))?,
+            },
+            MaterialDesc::Mirror { reflectance } => Material::Mirror {
+                reflectance: self.color(at, "reflectance", *reflectance, Some(1.0))?,
+            },
+            MaterialDesc::Glass { ior } => {
+                let ior = self.positive(at, "ior", *ior)?;
+                if ior > 10.0 {
+                    return Err(self.err(at, "ior", format!("must be at most 10, got {ior}")));
+                }
+                Material::Glass { ior }
+            }
+            MaterialDesc::Phong {
+                albedo,
+                specular,
+                exponent,
+            } => {
+                let albedo = self.color(at, "albedo", *albedo, Some(1.0))?;
+                let specular = self.color(at, "specular", *specular, Some(1.0))?;
+                let exponent = self.finite(at, "exponent", *exponent)?;
+                if exponent < 0.0 {
+                    return Err(self.err(at, "exponent", "must be non-negative"));
+                }
+                Material::Phong {
+                    albedo,
+                    specular,
+                    exponent,
+                }
+            }
+        })
+    }
+
+    fn shape(
+        &self,
+        at: &At<'_>,
+        s: &ShapeDesc,
+        materials: &[(String, Material)],
+        warnings: &mut Vec<String>,
+    ) -> Result<ShapeSpec, SceneError> {
+        let name = s.material();
+        let material = materials
+            .iter()
+            .position(|(n, _)| n == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = materials.iter().map(|(n, _)| n.as_str()).collect();
+                self.err(
+                    at,
+                    "material",
+                    format!("unknown material `{name}` (defined: {})", known.join(", ")),
+                )
+            })?;
+        let geometry = match s {
+            ShapeDesc::Sphere { center, radius, .. } => Geometry::Sphere {
+                center: self.vec3(at, "center", *center)?,
+                radius: self.positive(at, "radius", *radius)?,
+            },
+            ShapeDesc::Plane { point, normal, .. } => Geometry::Plane {
+                point: self.vec3(at, "point", *point)?,
+                normal: self.nonzero(at, "normal", *normal)?,
+            },
+            ShapeDesc::Disc {
+                center,
+                normal,
+                radius,
+                ..
+            } => Geometry::Disc {
+                center: self.vec3(at, "center", *center)?,
+                normal: self.nonzero(at, "normal", *normal)?,
+                radius: self.positive(at, "radius", *radius)?,
+            },
+            ShapeDesc::Triangle { vertices, .. } => {
+                for v in vertices {
+                    self.vec3(at, "vertices", *v)?;
+                }
+                let tris = keep_nondegenerate(
+                    vec![*vertices],
+                    &format!("{}: {}", self.file.display(), at.path),
+                    warnings,
+                );
+                Geometry::Triangles(tris)
+            }
+            ShapeDesc::Box { min, max, .. } => {
+                let (min, max) = (self.vec3(at, "min", *min)?, self.vec3(at, "max", *max)?);
+                if let Some(axis) = (0..3).find(|&i| min[i] > max[i]) {
+                    return Err(self.err(at, "min", format!("exceeds max on axis {axis}")));
+                }
+                Geometry::Box { min, max }
+            }
+            ShapeDesc::Quadric {
+                coefficients,
+                bounds,
+                ..
+            } => {
+                for c in coefficients {
+                    self.finite(at, "coefficients", *c)?;
+                }
+                if coefficients[..9].iter().all(|c| *c == 0.0) {
+                    return Err(self.err(at, "coefficients", "A..I are all zero: no surface"));
+                }
+                let min = self.vec3(at, "bounds.min", bounds.min)?;
+                let max = self.vec3(at, "bounds.max", bounds.max)?;
+                if let Some(axis) = (0..3).find(|&i| min[i] > max[i]) {
+                    return Err(self.err(at, "bounds.min", format!("exceeds max on axis {axis}")));
+                }
+                Geometry::Quadric {
+                    coefficients: *coefficients,
+                    min,
+                    max,
+                }
+            }
+            ShapeDesc::Mesh {
+                file,
+                scale,
+                translate,
+                ..
+            } => {
+                let scale = match scale {
+                    Some(s) => self.positive(at, "scale", *s)?,
+                    None => 1.0,
+                };
+                let translate = match translate {
+                    Some(t) => self.vec3(at, "translate", *t)?,
+                    None => [0.0; 3],
+                };
+                let base = self.file.parent().unwrap_or(Path::new("."));
+                let obj_path = base.join(file);
+                let mesh = load_obj(&obj_path).map_err(|e| SceneError::Obj {
+                    file: self.file.to_path_buf(),
+                    line: at.line,
+                    field: format!("{}.file", at.path),
+                    source: e,
+                })?;
+                let mut tris = Vec::with_capacity(mesh.triangles.len());
+                for t in mesh.triangles {
+                    let moved = t.map(|v| {
+                        [
+                            v[0] * scale + translate[0],
+                            v[1] * scale + translate[1],
+                            v[2] * scale + translate[2],
+                        ]
+                    });
+                    for v in moved {
+                        self.vec3(at, "file (vertex after scale/translate)", v)?;
+                    }
+                    tris.push(moved);
+                }
+                let what = format!(
+                    "{}: {} ({})",
+                    self.file.display(),
+                    at.path,
+                    obj_path.display()
+                );
+                Geometry::Triangles(keep_nondegenerate(tris, &what, warnings))
+            }
+        };
+        Ok(ShapeSpec {
+            type_name: s.type_name(),
+            material,
+            geometry,
+        })
+    }
+
+    fn light(
+        &self,
+        at: &At<'_>,
+        l: &LightDesc,
+        shapes: &[ShapeSpec],
+    ) -> Result<LightSpec, SceneError> {
+        Ok(match l {
+            LightDesc::Point {
+                position,
+                intensity,
+            } => LightSpec::Point {
+                position: self.vec3(at, "position", *position)?,
+                intensity: self.color(at, "intensity", *intensity, None)?,
+            },
+            LightDesc::Directional {
+                direction,
+                irradiance,
+            } => {
+                let d = self.nonzero(at, "direction", *direction)?;
+                let l = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+                LightSpec::Directional {
+                    direction: [d[0] / l, d[1] / l, d[2] / l],
+                    irradiance: self.color(at, "irradiance", *irradiance, None)?,
+                }
+            }
+            LightDesc::Area {
+                shape,
+                radiance,
+                samples,
+            } => {
+                let Some(s) = shapes.get(*shape) else {
+                    return Err(self.err(
+                        at,
+                        "shape",
+                        format!("index {shape} out of range ({} shapes)", shapes.len()),
+                    ));
+                };
+                match &s.geometry {
+                    Geometry::Sphere { .. } | Geometry::Disc { .. } | Geometry::Triangles(_) => {}
+                    _ => {
+                        return Err(self.err(
+                            at,
+                            "shape",
+                            format!(
+                                "a {} cannot be an area light (sphere, disc, triangle or mesh)",
+                                s.type_name
+                            ),
+                        ))
+                    }
+                }
+                if let Geometry::Triangles(t) = &s.geometry {
+                    if t.is_empty() {
+                        return Err(self.err(
+                            at,
+                            "shape",
+                            "the emitter has no non-degenerate triangles",
+                        ));
+                    }
+                }
+                let samples = samples.unwrap_or(16);
+                if samples == 0 || samples > 1 << 20 {
+                    return Err(self.err(
+                        at,
+                        "samples",
+                        format!("must be in 1..=1048576, got {samples}"),
+                    ));
+                }
+                LightSpec::Area {
+                    shape: *shape,
+                    radiance: self.color(at, "radiance", *radiance, None)?,
+                    samples,
+                }
+            }
+        })
+    }
+
+    fn render(&self, at: &At<'_>, r: &RenderDesc) -> Result<RenderDefaults, SceneError> {
+        let integrator = match &r.integrator {
+            Some(s) => Some(
+                s.parse::<IntegratorKind>()
+                    .map_err(|e| self.err(at, "integrator", e))?,
+            ),
+            None => None,
+        };
+        let precision = match &r.precision {
+            Some(s) => Some(Precision::parse(s).map_err(|e| self.err(at, "precision", e))?),
+            None => None,
+        };
+        let offset = match &r.offset {
+            Some(s) => Some(
+                s.parse::<OffsetStrategy>()
+                    .map_err(|e| self.err(at, "offset", e))?,
+            ),
+            None => None,
+        };
+        if let Some(spp) = r.spp {
+            if spp == 0 || spp > 1 << 20 {
+                return Err(self.err(at, "spp", format!("must be in 1..=1048576, got {spp}")));
+            }
+        }
+        if let Some(d) = r.max_depth {
+            if d > 1000 {
+                return Err(self.err(at, "max_depth", format!("must be at most 1000, got {d}")));
+            }
+        }
+        Ok(RenderDefaults {
+            integrator,
+            precision,
+            spp: r.spp,
+            max_depth: r.max_depth,
+            offset,
+        })
+    }
+}
+
+/// Checks an image dimension: 1..=[`MAX_RESOLUTION`].
+///
+/// # Errors
+/// A message saying what is wrong.
+pub fn check_resolution(v: u32) -> Result<u32, String> {
+    if v == 0 {
+        Err("must be at least 1".into())
+    } else if v > MAX_RESOLUTION {
+        Err(format!("{v} exceeds the maximum of {MAX_RESOLUTION}"))
+    } else {
+        Ok(v)
+    }
+}
+
+/// Drops triangles of zero area (in `f64`), with one warning saying how many.
+fn keep_nondegenerate(
+    tris: Vec<[[f64; 3]; 3]>,
+    what: &str,
+    warnings: &mut Vec<String>,
+) -> Vec<[[f64; 3]; 3]> {
+    let before = tris.len();
+    let kept: Vec<_> = tris
+        .into_iter()
+        .filter(|[a, b, c]| {
+            let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            n.iter().any(|x| *x != 0.0)
+        })
+        .collect();
+    if kept.len() < before {
+        warnings.push(format!(
+            "{what}: skipped {} degenerate triangle(s) of {before}",
+            before - kept.len()
+        ));
+    }
+    kept
+}

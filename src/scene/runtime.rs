@@ -1,0 +1,299 @@
+//! The scene in a precision `R`: flat primitives, the BVH over the bounded ones, and queries.
+
+use std::ops::Range;
+
+use crate::accel::{BuildOptions, Bvh};
+use crate::geometry::{Ray, Vec3};
+use crate::real::Real;
+use crate::shapes::{
+    Aabb, BoxMethod, Disc, Formulation, Hit, Plane, Quadric, Shape, Sphere, SphereMethod, Triangle,
+    TriangleMethod,
+};
+
+use super::{Camera, Geometry, LoadedScene};
+
+/// Index of a primitive in [`Scene::prims`].
+pub type PrimId = u32;
+
+/// Which formulation each primitive kind is intersected with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IntersectConfig {
+    /// Sphere formulation.
+    pub sphere: SphereMethod,
+    /// Triangle formulation.
+    pub triangle: TriangleMethod,
+    /// Box formulation (boxes as primitives; the BVH always uses robust slabs).
+    pub boxes: BoxMethod,
+}
+
+impl Default for IntersectConfig {
+    /// The robust choices: Haines spheres, watertight triangles, robust slabs.
+    fn default() -> Self {
+        IntersectConfig {
+            sphere: SphereMethod::Haines,
+            triangle: TriangleMethod::Watertight,
+            boxes: BoxMethod::RobustSlabs,
+        }
+    }
+}
+
+/// One primitive and where it comes from.
+#[derive(Clone, Debug)]
+pub struct Prim<R: Real> {
+    /// The primitive.
+    pub shape: Shape<R>,
+    /// Index of its `[[shapes]]` entry.
+    pub shape_index: u32,
+    /// Index within that entry (the triangle index of a mesh; 0 otherwise).
+    pub prim_index: u32,
+}
+
+/// A scene hit: the primitive's hit and which primitive it was.
+#[derive(Clone, Debug)]
+pub struct SceneHit<R> {
+    /// The hit.
+    pub hit: Hit<R>,
+    /// Flat primitive index.
+    pub prim: PrimId,
+}
+
+/// The scene in precision `R`.
+#[derive(Debug)]
+pub struct Scene<R: Real> {
+    /// The validated description (materials, lights, f64 geometry).
+    pub spec: LoadedScene,
+    /// Camera in `R`.
+    pub camera: Camera<R>,
+    /// Every primitive, shapes in file order, a mesh's triangles in file order.
+    pub prims: Vec<Prim<R>>,
+    /// For each `[[shapes]]` entry, its range in `prims` (empty if all its triangles were
+    /// degenerate).
+    pub shape_prims: Vec<Range<u32>>,
+    /// Formulations in use.
+    pub config: IntersectConfig,
+    /// Primitives without bounds (planes), tested on every ray.
+    unbounded: Vec<PrimId>,
+    /// Bounded primitives, in BVH order of `bvh`'s primitive indices.
+    bounded: Vec<PrimId>,
+    bvh: Bvh<R>,
+    /// Warnings from building in `R` (triangles degenerate after rounding).
+    pub warnings: Vec<String>,
+}
+
+/// A box containing the primitive as represented in `R` (outward-rounded where it is computed).
+fn prim_bounds<R: Real>(s: &Shape<R>) -> Option<Aabb<R>> {
+    let out = |c: &Vec3<R>, r: &R| -> Aabb<R> {
+        let lo = c.map(|x| (x.clone() - r).next_down());
+        let hi = c.map(|x| (x.clone() + r).next_up());
+        Aabb { min: lo, max: hi }
+    };
+    match s {
+        Shape::Sphere(sp) => Some(out(&sp.center, &sp.radius)),
+        // A disc lies within the sphere of its radius around its centre.
+        Shape::Disc(d) => Some(out(&d.center, &d.radius)),
+        Shape::Triangle(t) => Some(Aabb {
+            min: t.v[0].min(&t.v[1]).min(&t.v[2]),
+            max: t.v[0].max(&t.v[1]).max(&t.v[2]),
+        }),
+        Shape::Box(b) => Some(b.clone()),
+        Shape::Quadric(q) => Some(q.bounds.clone()),
+        Shape::Plane(_) => None,
+    }
+}
+
+impl<R: Real> Scene<R> {
+    /// Builds the scene in `R`: primitives from the `f64` description rounded to `R`, the BVH.
+    #[must_use]
+    pub fn build(spec: &LoadedScene, config: IntersectConfig) -> Self {
+        let v = |a: [f64; 3]| Vec3::<R>::from_f64(a);
+        let mut prims = Vec::new();
+        let mut shape_prims = Vec::new();
+        let mut warnings = Vec::new();
+        for (si, s) in spec.shapes.iter().enumerate() {
+            let start = prims.len() as u32;
+            let si = si as u32;
+            let mut push = |shape: Shape<R>, prim_index: u32| {
+                prims.push(Prim {
+                    shape,
+                    shape_index: si,
+                    prim_index,
+                });
+            };
+            // The f64 description was validated; what can still fail is rounding to R (a
+            // triangle collapsing, a normal underflowing), reported as a warning.
+            let mut fail = |what: String| {
+                warnings.push(format!(
+                    "{}: shapes[{si}] ({}): {what} in {}; skipped",
+                    spec.file.display(),
+                    s.type_name,
+                    R::NAME
+                ));
+            };
+            match &s.geometry {
+                Geometry::Sphere { center, radius } => {
+                    match Sphere::new(v(*center), R::lit(*radius)) {
+                        Ok(sp) => push(Shape::Sphere(sp), 0),
+                        Err(e) => fail(e.to_string()),
+                    }
+                }
+                Geometry::Plane { point, normal } => match Plane::new(&v(*point), &v(*normal)) {
+                    Ok(p) => push(Shape::Plane(p), 0),
+                    Err(e) => fail(e.to_string()),
+                },
+                Geometry::Disc {
+                    center,
+                    normal,
+                    radius,
+                } => match Disc::new(v(*center), &v(*normal), R::lit(*radius)) {
+                    Ok(d) => push(Shape::Disc(d), 0),
+                    Err(e) => fail(e.to_string()),
+                },
+                Geometry::Triangles(tris) => {
+                    let mut degenerate = 0;
+                    for (i, t) in tris.iter().enumerate() {
+                        match Triangle::new(v(t[0]), v(t[1]), v(t[2])) {
+                            Ok(tri) => push(Shape::Triangle(tri), i as u32),
+                            Err(_) => degenerate += 1,
+                        }
+                    }
+                    if degenerate > 0 {
+                        fail(format!(
+                            "{degenerate} triangle(s) of {} degenerate",
+                            tris.len()
+                        ));
+                    }
+                }
+                Geometry::Box { min, max } => match Aabb::new(v(*min), v(*max)) {
+                    Ok(b) => push(Shape::Box(b), 0),
+                    Err(e) => fail(e.to_string()),
+                },
+                Geometry::Quadric {
+                    coefficients,
+                    min,
+                    max,
+                } => {
+                    let bounds = Aabb::new(v(*min), v(*max));
+                    match bounds.and_then(|b| Quadric::new(coefficients.map(R::lit), b)) {
+                        Ok(q) => push(Shape::Quadric(q), 0),
+                        Err(e) => fail(e.to_string()),
+                    }
+                }
+            }
+            shape_prims.push(start..prims.len() as u32);
+        }
+        let mut unbounded = Vec::new();
+        let mut bounded = Vec::new();
+        let mut boxes = Vec::new();
+        for (i, p) in prims.iter().enumerate() {
+            match prim_bounds(&p.shape) {
+                Some(b) => {
+                    bounded.push(i as PrimId);
+                    boxes.push(b);
+                }
+                None => unbounded.push(i as PrimId),
+            }
+        }
+        let bvh = Bvh::build(&boxes, &BuildOptions::default());
+        Scene {
+            spec: spec.clone(),
+            camera: Camera::new(&spec.camera),
+            prims,
+            shape_prims,
+            config,
+            unbounded,
+            bounded,
+            bvh,
+            warnings,
+        }
+    }
+
+    /// The formulation used for primitive `p`.
+    #[must_use]
+    pub fn formulation(&self, p: &Shape<R>) -> Formulation {
+        match p {
+            Shape::Sphere(_) => Formulation::Sphere(self.config.sphere),
+            Shape::Plane(_) => Formulation::Plane,
+            Shape::Disc(_) => Formulation::Disc,
+            Shape::Triangle(_) => Formulation::Triangle(self.config.triangle),
+            Shape::Quadric(_) => Formulation::Quadric,
+            Shape::Box(_) => Formulation::Box(self.config.boxes),
+        }
+    }
+
+    /// Intersects one primitive.
+    #[must_use]
+    pub fn intersect_prim(
+        &self,
+        prim: PrimId,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
+        let s = &self.prims[prim as usize].shape;
+        s.intersect(self.formulation(s), ray, t_min, t_max)
+    }
+
+    /// The nearest hit in `(t_min, t_max)`, ignoring primitive `skip`.
+    #[must_use]
+    pub fn closest(
+        &self,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        skip: Option<PrimId>,
+    ) -> Option<SceneHit<R>> {
+        let mut best: Option<SceneHit<R>> = None;
+        let mut t_best = t_max.clone();
+        for &p in &self.unbounded {
+            if Some(p) == skip {
+                continue;
+            }
+            if let Some(h) = self.intersect_prim(p, ray, t_min, &t_best) {
+                t_best = h.t.clone();
+                best = Some(SceneHit { hit: h, prim: p });
+            }
+        }
+        let found = self.bvh.closest_hit(ray, t_min, &t_best, |i, t_far| {
+            let p = self.bounded[i as usize];
+            if Some(p) == skip {
+                return None;
+            }
+            self.intersect_prim(p, ray, t_min, t_far)
+                .map(|h| (h.t.clone(), (p, h)))
+        });
+        if let Some((_, (p, h))) = found {
+            best = Some(SceneHit { hit: h, prim: p });
+        }
+        best
+    }
+
+    /// True when anything blocks the ray in `(t_min, t_max)` (ignoring `skip`); stops at the
+    /// first occluder found.
+    #[must_use]
+    pub fn occluded(&self, ray: &Ray<R>, t_min: &R, t_max: &R, skip: Option<PrimId>) -> bool {
+        for &p in &self.unbounded {
+            if Some(p) != skip && self.intersect_prim(p, ray, t_min, t_max).is_some() {
+                return true;
+            }
+        }
+        self.bvh
+            .any_hit(ray, t_min, t_max, |i, _| {
+                let p = self.bounded[i as usize];
+                Some(p) != skip && self.intersect_prim(p, ray, t_min, t_max).is_some()
+            })
+            .is_some()
+    }
+
+    /// The `[[shapes]]` index and within-shape index of a primitive.
+    #[must_use]
+    pub fn origin_of(&self, prim: PrimId) -> (u32, u32) {
+        let p = &self.prims[prim as usize];
+        (p.shape_index, p.prim_index)
+    }
+
+    /// Number of primitives in the BVH (all but planes).
+    #[must_use]
+    pub fn bounded_count(&self) -> usize {
+        self.bounded.len()
+    }
+}
