@@ -70,9 +70,10 @@ struct RenderArgs {
     /// Samples per pixel (1 = exact pixel centres).
     #[arg(long)]
     spp: Option<u32>,
-    /// Maximum recursion depth.
-    #[arg(long)]
-    max_depth: Option<u32>,
+    /// Maximum depth: Whitted bounces (default 8); path vertices as Mitsuba's `max_depth`
+    /// (default −1 = unlimited; 2 = direct light only).
+    #[arg(long, allow_negative_numbers = true)]
+    max_depth: Option<i64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -153,13 +154,27 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
         }
     }
     let precision = args.precision.or(d.precision).unwrap_or(Precision::F64);
+    let integrator = args
+        .integrator
+        .or(d.integrator)
+        .unwrap_or(IntegratorKind::Whitted);
+    let max_depth = match args.max_depth {
+        Some(-1) => u32::MAX,
+        Some(v) if (0..=1000).contains(&v) => v as u32,
+        Some(v) => {
+            return Err(format!(
+                "--max-depth: must be -1 (unlimited) or 0..=1000, got {v}"
+            ))
+        }
+        None => d.max_depth.unwrap_or(match integrator {
+            IntegratorKind::Path => u32::MAX,
+            _ => 8,
+        }),
+    };
     let options = RenderOptions {
-        integrator: args
-            .integrator
-            .or(d.integrator)
-            .unwrap_or(IntegratorKind::Whitted),
+        integrator,
         spp: args.spp.or(d.spp).unwrap_or(1),
-        max_depth: args.max_depth.or(d.max_depth).unwrap_or(8),
+        max_depth,
         offset: args
             .offset
             .or(d.offset)

@@ -8,6 +8,8 @@
 //! so an image is the same whatever the thread count or tile order.
 
 pub mod aov;
+pub mod bsdf;
+pub mod path;
 pub mod sampling;
 pub mod whitted;
 
@@ -31,6 +33,10 @@ pub enum IntegratorKind {
     Whitted,
     /// Geometric AOVs at pixel centres: mask, t, position, normal, shape and primitive index.
     Aov,
+    /// Mitsuba 3's `direct`: emitters seen directly plus direct light with MIS.
+    Direct,
+    /// Mitsuba 3's `path`: unidirectional path tracing with NEE, MIS and Russian roulette.
+    Path,
 }
 
 impl IntegratorKind {
@@ -40,6 +46,8 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Whitted => "whitted",
             IntegratorKind::Aov => "aov",
+            IntegratorKind::Direct => "direct",
+            IntegratorKind::Path => "path",
         }
     }
 }
@@ -56,7 +64,11 @@ impl FromStr for IntegratorKind {
         match s {
             "whitted" => Ok(IntegratorKind::Whitted),
             "aov" => Ok(IntegratorKind::Aov),
-            _ => Err(format!("unknown integrator `{s}`; expected whitted or aov")),
+            "direct" => Ok(IntegratorKind::Direct),
+            "path" => Ok(IntegratorKind::Path),
+            _ => Err(format!(
+                "unknown integrator `{s}`; expected whitted, aov, direct or path"
+            )),
         }
     }
 }
@@ -68,7 +80,8 @@ pub struct RenderOptions {
     pub integrator: IntegratorKind,
     /// Samples per pixel (1 = the pixel centre exactly; more = stratified jitter).
     pub spp: u32,
-    /// Maximum recursion depth (Whitted: reflection/refraction bounces).
+    /// Maximum depth. Whitted: reflection/refraction bounces. Path: path vertices, as Mitsuba's
+    /// `max_depth` (1 = emitters seen directly, 2 = direct light; `u32::MAX` = unlimited).
     pub max_depth: u32,
     /// Offset strategy for every secondary ray.
     pub offset: OffsetStrategy,
@@ -186,6 +199,8 @@ pub fn render<R: Real>(scene: &Scene<R>, options: &RenderOptions) -> RenderOutpu
     match options.integrator {
         IntegratorKind::Whitted => run(scene, &whitted::Whitted::new(options), options),
         IntegratorKind::Aov => run(scene, &aov::Aov, options),
+        IntegratorKind::Direct => run(scene, &path::PathTracer::direct(options), options),
+        IntegratorKind::Path => run(scene, &path::PathTracer::path(options), options),
     }
 }
 
