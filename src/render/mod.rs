@@ -113,8 +113,8 @@ pub struct Counters {
     pub secondary: AtomicU64,
     /// Shadow rays.
     pub shadow: AtomicU64,
-    /// Shadow rays that hit the primitive they start on (self-intersection, "acne"); for the
-    /// planar and convex primitives of the example scenes every such hit is spurious.
+    /// Shadow rays that hit the primitive they start on where exact geometry rules that out
+    /// (self-intersection, "acne"; see `whitted::visible` for which cases count).
     pub shadow_self_hits: AtomicU64,
 }
 

@@ -254,7 +254,7 @@ impl PathTracer {
                     let sp = self
                         .offset
                         .spawn_to(&sh.hit, sh.prim, &Vec3::from_f64(*position));
-                    if visible(scene, &sp, sh.prim, c) {
+                    if visible(scene, &sp, sh, c) {
                         l += f * DVec3::from_array(*intensity) / r2;
                     }
                 }
@@ -270,7 +270,7 @@ impl PathTracer {
                     let sp = self
                         .offset
                         .spawn(&sh.hit, sh.prim, &Vec3::from_f64(wi.to_array()));
-                    if visible(scene, &sp, sh.prim, c) {
+                    if visible(scene, &sp, sh, c) {
                         l += f * DVec3::from_array(*irradiance);
                     }
                 }
@@ -298,7 +298,7 @@ impl PathTracer {
         let sp = self
             .offset
             .spawn_to(&sh.hit, sh.prim, &Vec3::from_f64(s.p.to_array()));
-        if visible(scene, &sp, sh.prim, c) {
+        if visible(scene, &sp, sh, c) {
             l += f * le / pdf_l * mis(pdf_l, pdf_b);
         }
         l

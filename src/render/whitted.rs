@@ -14,6 +14,7 @@ use crate::geometry::{Ray, Vec3};
 use crate::offset::{OffsetStrategy, Spawn};
 use crate::real::Real;
 use crate::scene::{LightSpec, Material, Scene, SceneHit};
+use crate::shapes::Shape;
 
 use super::sampling::{pixel_rng, sample_emitter};
 use super::{Counters, Integrator, RenderOptions};
@@ -59,16 +60,30 @@ pub(crate) fn reflect<R: Real>(d: &Vec3<R>, n: &Vec3<R>) -> Vec3<R> {
     d - &n.scale(&k)
 }
 
-/// Casts a shadow ray, counting it and whether it hits its own primitive; true when visible.
+/// Casts a shadow ray from the hit `from`, counting it and whether it hit its own primitive
+/// spuriously; true when the target is visible.
+///
+/// A hit on the primitive the ray starts on is counted as self-intersection ("acne") only where
+/// exact geometry rules every such hit out: a ray leaving a plane, disc or triangle cannot meet it
+/// again, nor can a ray leaving a sphere or box outwards (they are convex). Rays into a sphere or
+/// box and rays leaving a quadric (possibly non-convex: the inside of an open cylinder shadows
+/// itself) may legitimately hit their own primitive and are not counted.
 pub(crate) fn visible<R: Real>(
     scene: &Scene<R>,
     sp: &Spawn<R>,
-    from: u32,
+    from: &SceneHit<R>,
     counters: &Counters,
 ) -> bool {
-    let self_hit = sp.skip.is_none()
+    let own = &scene.prims[from.prim as usize].shape;
+    let must_miss_itself = match own {
+        Shape::Plane(_) | Shape::Disc(_) | Shape::Triangle(_) => true,
+        Shape::Sphere(_) | Shape::Box(_) => from.hit.n.dot(&sp.ray.d) > R::zero(),
+        Shape::Quadric(_) => false,
+    };
+    let self_hit = must_miss_itself
+        && sp.skip.is_none()
         && scene
-            .intersect_prim(from, &sp.ray, &sp.t_min, &sp.t_max)
+            .intersect_prim(from.prim, &sp.ray, &sp.t_min, &sp.t_max)
             .is_some();
     counters.shadow(self_hit);
     !scene.occluded(&sp.ray, &sp.t_min, &sp.t_max, sp.skip)
@@ -208,7 +223,7 @@ impl Whitted {
                     }
                     let target = Vec3::<R>::from_f64(*position);
                     let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
-                    if visible(scene, &sp, sh.prim, counters) {
+                    if visible(scene, &sp, sh, counters) {
                         l += brdf(wi) * DVec3::from_array(*intensity) * cos / r2;
                     }
                 }
@@ -223,7 +238,7 @@ impl Whitted {
                     }
                     let w = Vec3::<R>::from_f64(wi.to_array());
                     let sp = self.offset.spawn(&sh.hit, sh.prim, &w);
-                    if visible(scene, &sp, sh.prim, counters) {
+                    if visible(scene, &sp, sh, counters) {
                         l += brdf(wi) * DVec3::from_array(*irradiance) * cos;
                     }
                 }
@@ -248,7 +263,7 @@ impl Whitted {
                         }
                         let target = Vec3::<R>::from_f64(s.p.to_array());
                         let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
-                        if visible(scene, &sp, sh.prim, counters) {
+                        if visible(scene, &sp, sh, counters) {
                             sum += brdf(wi) * cos_s * cos_l / (r2 * s.pdf_area);
                         }
                     }
