@@ -201,11 +201,11 @@ impl Image {
     /// The grey plane of an image without `R G B`: its `Y` channel, or its only channel.
     #[must_use]
     pub fn grey(&self) -> Option<&[f32]> {
-        self.channel("Y")
-            .or_else(|| match self.channels.as_slice() {
-                [only] => Some(only.data.as_slice()),
-                _ => None,
-            })
+        let only = match self.channels.as_slice() {
+            [only] => Some(only.data.as_slice()),
+            _ => None,
+        };
+        self.channel("Y").or(only)
     }
 
     /// The three display planes: `R G B`, or the [`grey`](Self::grey) plane three times.
