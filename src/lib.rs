@@ -23,6 +23,7 @@ pub mod offset;
 pub mod oracle;
 pub mod probe;
 pub mod real;
+pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod shapes;

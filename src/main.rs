@@ -29,6 +29,12 @@ struct Cli {
 enum Command {
     /// Render a scene (the embedded default when SCENE is omitted).
     Render(RenderArgs),
+    /// Compare two images (EXR or PNG): pixel metrics, FLIP, Z-test, AOV metrics, idiff-style
+    /// thresholds; exit 0 on PASS/WARN, 1 on FAIL, 2 on bad input.
+    Compare(raycheck::metrics::cli::CompareArgs),
+    /// Run the regression suite of a manifest: render each scene in each listed precision,
+    /// compare with each reference, print PASS/WARN/FAIL; exit 1 when anything fails.
+    Regress(RegressArgs),
     /// The precision demo: one grazing ray against a far sphere in every precision (t, exact t,
     /// ULP error), then the default scene rendered and checked: f32 against MPFR AOVs and the
     /// self-intersection rate of each offset strategy.
@@ -94,6 +100,61 @@ struct RenderArgs {
     triangle: TriangleMethod,
 }
 
+#[derive(Args)]
+struct RegressArgs {
+    /// The manifest.
+    #[arg(default_value = "reference/manifest.toml")]
+    manifest: PathBuf,
+    /// Run only partition `i/n` (1-based i), by test index.
+    #[arg(long, value_parser = parse_partition)]
+    partition: Option<(usize, usize)>,
+    /// Run only tests whose name contains this.
+    #[arg(long)]
+    filter: Option<String>,
+    /// (Re)write raycheck's own baselines (files under `baselines/`) instead of checking them;
+    /// Mitsuba and Embree references are never written.
+    #[arg(long)]
+    bless: bool,
+    /// Where failure images and `summary.json` go.
+    #[arg(long, default_value = "reports/regress")]
+    out_dir: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn parse_partition(s: &str) -> Result<(usize, usize), String> {
+    let err = || format!("--partition: expected i/n with 1 ≤ i ≤ n, got `{s}`");
+    let (i, n) = s.split_once('/').ok_or_else(err)?;
+    let (i, n): (usize, usize) = (i.parse().map_err(|_| err())?, n.parse().map_err(|_| err())?);
+    if i == 0 || n == 0 || i > n {
+        return Err(err());
+    }
+    Ok((i - 1, n))
+}
+
+fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
+    let opts = raycheck::regress::RunOptions {
+        filter: args.filter.clone(),
+        partition: args.partition,
+        bless: args.bless,
+        out_dir: Some(args.out_dir.clone()),
+        perturbation: None,
+    };
+    let start = std::time::Instant::now();
+    let results = run_with_threads(args.threads, || raycheck::regress::run(&args.manifest, &opts))?
+        .map_err(|e| e.to_string())?;
+    print!("{}", raycheck::regress::table(&results));
+    let summary = args.out_dir.join("summary.json");
+    raycheck::regress::write_summary(&summary, &results).map_err(|e| e.to_string())?;
+    println!("wrote {} ({:.1} s)", summary.display(), start.elapsed().as_secs_f64());
+    if results.is_empty() {
+        return Err("no test matched".into());
+    }
+    let failed = results.iter().any(|r| r.verdict == raycheck::regress::Verdict::Fail);
+    Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
+}
+
 fn parse_sphere(s: &str) -> Result<SphereMethod, String> {
     match format!("sphere/{s}").parse::<Formulation>()? {
         Formulation::Sphere(m) => Ok(m),
@@ -114,6 +175,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cmd_render(&args),
+        Command::Compare(args) => return raycheck::metrics::cli::run_compare(&args),
+        Command::Regress(args) => cmd_regress(&args),
         Command::Demo {
             distance,
             precisions,

@@ -1,0 +1,657 @@
+//! The regression suite: render every scene of a manifest in each precision it lists and compare
+//! with each reference under the manifest's thresholds (Blender's and Mitsuba's render tests).
+//!
+//! ```toml
+//! [[test]]
+//! name       = "sphere_plane_point"
+//! scene      = "scenes/sphere_plane_point.toml"   # relative to the manifest's folder
+//! integrator = "direct"
+//! spp        = 1
+//! precisions = ["f32", "f64"]
+//!
+//!   [[test.check]]
+//!   kind      = "pixels"                  # idiff-style thresholds (+ optional relMSE/FLIP caps)
+//!   reference = "images/sphere_plane_point/mitsuba_direct.exr"
+//!   fail = 2e-3
+//!   failpercent = 0.5
+//!   exclude_silhouettes = true            # needs `silhouettes` = an AOV image of the scene
+//!   silhouettes = "images/sphere_plane_point/mitsuba_aov.exr"
+//!   why = "…"                             # every threshold says why it is what it is
+//! ```
+//!
+//! Check kinds: `pixels` (idiff `fail`/`failpercent`/`warn`/`warnpercent`, optional
+//! `max_relmse`, `max_flip`), `aov` (geometric AOVs: mask mismatches, `t` ULP p99, normal angle
+//! p99, shape/primitive disagreements), `ztest` (Mitsuba's per-pixel Z-test against a reference
+//! mean and its per-sample variance). A reference path may contain `{precision}`; references under
+//! `baselines/` are raycheck's own and are the only files `--bless` (re)writes.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::image::{read_image, write_exr, Image};
+use crate::metrics::aov::{aov_metrics, silhouette_mask};
+use crate::metrics::flip::{flip_ldr, DEFAULT_PPD};
+use crate::metrics::heatmap::{write_heatmap, HeatmapScale};
+use crate::metrics::idiff::{idiff, IdiffThresholds};
+use crate::metrics::pixel::{abs_diff_map, pixel_metrics};
+use crate::metrics::ztest::mitsuba_z_test;
+use crate::offset::OffsetStrategy;
+use crate::real::Precision;
+use crate::render::{render_loaded, IntegratorKind, RenderOptions};
+use crate::scene::{load_scene, IntersectConfig, LoadedScene, Material};
+
+/// The manifest file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// The tests, in order.
+    #[serde(rename = "test")]
+    pub tests: Vec<TestSpec>,
+}
+
+/// One `[[test]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestSpec {
+    /// Unique name.
+    pub name: String,
+    /// Scene file, relative to the manifest.
+    pub scene: String,
+    /// Integrator (`aov`, `direct`, `path`, `whitted`).
+    pub integrator: String,
+    /// Samples per pixel.
+    #[serde(default = "one")]
+    pub spp: u32,
+    /// Path depth (Mitsuba's `max_depth`; −1 = unlimited). Default: the scene's, else 8.
+    #[serde(default)]
+    pub max_depth: Option<i64>,
+    /// Seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Offset strategy (default `error-bound`).
+    #[serde(default)]
+    pub offset: Option<String>,
+    /// Precisions to render in.
+    pub precisions: Vec<String>,
+    /// Comparisons.
+    #[serde(rename = "check")]
+    pub checks: Vec<CheckSpec>,
+    /// Why this test exists.
+    #[serde(default)]
+    pub why: Option<String>,
+}
+
+fn one() -> u32 {
+    1
+}
+
+/// One `[[test.check]]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    /// `pixels`, `aov` or `ztest`.
+    pub kind: String,
+    /// Reference image (relative to the manifest; may contain `{precision}`).
+    pub reference: String,
+    /// Only these precisions (default: all of the test's).
+    #[serde(default)]
+    pub precisions: Option<Vec<String>>,
+    /// Why the thresholds are what they are.
+    #[serde(default)]
+    pub why: Option<String>,
+    /// An AOV image whose silhouettes to exclude (pixels whose 4-neighbourhood changes hit/shape).
+    #[serde(default)]
+    pub silhouettes: Option<String>,
+    // ---- pixels ----
+    /// idiff `-fail`.
+    #[serde(default)]
+    pub fail: Option<f64>,
+    /// idiff `-failpercent`.
+    #[serde(default)]
+    pub failpercent: Option<f64>,
+    /// idiff `-warn`.
+    #[serde(default)]
+    pub warn: Option<f64>,
+    /// idiff `-warnpercent`.
+    #[serde(default)]
+    pub warnpercent: Option<f64>,
+    /// Largest accepted relMSE.
+    #[serde(default)]
+    pub max_relmse: Option<f64>,
+    /// Largest accepted mean LDR-FLIP.
+    #[serde(default)]
+    pub max_flip: Option<f64>,
+    // ---- aov ----
+    /// Largest accepted fraction of mask mismatches.
+    #[serde(default)]
+    pub max_mask_mismatch: Option<f64>,
+    /// Largest accepted p99 of the `t` error in f32 ULPs (pixels hit in both).
+    #[serde(default)]
+    pub max_t_ulp_p99: Option<f64>,
+    /// Largest accepted p99 normal angle error, degrees.
+    #[serde(default)]
+    pub max_normal_deg_p99: Option<f64>,
+    /// Largest accepted fraction of shape/primitive-id disagreements among common hits.
+    #[serde(default)]
+    pub max_id_mismatch: Option<f64>,
+    // ---- ztest ----
+    /// The reference's per-sample variance image (Mitsuba's `_var`).
+    #[serde(default)]
+    pub sample_variance: Option<String>,
+}
+
+/// PASS / WARN / FAIL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub enum Verdict {
+    /// Within every threshold.
+    Pass,
+    /// Over a warning threshold.
+    Warn,
+    /// Over a failure threshold, or the comparison could not run.
+    Fail,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Verdict::Pass => "PASS",
+            Verdict::Warn => "WARN",
+            Verdict::Fail => "FAIL",
+        })
+    }
+}
+
+/// The outcome of one check on one render.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckResult {
+    /// Test name.
+    pub test: String,
+    /// Precision rendered.
+    pub precision: String,
+    /// Check kind.
+    pub kind: String,
+    /// Reference file.
+    pub reference: String,
+    /// Verdict.
+    pub verdict: Verdict,
+    /// One line of the metric values that decided it.
+    pub summary: String,
+    /// All metric values, for the JSON report.
+    pub metrics: serde_json::Value,
+    /// Render wall time, seconds.
+    pub render_seconds: f64,
+}
+
+/// A deliberate defect, for proving the suite catches it (used by the tests).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Perturbation {
+    /// Turn the camera so the image moves by this many pixels to the right.
+    CameraShiftPixels(f64),
+    /// Scale every diffuse albedo by this factor (clamped to 1).
+    AlbedoScale(f64),
+    /// Remove triangle `index` of shape `shape`.
+    DropTriangle {
+        /// Shape index.
+        shape: usize,
+        /// Triangle index within it.
+        index: usize,
+    },
+}
+
+impl Perturbation {
+    /// Applies the defect to a loaded scene.
+    pub fn apply(&self, s: &mut LoadedScene) {
+        match self {
+            Perturbation::CameraShiftPixels(px) => {
+                // Rotate the view about the up axis by px pixels' worth of angle, keeping the
+                // distance to the target: the image content moves left by px pixels, i.e. the
+                // camera looks px pixels further right.
+                let c = &mut s.camera;
+                let o = glam::DVec3::from_array(c.origin);
+                let t = glam::DVec3::from_array(c.target);
+                let up = glam::DVec3::from_array(c.up).normalize();
+                let f = (t - o).normalize();
+                let right = f.cross(up).normalize();
+                let pixel_angle = 2.0 * (c.fov.to_radians() * 0.5).tan() / f64::from(c.width);
+                let nt = o + (f + right * pixel_angle * px).normalize() * (t - o).length();
+                c.target = nt.to_array();
+            }
+            Perturbation::AlbedoScale(k) => {
+                for (_, m) in &mut s.materials {
+                    if let Material::Diffuse { albedo } = m {
+                        *albedo = albedo.map(|a| (a * k).min(1.0));
+                    }
+                }
+            }
+            Perturbation::DropTriangle { shape, index } => {
+                if let Some(crate::scene::ShapeSpec {
+                    geometry: crate::scene::Geometry::Triangles(t),
+                    ..
+                }) = s.shapes.get_mut(*shape)
+                {
+                    if *index < t.len() {
+                        t.remove(*index);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// How to run the suite.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Only tests whose name contains this.
+    pub filter: Option<String>,
+    /// Run the `i`-th of `n` partitions (0-based `i`), by test index modulo `n`.
+    pub partition: Option<(usize, usize)>,
+    /// Write raycheck's own baselines instead of checking them.
+    pub bless: bool,
+    /// Where failing images and the JSON summary go (default `reports/regress`).
+    pub out_dir: Option<PathBuf>,
+    /// A deliberate defect applied to every scene (tests only).
+    pub perturbation: Option<Perturbation>,
+}
+
+/// Errors that stop the suite before any verdict (bad manifest, unreadable scene).
+#[derive(Debug, thiserror::Error)]
+pub enum RegressError {
+    /// The manifest could not be read or parsed.
+    #[error("{file}: {message}")]
+    Manifest {
+        /// The manifest.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A scene failed to load.
+    #[error("test `{test}`: {message}")]
+    Scene {
+        /// Test name.
+        test: String,
+        /// The loader's message.
+        message: String,
+    },
+    /// Writing an output failed.
+    #[error("{0}")]
+    Output(String),
+}
+
+/// Loads and parses a manifest.
+///
+/// # Errors
+/// [`RegressError::Manifest`] naming the file (and line, from the TOML parser).
+pub fn load_manifest(path: &Path) -> Result<Manifest, RegressError> {
+    let text = std::fs::read_to_string(path).map_err(|e| RegressError::Manifest {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let m: Manifest = toml::from_str(&text).map_err(|e| RegressError::Manifest {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let mut names = std::collections::HashSet::new();
+    for t in &m.tests {
+        if !names.insert(&t.name) {
+            return Err(RegressError::Manifest {
+                file: path.to_path_buf(),
+                message: format!("duplicate test name `{}`", t.name),
+            });
+        }
+        let bad = |m: String| RegressError::Manifest {
+            file: path.to_path_buf(),
+            message: format!("test `{}`: {m}", t.name),
+        };
+        t.integrator.parse::<IntegratorKind>().map_err(bad)?;
+        for p in &t.precisions {
+            Precision::parse(p).map_err(bad)?;
+        }
+        if let Some(o) = &t.offset {
+            o.parse::<OffsetStrategy>().map_err(bad)?;
+        }
+        for c in &t.checks {
+            if !["pixels", "aov", "ztest"].contains(&c.kind.as_str()) {
+                return Err(bad(format!("unknown check kind `{}` (pixels, aov, ztest)", c.kind)));
+            }
+            if c.kind == "ztest" && c.sample_variance.is_none() {
+                return Err(bad("a ztest check needs `sample_variance`".into()));
+            }
+        }
+    }
+    Ok(m)
+}
+
+fn resolve(base: &Path, reference: &str, precision: Precision) -> PathBuf {
+    base.join(reference.replace("{precision}", &precision.name()))
+}
+
+/// Runs the suite; returns every check's result (the caller prints and decides the exit code).
+///
+/// # Errors
+/// [`RegressError`] for a bad manifest or scene; comparison problems (a missing reference, a
+/// size mismatch) are FAIL verdicts, not errors.
+pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, RegressError> {
+    let manifest = load_manifest(manifest_path)?;
+    let base = manifest_path.parent().unwrap_or(Path::new("."));
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports/regress"));
+    let mut results = Vec::new();
+    for (ti, t) in manifest.tests.iter().enumerate() {
+        if let Some(f) = &opts.filter {
+            if !t.name.contains(f.as_str()) {
+                continue;
+            }
+        }
+        if let Some((i, n)) = opts.partition {
+            if ti % n != i {
+                continue;
+            }
+        }
+        let mut scene = load_scene(&base.join(&t.scene)).map_err(|e| RegressError::Scene {
+            test: t.name.clone(),
+            message: e.to_string(),
+        })?;
+        if let Some(p) = &opts.perturbation {
+            p.apply(&mut scene);
+        }
+        let integrator: IntegratorKind = t.integrator.parse().expect("validated");
+        let max_depth = match t.max_depth.or(scene.render.max_depth.map(i64::from)) {
+            Some(-1) => u32::MAX,
+            Some(d) => u32::try_from(d).unwrap_or(u32::MAX),
+            None => 8,
+        };
+        let options = RenderOptions {
+            integrator,
+            spp: t.spp,
+            max_depth,
+            offset: t
+                .offset
+                .as_deref()
+                .map_or(OffsetStrategy::ErrorBound, |o| o.parse().expect("validated")),
+            seed: t.seed,
+            progress: false,
+        };
+        for p in &t.precisions {
+            let precision = Precision::parse(p).expect("validated");
+            let start = Instant::now();
+            let job = render_loaded(&scene, precision, IntersectConfig::default(), &options);
+            let render_time = start.elapsed();
+            for (ci, c) in t.checks.iter().enumerate() {
+                if let Some(only) = &c.precisions {
+                    if !only.iter().any(|q| Precision::parse(q).ok() == Some(precision)) {
+                        continue;
+                    }
+                }
+                let ref_path = resolve(base, &c.reference, precision);
+                let is_baseline = c.reference.starts_with("baselines/");
+                if opts.bless && is_baseline {
+                    write_exr(&ref_path, &job.output.image).map_err(|e| RegressError::Output(e.to_string()))?;
+                    results.push(CheckResult {
+                        test: t.name.clone(),
+                        precision: precision.name(),
+                        kind: c.kind.clone(),
+                        reference: c.reference.replace("{precision}", &precision.name()),
+                        verdict: Verdict::Pass,
+                        summary: format!("blessed {}", ref_path.display()),
+                        metrics: serde_json::Value::Null,
+                        render_seconds: render_time.as_secs_f64(),
+                    });
+                    continue;
+                }
+                let mut r = check(c, base, &job.output.image, &ref_path, t.spp, render_time);
+                r.test = t.name.clone();
+                r.precision = precision.name();
+                r.reference = c.reference.replace("{precision}", &precision.name());
+                if r.verdict == Verdict::Fail {
+                    write_failure(&out_dir, t, precision, ci, &job.output.image, &ref_path)?;
+                }
+                results.push(r);
+            }
+        }
+    }
+    Ok(results)
+}
+
+fn channels(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| (*s).to_string()).collect()
+}
+
+/// Runs one check of a rendered image against its reference.
+fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, render_time: Duration) -> CheckResult {
+    let fail = |summary: String| CheckResult {
+        test: String::new(),
+        precision: String::new(),
+        kind: c.kind.clone(),
+        reference: String::new(),
+        verdict: Verdict::Fail,
+        summary,
+        metrics: serde_json::Value::Null,
+        render_seconds: render_time.as_secs_f64(),
+    };
+    let reference = match read_image(ref_path) {
+        Ok(r) => r,
+        Err(e) => return fail(format!("cannot read reference: {e}")),
+    };
+    let exclude = match &c.silhouettes {
+        Some(s) => match read_image(base.join(s)).map_err(|e| e.to_string()).and_then(|a| silhouette_mask(&a).map_err(|e| e.to_string())) {
+            Ok(m) => Some(m),
+            Err(e) => return fail(format!("silhouettes: {e}")),
+        },
+        None => None,
+    };
+    let mut verdict = Verdict::Pass;
+    let mut worse = |v: Verdict| verdict = verdict.max(v);
+    let (summary, metrics) = match c.kind.as_str() {
+        "pixels" => {
+            let ch = channels(&["R", "G", "B"]);
+            // Excluded (silhouette) pixels are set equal to the reference before comparing.
+            let img = match &exclude {
+                Some(m) => masked_copy(img, &reference, m),
+                None => img.clone(),
+            };
+            let th = IdiffThresholds {
+                fail: c.fail.unwrap_or(1e-6),
+                failpercent: c.failpercent.unwrap_or(0.0),
+                warn: c.warn.unwrap_or(c.fail.unwrap_or(1e-6)),
+                warnpercent: c.warnpercent.unwrap_or(c.failpercent.unwrap_or(0.0)),
+                ..IdiffThresholds::default()
+            };
+            let id = match idiff(&img, &reference, &ch, th) {
+                Ok(r) => r,
+                Err(e) => return fail(e.to_string()),
+            };
+            worse(match id.verdict {
+                crate::metrics::Verdict::Pass => Verdict::Pass,
+                crate::metrics::Verdict::Warn => Verdict::Warn,
+                crate::metrics::Verdict::Fail => Verdict::Fail,
+            });
+            let pm = pixel_metrics(&img, &reference, &ch, 1e-2, 1.0).ok();
+            let mut s = format!(
+                "idiff: {} px over fail ({:.3}%), {} over warn, max {:.3e}",
+                id.fail_pixels, id.fail_percent, id.warn_pixels, id.max_error
+            );
+            if let (Some(cap), Some(pm)) = (c.max_relmse, &pm) {
+                s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
+                if pm.relmse > cap {
+                    worse(Verdict::Fail);
+                }
+            }
+            if let Some(cap) = c.max_flip {
+                match flip_ldr(&reference, &img, 0.0, DEFAULT_PPD) {
+                    Ok(f) => {
+                        s += &format!("; FLIP {:.4} (cap {cap})", f.mean);
+                        if f.mean > f64::from(cap as f32) {
+                            worse(Verdict::Fail);
+                        }
+                    }
+                    Err(e) => return fail(e.to_string()),
+                }
+            }
+            (s, serde_json::json!({ "idiff": id, "pixel": pm }))
+        }
+        "aov" => {
+            let m = match aov_metrics(img, &reference, exclude.as_deref()) {
+                Ok(m) => m,
+                Err(e) => return fail(e.to_string()),
+            };
+            let mut s = format!("mask mismatch {:.4}%", 100.0 * m.mask_mismatch_fraction);
+            if let Some(cap) = c.max_mask_mismatch {
+                if m.mask_mismatch_fraction > cap {
+                    worse(Verdict::Fail);
+                }
+            }
+            if let Some(d) = &m.t_ulp {
+                s += &format!(", t ulp p50 {:.1} p99 {:.1}", d.median, d.p99);
+                if c.max_t_ulp_p99.is_some_and(|cap| d.p99 > cap) {
+                    worse(Verdict::Fail);
+                }
+            }
+            if let Some(d) = &m.normal_degrees {
+                s += &format!(", normal p99 {:.2e}°", d.p99);
+                if c.max_normal_deg_p99.is_some_and(|cap| d.p99 > cap) {
+                    worse(Verdict::Fail);
+                }
+            }
+            let ids = m.shape_mismatches.unwrap_or(0) + m.prim_mismatches.unwrap_or(0);
+            let frac = if m.hit_in_both == 0 { 0.0 } else { ids as f64 / m.hit_in_both as f64 };
+            s += &format!(", id mismatch {:.4}%", 100.0 * frac);
+            if c.max_id_mismatch.is_some_and(|cap| frac > cap) {
+                worse(Verdict::Fail);
+            }
+            (s, serde_json::to_value(&m).unwrap_or_default())
+        }
+        "ztest" => {
+            let var_path = base.join(c.sample_variance.as_deref().expect("validated"));
+            let var = match read_image(&var_path) {
+                Ok(v) => v,
+                Err(e) => return fail(format!("cannot read variance: {e}")),
+            };
+            let z = match mitsuba_z_test(img, spp, &reference, &var, &channels(&["R", "G", "B"])) {
+                Ok(z) => z,
+                Err(e) => return fail(e.to_string()),
+            };
+            if !z.passed {
+                worse(Verdict::Fail);
+            }
+            let mut s = format!("Z-test {:.3}% of tests pass (need 99.75%)", 100.0 * z.pass_fraction);
+            if let Some(cap) = c.max_relmse {
+                if let Ok(pm) = pixel_metrics(img, &reference, &channels(&["R", "G", "B"]), 1e-2, 1.0) {
+                    s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
+                    if pm.relmse > cap {
+                        worse(Verdict::Fail);
+                    }
+                }
+            }
+            (s, serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed }))
+        }
+        other => return fail(format!("unknown check kind {other}")),
+    };
+    CheckResult {
+        test: String::new(),
+        precision: String::new(),
+        kind: c.kind.clone(),
+        reference: String::new(),
+        verdict,
+        summary,
+        metrics,
+        render_seconds: render_time.as_secs_f64(),
+    }
+}
+
+/// `img` with the masked pixels replaced by the reference's values.
+fn masked_copy(img: &Image, reference: &Image, mask: &[bool]) -> Image {
+    let mut out = img.clone();
+    for c in &mut out.channels {
+        if let Some(r) = reference.channel(&c.name) {
+            for (i, m) in mask.iter().enumerate() {
+                if *m {
+                    c.data[i] = r[i];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Writes `img`, `ref`, `error` EXRs and a heatmap PNG for a failed check.
+fn write_failure(
+    out: &Path,
+    t: &TestSpec,
+    precision: Precision,
+    ci: usize,
+    img: &Image,
+    ref_path: &Path,
+) -> Result<(), RegressError> {
+    let dir = out.join(&t.name).join(precision.name());
+    std::fs::create_dir_all(&dir).map_err(|e| RegressError::Output(format!("{}: {e}", dir.display())))?;
+    let stem = format!("check{ci}");
+    let w = |name: &str, i: &Image| {
+        write_exr(dir.join(format!("{stem}_{name}.exr")), i).map_err(|e| RegressError::Output(e.to_string()))
+    };
+    w("img", img)?;
+    if let Ok(reference) = read_image(ref_path) {
+        w("ref", &reference)?;
+        if reference.width == img.width && reference.height == img.height {
+            let names: Vec<String> = img
+                .channels
+                .iter()
+                .filter(|c| reference.channel(&c.name).is_some())
+                .map(|c| c.name.clone())
+                .collect();
+            let mut err = Image::new(img.width, img.height);
+            for n in &names {
+                let d = abs_diff_map(&[(img.channel(n).unwrap_or(&[]), reference.channel(n).unwrap_or(&[]))]);
+                err.set_channel(n, d);
+            }
+            w("error", &err)?;
+            let pairs: Vec<(&[f32], &[f32])> = names
+                .iter()
+                .filter_map(|n| Some((img.channel(n)?, reference.channel(n)?)))
+                .collect();
+            let all = abs_diff_map(&pairs);
+            write_heatmap(dir.join(format!("{stem}_heatmap.png")), &all, img.width, img.height, HeatmapScale::auto(&all))
+                .map_err(|e| RegressError::Output(e.to_string()))?;
+        }
+    }
+    Ok(())
+}
+
+/// The PASS/WARN/FAIL table.
+#[must_use]
+pub fn table(results: &[CheckResult]) -> String {
+    let mut s = format!("{:<24} {:<6} {:<7} {:<5} {:>7}  {}\n", "test", "prec", "check", "", "render", "metrics");
+    for r in results {
+        s += &format!(
+            "{:<24} {:<6} {:<7} {:<5} {:>6.2}s  {}\n",
+            r.test, r.precision, r.kind, r.verdict, r.render_seconds, r.summary
+        );
+    }
+    let fails = results.iter().filter(|r| r.verdict == Verdict::Fail).count();
+    let warns = results.iter().filter(|r| r.verdict == Verdict::Warn).count();
+    s += &format!("{} checks: {} pass, {warns} warn, {fails} fail\n", results.len(), results.len() - fails - warns);
+    s
+}
+
+/// Writes the JSON summary (through a temporary file and a rename).
+///
+/// # Errors
+/// [`RegressError::Output`].
+pub fn write_summary(path: &Path, results: &[CheckResult]) -> Result<(), RegressError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
+    }
+    let text = serde_json::to_string_pretty(results).map_err(|e| RegressError::Output(e.to_string()))?;
+    crate::image::write_atomic(path, |w| {
+        use std::io::Write;
+        w.write_all(text.as_bytes())
+            .map_err(|e| crate::image::ImageError::Io {
+                path: path.to_path_buf(),
+                source: e,
+            })
+    })
+    .map_err(|e| RegressError::Output(e.to_string()))
+}
