@@ -1,1 +1,80 @@
-//! Bounding volume hierarchy (binned SAH build, conservative traversal).
+//! Bounding volume hierarchy: binned SAH build, conservative front-to-back traversal.
+//!
+//! [`Bvh<R>`] is built over one axis-aligned box per primitive ([`Bvh::build`]) and knows nothing
+//! else about the primitives: the scene stores spheres, triangles, quadrics… however it likes and
+//! hands the traversal a *primitive test* closure, run in the render's precision `R`. A mesh
+//! contributes one primitive per triangle.
+//!
+//! # The build
+//! Binned SAH after Wald (2007): at each node the primitive centroids are binned on all three
+//! axes ([`BuildOptions::bins`] bins) and the plane of least surface-area cost is taken. The
+//! *decisions* (centroids, bins, areas, costs) use `f64` approximations of the boxes
+//! ([`Real::to_f64`]), but the node boxes are exact unions, in `R`, of the input boxes (min/max
+//! selections, no arithmetic, no rounding): every node box contains every box below it exactly, so
+//! it contains its primitives as represented in `R` whenever the input boxes do. Degenerate input
+//! is handled: no primitives (an empty BVH: every query misses, the test is never called), one
+//! primitive, all centroids equal (the list is split in the middle), zero-thickness boxes. The
+//! tree depth is bounded by [`MAX_DEPTH`] (below a depth where SAH splits could exceed it the build
+//! falls back to median splits), so traversal needs only a fixed stack.
+//!
+//! Preconditions: the boxes are finite, with `min ≤ max` (as [`Aabb::new`] checks; the scene
+//! loader rejects non-finite input). The build does not check for NaN: a NaN corner makes the
+//! decisions arbitrary (still terminating, never panicking) and the node boxes meaningless.
+//! Coordinates beyond the `f64` range (possible for wide `Mp`) degrade the decisions only.
+//!
+//! # The traversal
+//! Iterative, with a fixed stack of [`MAX_DEPTH`] entries (no allocation per ray, no clone cost
+//! for `f32`/`f64`: their clones are copies). At each interior node both children's boxes are
+//! tested and the one with the smaller entry distance is visited first (front to back); the other
+//! is pushed with its entry distance and skipped on pop if a closer hit was found meanwhile.
+//!
+//! Box test ([`BoxTest::Robust`], the default): the slab test with the reciprocal direction
+//! computed once per ray and the exit distance widened by `1 + 2γ(3)` (Ize, JCGT 2013; pbrt-v4's
+//! `Bounds3::IntersectP`; [`crate::shapes::aabb::robust_far_scale`]), so rounding of the slab
+//! distances cannot make a ray that meets a box in exact arithmetic miss it. The ray's interval is
+//! widened by the same factor on both ends (see [`BoxTest`]) so that rounding of the *primitive's*
+//! `t` cannot cull a primitive whose hit lies at the current closest distance either (at a shared
+//! vertex, neighbouring triangles report `t` values ulps apart; without that margin the nearer one
+//! can be culled — see [`BoxTest::ExitMarginOnly`]). Zero direction components are handled by the
+//! slab test's IEEE rules ([`crate::shapes::aabb`]). The other [`BoxTest`]s exist to measure what
+//! each margin buys; the tests show the textbook slab test leaving holes in a closed mesh.
+//!
+//! [`scaling`] has the scaling measurement (mesh, camera, timing) shared by `benches/bvh.rs` and
+//! `examples/bvh_scaling.rs`; [`mesh`] has primitive boxes and procedural closed meshes.
+//!
+//! # The callback contract
+//! * [`Bvh::closest_hit`]`(ray, t_min, t_max, test)` calls `test(prim, t_cur)` for candidate
+//!   primitives, where `prim` is the primitive's index in the `bounds` slice given to
+//!   [`Bvh::build`] (or its renumbered id after [`Bvh::renumber_in_leaf_order`]) and `t_cur` is the
+//!   closest hit distance found so far (initially `t_max`). `test` returns the primitive's nearest
+//!   hit in the open interval `(t_min, t_cur)` as `Some((t, hit))`, or `None`. A returned `t` not
+//!   strictly inside `(t_min, t_cur)` is ignored (so a sloppy test cannot make the answer depend on
+//!   the visiting order). The answer is the primitive with the least `t` and its `hit`; among
+//!   primitives reporting exactly the same least `t`, the one tested first wins (unspecified
+//!   which, since the order is the traversal's).
+//! * [`Bvh::any_hit`]`(ray, t_min, t_max, test)` calls `test(prim, t_max)`, which returns whether
+//!   the primitive has a hit in `(t_min, t_max)`; the traversal stops at the first `true` and
+//!   returns that primitive (shadow rays: any occluder will do). Candidates are still visited
+//!   front to back, which tends to find an occluder early.
+//! * A primitive is tested at most once per query. Every primitive whose box the ray meets (in
+//!   the conservative sense above) within the current interval is tested, so with boxes that
+//!   contain their primitives the answer equals a brute-force loop over all primitives (up to the
+//!   tie rule).
+//! * The interval margin reaches every primitive whose computed `t` lies within a relative
+//!   `2γ(3)` of its exact distance. A test that may report `t > t_min` for a hit whose exact
+//!   distance is below `t_min` (a rounding self-hit at a spawned ray's origin, with `t_min = 0`)
+//!   can then differ from brute force; the watertight triangle test cannot, since its
+//!   conservative `t > 0` check only accepts provably positive distances.
+//! * Invalid queries are a miss without calling `test`: a ray with a NaN/∞ component or a zero
+//!   direction ([`Ray::is_valid`](crate::geometry::Ray::is_valid)), or `!(t_min < t_max)`.
+//!
+//! [`Aabb::new`]: crate::shapes::Aabb::new
+//! [`Real::to_f64`]: crate::real::Real::to_f64
+
+mod build;
+mod bvh;
+pub mod mesh;
+pub mod scaling;
+
+pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
+pub use mesh::{sphere_bounds, triangle_bounds, IndexedMesh};

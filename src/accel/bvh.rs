@@ -1,0 +1,609 @@
+//! The BVH's types and its conservative traversal (the build is in `build.rs`).
+
+use crate::geometry::{Ray, Vec3};
+use crate::real::Real;
+use crate::shapes::Aabb;
+
+/// The deepest leaf the build produces (root at depth 0), and so the traversal stack's size.
+pub const MAX_DEPTH: usize = 64;
+
+/// Parameters of the binned SAH build.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BuildOptions {
+    /// The most primitives a leaf may hold (default 4; values below 1 count as 1, above
+    /// `u16::MAX` as `u16::MAX`). A node with more is always split; one with fewer becomes a leaf
+    /// when SAH says splitting does not pay.
+    pub max_leaf_size: usize,
+    /// Number of centroid bins per axis (default 16; clamped to `2..=256`).
+    pub bins: usize,
+    /// SAH cost of visiting an interior node (two box tests), relative to `intersection_cost`.
+    pub traversal_cost: f64,
+    /// SAH cost of one primitive test.
+    pub intersection_cost: f64,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        BuildOptions {
+            max_leaf_size: 4,
+            bins: 16,
+            traversal_cost: 1.0,
+            intersection_cost: 1.0,
+        }
+    }
+}
+
+/// Shape and quality figures of a built BVH (build time is measured by the caller).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BvhStats {
+    /// Number of primitives.
+    pub primitives: usize,
+    /// Number of nodes, interior and leaves.
+    pub nodes: usize,
+    /// Number of leaves.
+    pub leaves: usize,
+    /// Depth of the deepest leaf (the root alone has depth 0).
+    pub depth: usize,
+    /// The largest number of primitives in one leaf.
+    pub max_leaf_primitives: usize,
+    /// SAH cost of the tree: `Σ_interior A/A_root·C_trav + Σ_leaves A/A_root·C_isect·N`, from the
+    /// `f64` approximations of the node boxes (0 for an empty BVH).
+    pub sah_cost: f64,
+}
+
+/// How traversal tests a node box against the ray.
+///
+/// Only [`BoxTest::Robust`] is conservative; the others exist so the tests and the harness can
+/// *measure* what conservativeness buys.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BoxTest {
+    /// Ize's robust slab test: the box's exit distance is widened by `1 + 2γ(3)` (as
+    /// [`crate::shapes::BoxMethod::RobustSlabs`]), and so is the ray's interval: `t_min` is
+    /// lowered and the current closest distance raised by the same factor, so neither the box's
+    /// rounded entry distance nor a primitive's rounded `t` can cull a hit.
+    #[default]
+    Robust,
+    /// The textbook slab test ([`crate::shapes::BoxMethod::Slabs`]), compared exactly against
+    /// `(t_min, t_closest]`: not conservative, but usually loses nothing.
+    Plain,
+    /// **Deliberately non-conservative, for tests only**: the exit distance is *shrunk* by
+    /// `1 − 2γ(3)`. It loses hits on rays that graze a box (shared edges, vertices, flat boxes),
+    /// which is how the tests prove that the conservativeness tests can fail. Never render with it.
+    TightenedTestOnly,
+    /// Ize's widened exit alone, as published (pbrt-v4's `Bounds3::IntersectP` with the ray's
+    /// `tMax` shrunk to the closest hit): the box test is conservative, but the interval is
+    /// compared exactly, so a primitive whose rounded `t` is a few ulps below the closest hit so
+    /// far can sit in a box whose rounded entry is just above it. Measured to lose a few hits at
+    /// shared vertices, where neighbouring triangles report `t` values ulps apart (see the
+    /// `exit_margin_alone_misses_a_closer_neighbour` test); kept to measure what the interval
+    /// margin buys.
+    ExitMarginOnly,
+}
+
+/// Work done by one or more queries: for checking and for scaling plots.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TraversalCounters {
+    /// Ray–box tests performed.
+    pub box_tests: u64,
+    /// Primitive tests (`test` calls).
+    pub primitive_tests: u64,
+}
+
+/// One node of the flat, depth-first tree: a leaf when `count > 0`.
+#[derive(Clone, Debug)]
+pub(crate) struct Node<R> {
+    /// Exact union (in `R`) of the boxes below.
+    pub(crate) bounds: Aabb<R>,
+    /// Leaf: first index into `Bvh::prims`; interior: index of the second child (the first child
+    /// is the next node, depth-first layout).
+    pub(crate) offset: u32,
+    /// Number of primitives of a leaf; 0 for an interior node.
+    pub(crate) count: u32,
+}
+
+/// A bounding volume hierarchy over primitive boxes in `R`: flat nodes and a primitive order.
+#[derive(Clone, Debug)]
+pub struct Bvh<R> {
+    /// Depth-first nodes; node 0 is the root (empty for zero primitives).
+    pub(crate) nodes: Vec<Node<R>>,
+    /// Primitive ids in leaf order; leaves refer to ranges of it.
+    pub(crate) prims: Vec<u32>,
+    pub(crate) stats: BvhStats,
+}
+
+/// The box tests in the order of `Bvh::traverse_in`'s const parameter.
+const MODES: [BoxTest; 4] = [
+    BoxTest::Robust,
+    BoxTest::Plain,
+    BoxTest::TightenedTestOnly,
+    BoxTest::ExitMarginOnly,
+];
+
+/// What the leaf visitor tells the traversal after one primitive test.
+enum Step<R> {
+    /// No (closer) hit.
+    Miss,
+    /// A closer hit at this `t`: shrink the interval.
+    Closer(R),
+    /// Done (any-hit found an occluder).
+    Stop,
+}
+
+/// Per-ray constants of the slab test, computed once per query.
+struct RayCtx<R> {
+    o: Vec3<R>,
+    /// `1/d`, `±∞` for `±0` components.
+    inv_d: Vec3<R>,
+    /// Sign bits of `inv_d`: which slab plane is the near one, per axis.
+    neg: [bool; 3],
+    /// `1 + 2γ(3)`.
+    s_up: R,
+    /// `1 − 2γ(3)`.
+    s_down: R,
+    inf: R,
+    mode: BoxTest,
+}
+
+impl<R: Real> RayCtx<R> {
+    fn new(ray: &Ray<R>, mode: BoxTest) -> Self {
+        // The reciprocal direction, once per ray: the slab test then multiplies, never divides.
+        let inv_d = ray.d.map(|c| R::one() / c);
+        let neg = [
+            inv_d.x.is_sign_negative(),
+            inv_d.y.is_sign_negative(),
+            inv_d.z.is_sign_negative(),
+        ];
+        // Ize's factor, from γ(3) (never a decimal literal, see `robust_far_scale`).
+        let two_g3 = R::lit(2.0) * R::gamma(3);
+        RayCtx {
+            o: ray.o.clone(),
+            inv_d,
+            neg,
+            s_up: R::one() + &two_g3,
+            s_down: R::one() - two_g3,
+            inf: R::infinity(),
+            mode,
+        }
+    }
+
+    /// `x` moved up (towards +∞) by the relative margin `2γ(3)` in robust mode; `x` otherwise.
+    #[inline]
+    fn raise(&self, x: &R) -> R {
+        match self.mode {
+            // Multiplying by a factor > 1 raises a positive value but lowers a negative one.
+            BoxTest::Robust if *x < R::zero() => x.clone() * &self.s_down,
+            BoxTest::Robust => x.clone() * &self.s_up,
+            BoxTest::Plain | BoxTest::TightenedTestOnly | BoxTest::ExitMarginOnly => x.clone(),
+        }
+    }
+
+    /// `x` moved down by the relative margin `2γ(3)` in robust mode; `x` otherwise.
+    #[inline]
+    fn lower(&self, x: &R) -> R {
+        match self.mode {
+            BoxTest::Robust if *x < R::zero() => x.clone() * &self.s_up,
+            BoxTest::Robust => x.clone() * &self.s_down,
+            BoxTest::Plain | BoxTest::TightenedTestOnly | BoxTest::ExitMarginOnly => x.clone(),
+        }
+    }
+
+    /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
+    /// `[t_lo, t_hi]`, else `None`.
+    #[inline]
+    fn enter(&self, b: &Aabb<R>, t_lo: &R, t_hi: &R) -> Option<R> {
+        // Slab distances: for each axis the near plane (chosen by the sign bit of 1/d, so that ±0
+        // behave alike) and the far plane, t = (plane − o)·(1/d): three roundings each.
+        let mut t_near = t_lo.clone();
+        let mut t_far = self.inf.clone();
+        for axis in 0..3 {
+            let (near_b, far_b) = if self.neg[axis] {
+                (&b.max[axis], &b.min[axis])
+            } else {
+                (&b.min[axis], &b.max[axis])
+            };
+            let t0 = (near_b.clone() - &self.o[axis]) * &self.inv_d[axis];
+            let t1 = (far_b.clone() - &self.o[axis]) * &self.inv_d[axis];
+            // Written so that NaN (origin on a slab plane, d_i = 0: 0·∞) fails and is ignored.
+            if t0 > t_near {
+                t_near = t0;
+            }
+            if t1 < t_far {
+                t_far = t1;
+            }
+        }
+        // The exit distance the overlap test uses. Robust: both slab distances carry a relative
+        // error of at most γ(3), so widening the exit by 2γ(3) keeps every box that the exact ray
+        // meets (Ize 2013). `raise` also handles a negative exit (box behind the origin, which
+        // matters only for negative t_min), where scaling by 1 + 2γ(3) would tighten instead.
+        let t_far = match self.mode {
+            BoxTest::Robust => self.raise(&t_far),
+            BoxTest::ExitMarginOnly => t_far * &self.s_up,
+            BoxTest::Plain => t_far,
+            BoxTest::TightenedTestOnly => t_far * &self.s_down,
+        };
+        // t_near already includes t_lo; t_hi is the (widened) closest distance so far.
+        if t_near <= t_far && t_near <= *t_hi {
+            Some(t_near)
+        } else {
+            None
+        }
+    }
+}
+
+impl<R: Real> Bvh<R> {
+    /// Number of primitives the BVH was built over.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.prims.len()
+    }
+
+    /// True when built over zero primitives (every query misses).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.prims.is_empty()
+    }
+
+    /// The root box (the exact union of all input boxes), `None` when empty.
+    #[must_use]
+    pub fn bounds(&self) -> Option<&Aabb<R>> {
+        self.nodes.first().map(|n| &n.bounds)
+    }
+
+    /// Shape and quality figures of the tree.
+    #[must_use]
+    pub fn stats(&self) -> BvhStats {
+        self.stats.clone()
+    }
+
+    /// The primitive ids in leaf order (a permutation of `0..len`).
+    #[must_use]
+    pub fn primitive_order(&self) -> &[u32] {
+        &self.prims
+    }
+
+    /// Renumbers the primitives by their position in leaf order and returns the permutation
+    /// `new id → old id`: a caller that reorders its primitive storage by it gets the tests'
+    /// memory accesses in traversal order (better locality for large meshes).
+    pub fn renumber_in_leaf_order(&mut self) -> Vec<u32> {
+        let old = std::mem::take(&mut self.prims);
+        self.prims = (0..old.len() as u32).collect();
+        old
+    }
+
+    /// Checks the invariants the traversal relies on against the boxes the BVH was built from:
+    /// every primitive appears once; every leaf box contains its primitives' boxes; every interior
+    /// box is exactly the union of its children's boxes; depth ≤ [`MAX_DEPTH`].
+    ///
+    /// # Errors
+    /// A description of the first violated invariant.
+    pub fn validate(&self, bounds: &[Aabb<R>]) -> Result<(), String> {
+        if bounds.len() != self.prims.len() {
+            return Err(format!(
+                "built over {} primitives, validated against {}",
+                self.prims.len(),
+                bounds.len()
+            ));
+        }
+        let mut seen = vec![false; bounds.len()];
+        for &p in &self.prims {
+            let p = p as usize;
+            if p >= seen.len() || std::mem::replace(&mut seen[p], true) {
+                return Err(format!("primitive {p} missing or repeated"));
+            }
+        }
+        if self.nodes.is_empty() {
+            return if bounds.is_empty() {
+                Ok(())
+            } else {
+                Err("no nodes".into())
+            };
+        }
+        let contains = |outer: &Aabb<R>, inner: &Aabb<R>| {
+            (0..3).all(|a| outer.min[a] <= inner.min[a] && inner.max[a] <= outer.max[a])
+        };
+        // Depth-first walk with explicit depths.
+        let mut stack = vec![(0usize, 0usize)];
+        let mut leaf_prims = 0usize;
+        while let Some((i, depth)) = stack.pop() {
+            if depth > MAX_DEPTH {
+                return Err(format!("node {i} at depth {depth} > {MAX_DEPTH}"));
+            }
+            let n = &self.nodes[i];
+            if n.count > 0 {
+                let range = n.offset as usize..(n.offset + n.count) as usize;
+                for &p in &self.prims[range] {
+                    if !contains(&n.bounds, &bounds[p as usize]) {
+                        return Err(format!("leaf {i} does not contain primitive {p}"));
+                    }
+                }
+                leaf_prims += n.count as usize;
+            } else {
+                let (a, b) = (i + 1, n.offset as usize);
+                if b <= a || b >= self.nodes.len() {
+                    return Err(format!("node {i} has bad children {a}, {b}"));
+                }
+                let union = Aabb {
+                    min: self.nodes[a].bounds.min.min(&self.nodes[b].bounds.min),
+                    max: self.nodes[a].bounds.max.max(&self.nodes[b].bounds.max),
+                };
+                if union != n.bounds {
+                    return Err(format!("node {i} is not the exact union of {a} and {b}"));
+                }
+                stack.push((a, depth + 1));
+                stack.push((b, depth + 1));
+            }
+        }
+        if leaf_prims != self.prims.len() {
+            return Err(format!(
+                "leaves hold {leaf_prims} primitives, expected {}",
+                self.prims.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// The nearest hit in `(t_min, t_max)`: `test(prim, t_cur)` returns the primitive's nearest
+    /// hit in `(t_min, t_cur)` with its `t`; the answer is `(prim, hit)` of the least `t` (see
+    /// the module docs for the full contract).
+    pub fn closest_hit<H>(
+        &self,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        test: impl FnMut(u32, &R) -> Option<(R, H)>,
+    ) -> Option<(u32, H)> {
+        let mut counters = TraversalCounters::default();
+        self.closest_hit_with(BoxTest::Robust, &mut counters, ray, t_min, t_max, test)
+    }
+
+    /// [`Bvh::closest_hit`] with a chosen box test, adding the work done to `counters`.
+    pub fn closest_hit_with<H>(
+        &self,
+        boxes: BoxTest,
+        counters: &mut TraversalCounters,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        mut test: impl FnMut(u32, &R) -> Option<(R, H)>,
+    ) -> Option<(u32, H)> {
+        let mut best = None;
+        self.traverse(boxes, counters, ray, t_min, t_max, |prim, t_cur| {
+            match test(prim, t_cur) {
+                // Accept only a t strictly inside the current interval (the contract's guard).
+                Some((t, hit)) if t > *t_min && t < *t_cur => {
+                    best = Some((prim, hit));
+                    Step::Closer(t)
+                }
+                _ => Step::Miss,
+            }
+        });
+        best
+    }
+
+    /// Any hit in `(t_min, t_max)`: the first primitive for which `test(prim, t_max)` returns
+    /// true (shadow rays), `None` when there is none.
+    pub fn any_hit(
+        &self,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        test: impl FnMut(u32, &R) -> bool,
+    ) -> Option<u32> {
+        let mut counters = TraversalCounters::default();
+        self.any_hit_with(BoxTest::Robust, &mut counters, ray, t_min, t_max, test)
+    }
+
+    /// [`Bvh::any_hit`] with a chosen box test, adding the work done to `counters`.
+    pub fn any_hit_with(
+        &self,
+        boxes: BoxTest,
+        counters: &mut TraversalCounters,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        mut test: impl FnMut(u32, &R) -> bool,
+    ) -> Option<u32> {
+        let mut found = None;
+        self.traverse(boxes, counters, ray, t_min, t_max, |prim, t_cur| {
+            if test(prim, t_cur) {
+                found = Some(prim);
+                Step::Stop
+            } else {
+                Step::Miss
+            }
+        });
+        found
+    }
+
+    /// The traversal loop shared by both queries: `visit(prim, t_cur)` is called for each
+    /// candidate primitive and may shrink the interval or stop.
+    fn traverse(
+        &self,
+        boxes: BoxTest,
+        counters: &mut TraversalCounters,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        visit: impl FnMut(u32, &R) -> Step<R>,
+    ) {
+        // One instantiation per box test, so the per-node code has no mode dispatch.
+        match boxes {
+            BoxTest::Robust => self.traverse_in::<0>(counters, ray, t_min, t_max, visit),
+            BoxTest::Plain => self.traverse_in::<1>(counters, ray, t_min, t_max, visit),
+            BoxTest::TightenedTestOnly => self.traverse_in::<2>(counters, ray, t_min, t_max, visit),
+            BoxTest::ExitMarginOnly => self.traverse_in::<3>(counters, ray, t_min, t_max, visit),
+        }
+    }
+
+    /// [`Bvh::traverse`] for the box test `MODES[M]`.
+    fn traverse_in<const M: usize>(
+        &self,
+        counters: &mut TraversalCounters,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+        mut visit: impl FnMut(u32, &R) -> Step<R>,
+    ) {
+        // Invalid queries miss without calling the test (NaN in the ray would otherwise make
+        // every slab comparison fail, i.e. visit every node).
+        let ordered = matches!(t_min.partial_cmp(t_max), Some(std::cmp::Ordering::Less));
+        if self.nodes.is_empty() || !ray.is_valid() || !ordered {
+            return;
+        }
+        let ctx = RayCtx::new(ray, MODES[M]);
+        // The interval a box must meet: [lower(t_min), raise(t_cur)], widened by the same
+        // relative 2γ(3) as the box's exit. Why: the box's entry distance and a primitive's t
+        // estimate nearby quantities with independent roundings. At a shared vertex the incident
+        // triangles report t values a few ulps apart; once the farther one has set t_cur, the
+        // box of a nearer one (whose exact entry is ≤ its exact hit) can have an entry rounded
+        // up to just above t_cur and be culled, although its primitive would report t < t_cur.
+        // Raising t_cur by the margin keeps every box whose entry is within rounding of it (the
+        // primitive's own range test still decides what is closer); lowering t_min does the same
+        // at the near end. `BoxTest::ExitMarginOnly` omits this and is measured to lose such hits.
+        let t_lo = ctx.lower(t_min);
+        let mut t_cur = t_max.clone();
+        let mut t_hi = ctx.raise(&t_cur);
+
+        counters.box_tests += 1;
+        if ctx.enter(&self.nodes[0].bounds, &t_lo, &t_hi).is_none() {
+            return;
+        }
+        // Fixed stack: at most one pending sibling per level, and the depth is ≤ MAX_DEPTH. The
+        // entry distance is kept so a pending node is skipped once a closer hit is known.
+        let mut stack_node = [0u32; MAX_DEPTH];
+        let mut stack_t: [Option<R>; MAX_DEPTH] = [const { None }; MAX_DEPTH];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        loop {
+            let n = &self.nodes[node];
+            if n.count > 0 {
+                // Leaf: test its primitives.
+                let range = n.offset as usize..(n.offset + n.count) as usize;
+                for &prim in &self.prims[range] {
+                    counters.primitive_tests += 1;
+                    match visit(prim, &t_cur) {
+                        Step::Miss => {}
+                        Step::Closer(t) => {
+                            t_cur = t;
+                            t_hi = ctx.raise(&t_cur);
+                        }
+                        Step::Stop => return,
+                    }
+                }
+            } else {
+                // Interior: test both children, go to the nearer, push the farther.
+                let (a, b) = (node + 1, n.offset as usize);
+                counters.box_tests += 2;
+                let ta = ctx.enter(&self.nodes[a].bounds, &t_lo, &t_hi);
+                let tb = ctx.enter(&self.nodes[b].bounds, &t_lo, &t_hi);
+                match (ta, tb) {
+                    (Some(ta), Some(tb)) => {
+                        let (near, far, t_far_child) =
+                            if tb < ta { (b, a, ta) } else { (a, b, tb) };
+                        stack_node[sp] = far as u32;
+                        stack_t[sp] = Some(t_far_child);
+                        sp += 1;
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = b;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Pop the nearest pending node that still starts before the closest hit.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                if let Some(t_enter) = stack_t[sp].take() {
+                    if t_enter <= t_hi {
+                        node = stack_node[sp] as usize;
+                        break;
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+    use crate::shapes::BoxMethod;
+
+    /// The traversal's slab test computes exactly the distances of `Aabb::slabs`, and with
+    /// `t_lo = −∞, t_hi = +∞` makes the same decision as `BoxMethod::RobustSlabs` (for exits at
+    /// or beyond the origin, where both scale by `1 + 2γ(3)`).
+    #[test]
+    fn slab_test_matches_shapes_aabb() {
+        let mut rng = SmallRng::seed_from_u64(7);
+        let mut r = |s: f64| rng.random_range(-s..s);
+        let (mut hits, mut negative) = (0, 0);
+        for i in 0..20_000 {
+            let lo = [r(2.0), r(2.0), r(2.0)];
+            let ext = |x: f64| if i % 5 == 0 { 0.0 } else { x.abs() };
+            let b = Aabb {
+                min: Vec3::<f32>::from_f64(lo),
+                max: Vec3::from_f64([
+                    lo[0] + ext(r(1.0)),
+                    lo[1] + ext(r(1.0)),
+                    lo[2] + ext(r(1.0)),
+                ]),
+            };
+            // Aim near the box's corner so about half the rays hit.
+            let o = [r(4.0), r(4.0), r(4.0)];
+            let mut d = [0.0; 3];
+            for a in 0..3 {
+                d[a] = lo[a] + r(0.5) - o[a];
+            }
+            if i % 7 == 0 {
+                d[i % 3] = 0.0;
+            }
+            let ray = Ray::from_f64(o, d);
+            let ctx = RayCtx::new(&ray, BoxTest::Robust);
+            let mine = ctx.enter(&b, &f32::NEG_INFINITY, &f32::INFINITY);
+            let theirs = b.slabs(&ray.o, &ctx.inv_d, BoxMethod::RobustSlabs);
+            match (&mine, &theirs) {
+                (Some(t), Some(s)) => {
+                    assert_eq!(t.to_bits(), s.t_near.to_bits());
+                    hits += 1;
+                }
+                (None, None) => {}
+                // Only possible for a negative exit, where `raise` widens and slabs tightens.
+                (Some(_), None) => {
+                    let plain = b.slabs(&ray.o, &ctx.inv_d, BoxMethod::Slabs);
+                    assert!(plain.is_none_or(|p| p.t_far < 0.0), "{b:?} {ray:?}");
+                    negative += 1;
+                }
+                (None, Some(_)) => panic!("disagree on {b:?} {ray:?}: {mine:?} vs {theirs:?}"),
+            }
+        }
+        assert!(hits > 1000, "{hits} hits");
+        assert!(negative < 100, "{negative} negative exits");
+    }
+
+    /// The robust margin really is > 1 in every precision (the `1.0f + 2e-23f` trap).
+    #[test]
+    fn robust_margins_are_not_one() {
+        let ray = Ray::<f32>::from_f64([0.0; 3], [1.0, 0.0, 0.0]);
+        let c = RayCtx::new(&ray, BoxTest::Robust);
+        assert!(c.s_up > 1.0 && c.s_down < 1.0);
+        let ray = Ray::<f64>::from_f64([0.0; 3], [1.0, 0.0, 0.0]);
+        let c = RayCtx::new(&ray, BoxTest::Robust);
+        assert!(c.s_up > 1.0 && c.s_down < 1.0);
+        assert!(c.raise(&-1.0) > -1.0 && c.lower(&-1.0) < -1.0);
+        assert!(c.raise(&1.0) > 1.0 && c.lower(&1.0) < 1.0);
+        assert_eq!(c.raise(&0.0), 0.0);
+    }
+}
