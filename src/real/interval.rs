@@ -219,38 +219,13 @@ impl<R: Real> Mul for &Interval<R> {
         if p.iter().any(Real::is_nan) {
             return Interval::entire();
         }
-        // A product that rounded to zero from two non-zero factors underflowed: widen by hand.
+        // A product that rounded to zero from two non-zero factors underflowed.
         let underflow = |x: &R, y: &R, p: &R| p.is_zero() && !x.is_zero() && !y.is_zero();
-        if underflow(&self.lo, &o.lo, &p[0])
+        let underflowed = underflow(&self.lo, &o.lo, &p[0])
             || underflow(&self.lo, &o.hi, &p[1])
             || underflow(&self.hi, &o.lo, &p[2])
-            || underflow(&self.hi, &o.hi, &p[3])
-        {
-            let mut lo = p[0].clone();
-            let mut hi = p[0].clone();
-            for v in &p[1..] {
-                lo = lo.min_of(v.clone());
-                hi = hi.max_of(v.clone());
-            }
-            return Interval {
-                lo: lo.next_down(),
-                hi: hi.next_up(),
-            };
-        }
-        let mut lo = p[0].clone();
-        let mut hi = p[0].clone();
-        for v in &p[1..] {
-            if *v < lo {
-                lo = v.clone();
-            }
-            if *v > hi {
-                hi = v.clone();
-            }
-        }
-        Interval {
-            lo: down(lo),
-            hi: up(hi),
-        }
+            || underflow(&self.hi, &o.hi, &p[3]);
+        outward_hull(&p, underflowed)
     }
 }
 
@@ -269,29 +244,32 @@ impl<R: Real> Div for &Interval<R> {
         if q.iter().any(Real::is_nan) {
             return Interval::entire();
         }
-        if !self.contains_zero() && q.iter().any(Real::is_zero) {
-            // A non-zero numerator over a huge divisor underflowed to zero: widen by hand.
-            let mut lo = q[0].clone();
-            let mut hi = q[0].clone();
-            for v in &q[1..] {
-                lo = lo.min_of(v.clone());
-                hi = hi.max_of(v.clone());
-            }
-            return Interval {
-                lo: lo.next_down(),
-                hi: hi.next_up(),
-            };
+        // A non-zero numerator over a huge divisor that gave zero underflowed.
+        let underflowed = !self.contains_zero() && q.iter().any(Real::is_zero);
+        outward_hull(&q, underflowed)
+    }
+}
+
+/// The smallest interval holding the four rounded endpoint results, stepped outward: by one value
+/// except at exact zeros (see [`down`]) — unless a result `underflowed` to zero, when every
+/// endpoint is stepped.
+fn outward_hull<R: Real>(v: &[R; 4], underflowed: bool) -> Interval<R> {
+    let mut lo = v[0].clone();
+    let mut hi = v[0].clone();
+    for x in &v[1..] {
+        if *x < lo {
+            lo = x.clone();
         }
-        let mut lo = q[0].clone();
-        let mut hi = q[0].clone();
-        for v in &q[1..] {
-            if *v < lo {
-                lo = v.clone();
-            }
-            if *v > hi {
-                hi = v.clone();
-            }
+        if *x > hi {
+            hi = x.clone();
         }
+    }
+    if underflowed {
+        Interval {
+            lo: lo.next_down(),
+            hi: hi.next_up(),
+        }
+    } else {
         Interval {
             lo: down(lo),
             hi: up(hi),
