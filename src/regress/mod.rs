@@ -36,7 +36,7 @@ use crate::metrics::flip::{flip_ldr, DEFAULT_PPD};
 use crate::metrics::heatmap::{write_heatmap, HeatmapScale};
 use crate::metrics::idiff::{idiff, IdiffThresholds};
 use crate::metrics::pixel::{abs_diff_map, pixel_metrics};
-use crate::metrics::ztest::mitsuba_z_test;
+use crate::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
 use crate::offset::OffsetStrategy;
 use crate::real::Precision;
 use crate::render::{render_loaded, IntegratorKind, RenderOptions};
@@ -98,6 +98,10 @@ pub struct CheckSpec {
     /// Only these precisions (default: all of the test's).
     #[serde(default)]
     pub precisions: Option<Vec<String>>,
+    /// For a fixed-path baseline shared by several precisions (e.g. an MPFR render other
+    /// precisions are compared with): the one precision whose render `--bless` writes it from.
+    #[serde(default)]
+    pub bless_from: Option<String>,
     /// Why the thresholds are what they are.
     #[serde(default)]
     pub why: Option<String>,
@@ -137,9 +141,22 @@ pub struct CheckSpec {
     #[serde(default)]
     pub max_id_mismatch: Option<f64>,
     // ---- ztest ----
-    /// The reference's per-sample variance image (Mitsuba's `_var`).
+    /// The reference's per-sample variance image (Mitsuba's `_var`): Mitsuba's own test, which
+    /// takes the render's variance to be the reference's per-sample variance over the render's spp.
     #[serde(default)]
     pub sample_variance: Option<String>,
+    /// The variance of the reference's mean: the two-sided test `z = (a − b)/√(Var a + Var b)`,
+    /// with `Var a` the render's own variance of its mean (its `R.var G.var B.var` channels) —
+    /// robust where per-pixel noise is heavy-tailed (caustics), where the reference's per-sample
+    /// variance underestimates the render's spread.
+    #[serde(default)]
+    pub variance: Option<String>,
+    /// With `variance`: the largest accepted |z| of the whole image's mean difference,
+    /// `Σ(a − b) / √Σ(Var a + Var b)` over every pixel and channel. Per-pixel tests at a few
+    /// hundred spp cannot see a small uniform bias (a 5 % albedo change); summed over thousands
+    /// of pixels it stands out by tens of standard deviations.
+    #[serde(default)]
+    pub max_global_z: Option<f64>,
 }
 
 /// PASS / WARN / FAIL.
@@ -174,6 +191,8 @@ pub struct CheckResult {
     pub kind: String,
     /// Reference file.
     pub reference: String,
+    /// Short name of the reference for the table (`mitsuba_aov`, `embree`, `baseline`, …).
+    pub label: String,
     /// Verdict.
     pub verdict: Verdict,
     /// One line of the metric values that decided it.
@@ -315,8 +334,8 @@ pub fn load_manifest(path: &Path) -> Result<Manifest, RegressError> {
             if !["pixels", "aov", "ztest"].contains(&c.kind.as_str()) {
                 return Err(bad(format!("unknown check kind `{}` (pixels, aov, ztest)", c.kind)));
             }
-            if c.kind == "ztest" && c.sample_variance.is_none() {
-                return Err(bad("a ztest check needs `sample_variance`".into()));
+            if c.kind == "ztest" && c.sample_variance.is_none() == c.variance.is_none() {
+                return Err(bad("a ztest check needs exactly one of `sample_variance`, `variance`".into()));
             }
         }
     }
@@ -388,13 +407,22 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                 }
                 let ref_path = resolve(base, &c.reference, precision);
                 let is_baseline = c.reference.starts_with("baselines/");
-                if opts.bless && is_baseline {
+                let blesses_here = match &c.bless_from {
+                    Some(src) => Precision::parse(src).ok() == Some(precision),
+                    None => true,
+                };
+                if opts.bless && is_baseline && blesses_here {
+                    if let Some(d) = ref_path.parent() {
+                        std::fs::create_dir_all(d)
+                            .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
+                    }
                     write_exr(&ref_path, &job.output.image).map_err(|e| RegressError::Output(e.to_string()))?;
                     results.push(CheckResult {
                         test: t.name.clone(),
                         precision: precision.name(),
                         kind: c.kind.clone(),
                         reference: c.reference.replace("{precision}", &precision.name()),
+                        label: reference_label(c),
                         verdict: Verdict::Pass,
                         summary: format!("blessed {}", ref_path.display()),
                         metrics: serde_json::Value::Null,
@@ -406,6 +434,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                 r.test = t.name.clone();
                 r.precision = precision.name();
                 r.reference = c.reference.replace("{precision}", &precision.name());
+                r.label = reference_label(c);
                 if r.verdict == Verdict::Fail {
                     write_failure(&out_dir, t, precision, ci, &job.output.image, &ref_path)?;
                 }
@@ -427,6 +456,7 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
         precision: String::new(),
         kind: c.kind.clone(),
         reference: String::new(),
+        label: String::new(),
         verdict: Verdict::Fail,
         summary,
         metrics: serde_json::Value::Null,
@@ -525,12 +555,47 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
             (s, serde_json::to_value(&m).unwrap_or_default())
         }
         "ztest" => {
-            let var_path = base.join(c.sample_variance.as_deref().expect("validated"));
-            let var = match read_image(&var_path) {
-                Ok(v) => v,
-                Err(e) => return fail(format!("cannot read variance: {e}")),
+            let rgb = channels(&["R", "G", "B"]);
+            let mut global: Option<f64> = None;
+            let z = if let Some(v) = &c.sample_variance {
+                let var = match read_image(base.join(v)) {
+                    Ok(v) => v,
+                    Err(e) => return fail(format!("cannot read variance: {e}")),
+                };
+                mitsuba_z_test(img, spp, &reference, &var, &rgb)
+            } else {
+                let v = c.variance.as_deref().expect("validated");
+                let var_ref = match read_image(base.join(v)) {
+                    Ok(v) => v,
+                    Err(e) => return fail(format!("cannot read variance: {e}")),
+                };
+                // The render's own variance of the mean, from its R.var G.var B.var channels.
+                let mut var_img = Image::new(img.width, img.height);
+                for ch in &rgb {
+                    match img.channel(&format!("{ch}.var")) {
+                        Some(d) => var_img.set_channel(ch, d.to_vec()),
+                        None => return fail(format!("the render has no {ch}.var channel (use path/direct with spp > 1)")),
+                    }
+                }
+                let opts = ZTestOptions {
+                    // Mitsuba's per-sample floor 1e-4, in variance-of-the-mean units.
+                    variance_floor: 1e-4 / f64::from(spp.max(1)),
+                    ..ZTestOptions::default()
+                };
+                if let Some(cap) = c.max_global_z {
+                    match global_z(img, &var_img, &reference, &var_ref, &rgb) {
+                        Some(gz) => {
+                            global = Some(gz);
+                            if gz.abs() > cap {
+                                worse(Verdict::Fail);
+                            }
+                        }
+                        None => return fail("global z: missing channels or zero variance".into()),
+                    }
+                }
+                z_test(img, Some(&var_img), &reference, Some(&var_ref), &rgb, opts)
             };
-            let z = match mitsuba_z_test(img, spp, &reference, &var, &channels(&["R", "G", "B"])) {
+            let z = match z {
                 Ok(z) => z,
                 Err(e) => return fail(e.to_string()),
             };
@@ -538,15 +603,18 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
                 worse(Verdict::Fail);
             }
             let mut s = format!("Z-test {:.3}% of tests pass (need 99.75%)", 100.0 * z.pass_fraction);
+            if let Some(gz) = global {
+                s += &format!("; global z {gz:+.2}");
+            }
             if let Some(cap) = c.max_relmse {
-                if let Ok(pm) = pixel_metrics(img, &reference, &channels(&["R", "G", "B"]), 1e-2, 1.0) {
+                if let Ok(pm) = pixel_metrics(img, &reference, &rgb, 1e-2, 1.0) {
                     s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
                     if pm.relmse > cap {
                         worse(Verdict::Fail);
                     }
                 }
             }
-            (s, serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed }))
+            (s, serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global }))
         }
         other => return fail(format!("unknown check kind {other}")),
     };
@@ -555,11 +623,27 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
         precision: String::new(),
         kind: c.kind.clone(),
         reference: String::new(),
+        label: String::new(),
         verdict,
         summary,
         metrics,
         render_seconds: render_time.as_secs_f64(),
     }
+}
+
+/// The z-score of the image-wide mean difference: `Σ(a − b) / √Σ(Var a + Var b)` over all pixels
+/// and `channels`, the variances being variances of the pixel means (independent pixels).
+#[must_use]
+pub fn global_z(a: &Image, var_a: &Image, b: &Image, var_b: &Image, channels: &[String]) -> Option<f64> {
+    let (mut d, mut v) = (0.0f64, 0.0f64);
+    for c in channels {
+        let (xa, xb, va, vb) = (a.channel(c)?, b.channel(c)?, var_a.channel(c)?, var_b.channel(c)?);
+        for i in 0..xa.len() {
+            d += f64::from(xa[i]) - f64::from(xb[i]);
+            v += f64::from(va[i].max(0.0)) + f64::from(vb[i].max(0.0));
+        }
+    }
+    (v > 0.0).then(|| d / v.sqrt())
 }
 
 /// `img` with the masked pixels replaced by the reference's values.
@@ -620,14 +704,35 @@ fn write_failure(
     Ok(())
 }
 
+/// A short name for a check's reference: `mitsuba_path`, `embree`, `baseline`, `mp256 baseline`.
+fn reference_label(c: &CheckSpec) -> String {
+    if c.reference.starts_with("baselines/") {
+        return match &c.bless_from {
+            Some(p) => format!("{} baseline", p.replace(':', "")),
+            None => "baseline".into(),
+        };
+    }
+    Path::new(&c.reference)
+        .file_stem()
+        .map_or_else(|| c.reference.clone(), |s| s.to_string_lossy().into_owned())
+}
+
 /// The PASS/WARN/FAIL table.
 #[must_use]
 pub fn table(results: &[CheckResult]) -> String {
-    let mut s = format!("{:<24} {:<6} {:<7} {:<5} {:>7}  {}\n", "test", "prec", "check", "", "render", "metrics");
+    let mut s = format!(
+        "{:<26} {:<6} {:<22} {:<5} {:>7}  {}\n",
+        "test", "prec", "check", "", "render", "metrics"
+    );
     for r in results {
         s += &format!(
-            "{:<24} {:<6} {:<7} {:<5} {:>6.2}s  {}\n",
-            r.test, r.precision, r.kind, r.verdict, r.render_seconds, r.summary
+            "{:<26} {:<6} {:<22} {:<5} {:>6.2}s  {}\n",
+            r.test,
+            r.precision,
+            format!("{} vs {}", r.kind, r.label),
+            r.verdict,
+            r.render_seconds,
+            r.summary
         );
     }
     let fails = results.iter().filter(|r| r.verdict == Verdict::Fail).count();
