@@ -1,0 +1,140 @@
+//! The regression suite: the committed set passes, deliberately broken renders fail (each caught
+//! by a check against Mitsuba or Embree, not only by raycheck's own baselines), and the Z-test's
+//! false-failure rate on unbiased renders is measured.
+
+use std::path::{Path, PathBuf};
+
+use raycheck::image::{read_image, Image};
+use raycheck::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
+use raycheck::real::Precision;
+use raycheck::regress::{global_z, run, CheckResult, Perturbation, RunOptions, Verdict};
+use raycheck::render::{render_loaded, IntegratorKind, RenderOptions};
+use raycheck::scene::{load_scene, IntersectConfig};
+
+fn manifest() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/manifest.toml")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("raycheck-regress-{name}-{}", std::process::id()))
+}
+
+fn run_filtered(filter: &str, perturbation: Option<Perturbation>, name: &str) -> Vec<CheckResult> {
+    let opts = RunOptions {
+        filter: Some(filter.into()),
+        out_dir: Some(out_dir(name)),
+        perturbation,
+        ..RunOptions::default()
+    };
+    let r = run(&manifest(), &opts).expect("manifest runs");
+    assert!(!r.is_empty(), "no test matched `{filter}`");
+    r
+}
+
+/// The failures among checks against external references (Mitsuba, Embree, the Mp<256> oracle).
+fn external_failures(results: &[CheckResult]) -> Vec<&CheckResult> {
+    results
+        .iter()
+        .filter(|r| r.verdict == Verdict::Fail && r.label != "baseline")
+        .collect()
+}
+
+#[test]
+fn committed_set_passes_tiers_1_and_2() {
+    // Tier 3 (path, about 20 s) is run by the test command through `raycheck regress`.
+    for filter in ["_direct", "_aov"] {
+        let results = run_filtered(filter, None, "pass");
+        let failed: Vec<_> = results.iter().filter(|r| r.verdict == Verdict::Fail).collect();
+        assert!(failed.is_empty(), "{failed:#?}");
+    }
+}
+
+#[test]
+fn half_pixel_camera_shift_is_caught() {
+    for filter in ["sphere_plane_point_direct", "sphere_plane_point_aov", "mesh_aov"] {
+        let results = run_filtered(filter, Some(Perturbation::CameraShiftPixels(0.5)), "shift");
+        let ext = external_failures(&results);
+        assert!(!ext.is_empty(), "{filter}: a half-pixel shift passed every external check: {results:#?}");
+        println!("{filter}: caught by {} external check(s), e.g. {}: {}", ext.len(), ext[0].label, ext[0].summary);
+    }
+}
+
+#[test]
+fn five_percent_albedo_change_is_caught() {
+    for filter in ["sphere_plane_point_direct", "cornell_box_path"] {
+        let results = run_filtered(filter, Some(Perturbation::AlbedoScale(1.05)), "albedo");
+        let ext = external_failures(&results);
+        assert!(!ext.is_empty(), "{filter}: +5 % albedo passed every external check: {results:#?}");
+        println!("{filter}: caught by {} external check(s), e.g. {}: {}", ext.len(), ext[0].label, ext[0].summary);
+    }
+}
+
+#[test]
+fn one_missing_triangle_is_caught() {
+    // Remove the triangle seen at the centre pixel of the mesh scene (shape 0 is the torus).
+    let aov = read_image(Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/images/mesh/mitsuba_aov.exr")).unwrap();
+    let centre = (aov.height / 2) * aov.width + aov.width / 2;
+    assert_eq!(aov.channel("shape").unwrap()[centre], 0.0, "the centre pixel should see the torus");
+    let index = aov.channel("prim").unwrap()[centre] as usize;
+    let results = run_filtered("mesh_aov", Some(Perturbation::DropTriangle { shape: 0, index }), "triangle");
+    let ext = external_failures(&results);
+    let labels: Vec<&str> = ext.iter().map(|r| r.label.as_str()).collect();
+    assert!(labels.contains(&"mitsuba_aov") && labels.contains(&"embree"), "{results:#?}");
+    println!("triangle {index} removed: caught by {labels:?}");
+}
+
+/// Renders `scene` with `spp` and seed, returning the image and its variance-of-mean image.
+fn path_render(scene: &str, spp: u32, seed: u64) -> (Image, Image) {
+    let loaded = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/scenes").join(scene)).unwrap();
+    let opts = RenderOptions {
+        integrator: IntegratorKind::Path,
+        spp,
+        max_depth: loaded.render.max_depth.unwrap_or(8),
+        seed,
+        ..RenderOptions::default()
+    };
+    let img = render_loaded(&loaded, Precision::F32, IntersectConfig::default(), &opts).output.image;
+    let mut var = Image::new(img.width, img.height);
+    for c in ["R", "G", "B"] {
+        var.set_channel(c, img.channel(&format!("{c}.var")).unwrap().to_vec());
+    }
+    (img, var)
+}
+
+/// False failures of the Z-tests on unbiased renders: raycheck's Cornell box at 256 spp with
+/// eight seeds against Mitsuba's 16384-spp reference. Measured rates are printed; the verdict
+/// must never fail, and the fraction of failing (pixel, channel) tests must stay far below the
+/// 0.25 % the verdict allows.
+#[test]
+fn z_test_false_failure_rate_on_unbiased_renders() {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/images/cornell_box");
+    let reference = read_image(base.join("mitsuba_path.exr")).unwrap();
+    let var_ref = read_image(base.join("mitsuba_path_var.exr")).unwrap();
+    let sample_var = read_image(base.join("mitsuba_path_sample_var.exr")).unwrap();
+    let rgb: Vec<String> = ["R", "G", "B"].iter().map(|s| (*s).to_string()).collect();
+    let spp = 256;
+    let seeds = 8u64;
+    let (mut failed_two, mut failed_mitsuba) = (0, 0);
+    let (mut frac_two, mut frac_mitsuba) = (0.0, 0.0);
+    let mut max_global = 0f64;
+    for seed in 100..100 + seeds {
+        let (img, var) = path_render("cornell_box.toml", spp, seed);
+        let opts = ZTestOptions { variance_floor: 1e-4 / f64::from(spp), ..ZTestOptions::default() };
+        let two = z_test(&img, Some(&var), &reference, Some(&var_ref), &rgb, opts).unwrap();
+        let mit = mitsuba_z_test(&img, spp, &reference, &sample_var, &rgb).unwrap();
+        failed_two += usize::from(!two.passed);
+        failed_mitsuba += usize::from(!mit.passed);
+        frac_two += (1.0 - two.pass_fraction) / seeds as f64;
+        frac_mitsuba += (1.0 - mit.pass_fraction) / seeds as f64;
+        max_global = max_global.max(global_z(&img, &var, &reference, &var_ref, &rgb).unwrap().abs());
+    }
+    println!(
+        "cornell_box, {seeds} unbiased renders at {spp} spp: two-sided test failed {failed_two}/{seeds} verdicts, \
+         {:.4} % of tests on average; Mitsuba's statistic failed {failed_mitsuba}/{seeds}, {:.4} % of tests; max |global z| {max_global:.2}",
+        100.0 * frac_two,
+        100.0 * frac_mitsuba
+    );
+    assert_eq!(failed_two, 0);
+    assert!(frac_two < 0.05e-2, "{frac_two}");
+    assert!(max_global < 5.0);
+}
