@@ -14,6 +14,14 @@ use raycheck::scene::{load_scene, parse_scene, IntersectConfig, LoadedScene};
 use raycheck::shapes::{Formulation, Shape, Sphere, SphereMethod, TriangleMethod};
 use raycheck::with_real;
 
+/// `println!` that ignores a closed stdout (`raycheck … | head -1`) instead of panicking.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// The scene embedded in the binary: the lecture's slide-19 scene.
 const DEFAULT_SCENE: &str = include_str!("../scenes/slide19.toml");
 const DEFAULT_SCENE_NAME: &str = "<embedded default: scenes/slide19.toml>";
@@ -147,7 +155,7 @@ fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
     print!("{}", raycheck::regress::table(&results));
     let summary = args.out_dir.join("summary.json");
     raycheck::regress::write_summary(&summary, &results).map_err(|e| e.to_string())?;
-    println!("wrote {} ({:.1} s)", summary.display(), start.elapsed().as_secs_f64());
+    say!("wrote {} ({:.1} s)", summary.display(), start.elapsed().as_secs_f64());
     if results.is_empty() {
         return Err("no test matched".into());
     }
@@ -274,9 +282,9 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
         ))
     });
     let written = write_image(&out, &job, options.integrator)?;
-    println!("{}", summary(&loaded, precision, &options, &job));
+    say!("{}", summary(&loaded, precision, &options, &job));
     for w in written {
-        println!("wrote {}", w.display());
+        say!("wrote {}", w.display());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -380,9 +388,9 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
     let d = [c[0], c[1] + 0.8, c[2]];
     let shape = Shape::Sphere(Sphere::new(Vec3::from_f64(c), 1.0).expect("valid sphere"));
     let ray = Ray::from_f64(o, d);
-    println!("== one ray, every formulation and precision ==");
-    println!("sphere r = 1 at {c:?}; ray o = {o:?}, d = {d:?} (each rounded to the precision)");
-    println!(
+    say!("== one ray, every formulation and precision ==");
+    say!("sphere r = 1 at {c:?}; ray o = {o:?}, d = {d:?} (each rounded to the precision)");
+    say!(
         "{:<18} {:<6} {:>26} {:>26} {:>12}",
         "formulation", "prec", "t", "exact t (rounded)", "error [ulp]"
     );
@@ -391,7 +399,7 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
     }
     // Part 2: the default scene, rendered and checked.
     let loaded = load(None)?;
-    println!("\n== the default scene (slide 19) ==");
+    say!("\n== the default scene (slide 19) ==");
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let whitted = RenderOptions::default();
     let job = render_loaded(
@@ -400,13 +408,13 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
         IntersectConfig::default(),
         &whitted,
     );
-    println!("{}", summary(&loaded, Precision::F64, &whitted, &job));
+    say!("{}", summary(&loaded, Precision::F64, &whitted, &job));
     for w in write_image(
         &out_dir.join("slide19_whitted_f64.exr"),
         &job,
         IntegratorKind::Whitted,
     )? {
-        println!("wrote {}", w.display());
+        say!("wrote {}", w.display());
     }
     // Geometric check: f32 and f64 AOVs against MPFR (113 bits) at the same pixel centres.
     let aov = RenderOptions {
@@ -422,7 +430,7 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
     for p in [Precision::F32, Precision::F64] {
         let got = render_loaded(&loaded, p, IntersectConfig::default(), &aov);
         let (mism, max_rel) = aov_diff(&got, &reference);
-        println!(
+        say!(
             "aov {p} vs mp113: {mism} mask/shape mismatches, max relative t error {max_rel:.2e}"
         );
     }
@@ -433,7 +441,7 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
             ..RenderOptions::default()
         };
         let job = render_loaded(&loaded, Precision::F32, IntersectConfig::default(), &o);
-        println!(
+        say!(
             "f32 whitted offset={off:<12} shadow self-hits {:>8.4}% of {} shadow rays",
             100.0 * job.output.stats.self_hit_fraction(),
             job.output.stats.shadow_rays
@@ -493,7 +501,7 @@ fn demo_rows<R: Real>(shape: &Shape<f64>, ray: &Ray<f64>) {
             ),
             (None, None) => ("miss".into(), "miss".into(), "-".into()),
         };
-        println!(
+        say!(
             "{:<18} {:<6} {t:>26} {exact_t:>26} {err:>12}",
             f.name(),
             R::NAME
