@@ -150,17 +150,29 @@ fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
         perturbation: None,
     };
     let start = std::time::Instant::now();
-    let results = run_with_threads(args.threads, || raycheck::regress::run(&args.manifest, &opts))?
-        .map_err(|e| e.to_string())?;
+    let results = run_with_threads(args.threads, || {
+        raycheck::regress::run(&args.manifest, &opts)
+    })?
+    .map_err(|e| e.to_string())?;
     print!("{}", raycheck::regress::table(&results));
     let summary = args.out_dir.join("summary.json");
     raycheck::regress::write_summary(&summary, &results).map_err(|e| e.to_string())?;
-    say!("wrote {} ({:.1} s)", summary.display(), start.elapsed().as_secs_f64());
+    say!(
+        "wrote {} ({:.1} s)",
+        summary.display(),
+        start.elapsed().as_secs_f64()
+    );
     if results.is_empty() {
         return Err("no test matched".into());
     }
-    let failed = results.iter().any(|r| r.verdict == raycheck::regress::Verdict::Fail);
-    Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
+    let failed = results
+        .iter()
+        .any(|r| r.verdict == raycheck::regress::Verdict::Fail);
+    Ok(if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 fn parse_sphere(s: &str) -> Result<SphereMethod, String> {
@@ -392,7 +404,11 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
     say!("sphere r = 1 at {c:?}; ray o = {o:?}, d = {d:?} (each rounded to the precision)");
     say!(
         "{:<18} {:<6} {:>26} {:>26} {:>12}",
-        "formulation", "prec", "t", "exact t (rounded)", "error [ulp]"
+        "formulation",
+        "prec",
+        "t",
+        "exact t (rounded)",
+        "error [ulp]"
     );
     for &p in precisions {
         with_real!(p, R => demo_rows::<R>(&shape, &ray));
@@ -430,9 +446,7 @@ fn cmd_demo(distance: f64, precisions: &[Precision], out_dir: &Path) -> Result<E
     for p in [Precision::F32, Precision::F64] {
         let got = render_loaded(&loaded, p, IntersectConfig::default(), &aov);
         let (mism, max_rel) = aov_diff(&got, &reference);
-        say!(
-            "aov {p} vs mp113: {mism} mask/shape mismatches, max relative t error {max_rel:.2e}"
-        );
+        say!("aov {p} vs mp113: {mism} mask/shape mismatches, max relative t error {max_rel:.2e}");
     }
     // Acne check: shadow rays hitting their own primitive, per offset strategy, in f32.
     for off in OffsetStrategy::ALL {

@@ -44,18 +44,33 @@ fn committed_set_passes_tiers_1_and_2() {
     // Tier 3 (path, about 20 s) is run by the test command through `raycheck regress`.
     for filter in ["_direct", "_aov"] {
         let results = run_filtered(filter, None, "pass");
-        let failed: Vec<_> = results.iter().filter(|r| r.verdict == Verdict::Fail).collect();
+        let failed: Vec<_> = results
+            .iter()
+            .filter(|r| r.verdict == Verdict::Fail)
+            .collect();
         assert!(failed.is_empty(), "{failed:#?}");
     }
 }
 
 #[test]
 fn half_pixel_camera_shift_is_caught() {
-    for filter in ["sphere_plane_point_direct", "sphere_plane_point_aov", "mesh_aov"] {
+    for filter in [
+        "sphere_plane_point_direct",
+        "sphere_plane_point_aov",
+        "mesh_aov",
+    ] {
         let results = run_filtered(filter, Some(Perturbation::CameraShiftPixels(0.5)), "shift");
         let ext = external_failures(&results);
-        assert!(!ext.is_empty(), "{filter}: a half-pixel shift passed every external check: {results:#?}");
-        println!("{filter}: caught by {} external check(s), e.g. {}: {}", ext.len(), ext[0].label, ext[0].summary);
+        assert!(
+            !ext.is_empty(),
+            "{filter}: a half-pixel shift passed every external check: {results:#?}"
+        );
+        println!(
+            "{filter}: caught by {} external check(s), e.g. {}: {}",
+            ext.len(),
+            ext[0].label,
+            ext[0].summary
+        );
     }
 }
 
@@ -64,28 +79,55 @@ fn five_percent_albedo_change_is_caught() {
     for filter in ["sphere_plane_point_direct", "cornell_box_path"] {
         let results = run_filtered(filter, Some(Perturbation::AlbedoScale(1.05)), "albedo");
         let ext = external_failures(&results);
-        assert!(!ext.is_empty(), "{filter}: +5 % albedo passed every external check: {results:#?}");
-        println!("{filter}: caught by {} external check(s), e.g. {}: {}", ext.len(), ext[0].label, ext[0].summary);
+        assert!(
+            !ext.is_empty(),
+            "{filter}: +5 % albedo passed every external check: {results:#?}"
+        );
+        println!(
+            "{filter}: caught by {} external check(s), e.g. {}: {}",
+            ext.len(),
+            ext[0].label,
+            ext[0].summary
+        );
     }
 }
 
 #[test]
 fn one_missing_triangle_is_caught() {
     // Remove the triangle seen at the centre pixel of the mesh scene (shape 0 is the torus).
-    let aov = read_image(Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/images/mesh/mitsuba_aov.exr")).unwrap();
+    let aov = read_image(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/images/mesh/mitsuba_aov.exr"),
+    )
+    .unwrap();
     let centre = (aov.height / 2) * aov.width + aov.width / 2;
-    assert_eq!(aov.channel("shape").unwrap()[centre], 0.0, "the centre pixel should see the torus");
+    assert_eq!(
+        aov.channel("shape").unwrap()[centre],
+        0.0,
+        "the centre pixel should see the torus"
+    );
     let index = aov.channel("prim").unwrap()[centre] as usize;
-    let results = run_filtered("mesh_aov", Some(Perturbation::DropTriangle { shape: 0, index }), "triangle");
+    let results = run_filtered(
+        "mesh_aov",
+        Some(Perturbation::DropTriangle { shape: 0, index }),
+        "triangle",
+    );
     let ext = external_failures(&results);
     let labels: Vec<&str> = ext.iter().map(|r| r.label.as_str()).collect();
-    assert!(labels.contains(&"mitsuba_aov") && labels.contains(&"embree"), "{results:#?}");
+    assert!(
+        labels.contains(&"mitsuba_aov") && labels.contains(&"embree"),
+        "{results:#?}"
+    );
     println!("triangle {index} removed: caught by {labels:?}");
 }
 
 /// Renders `scene` with `spp` and seed, returning the image and its variance-of-mean image.
 fn path_render(scene: &str, spp: u32, seed: u64) -> (Image, Image) {
-    let loaded = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/scenes").join(scene)).unwrap();
+    let loaded = load_scene(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("reference/scenes")
+            .join(scene),
+    )
+    .unwrap();
     let opts = RenderOptions {
         integrator: IntegratorKind::Path,
         spp,
@@ -93,7 +135,9 @@ fn path_render(scene: &str, spp: u32, seed: u64) -> (Image, Image) {
         seed,
         ..RenderOptions::default()
     };
-    let img = render_loaded(&loaded, Precision::F32, IntersectConfig::default(), &opts).output.image;
+    let img = render_loaded(&loaded, Precision::F32, IntersectConfig::default(), &opts)
+        .output
+        .image;
     let mut var = Image::new(img.width, img.height);
     for c in ["R", "G", "B"] {
         var.set_channel(c, img.channel(&format!("{c}.var")).unwrap().to_vec());
@@ -119,14 +163,21 @@ fn z_test_false_failure_rate_on_unbiased_renders() {
     let mut max_global = 0f64;
     for seed in 100..100 + seeds {
         let (img, var) = path_render("cornell_box.toml", spp, seed);
-        let opts = ZTestOptions { variance_floor: 1e-4 / f64::from(spp), ..ZTestOptions::default() };
+        let opts = ZTestOptions {
+            variance_floor: 1e-4 / f64::from(spp),
+            ..ZTestOptions::default()
+        };
         let two = z_test(&img, Some(&var), &reference, Some(&var_ref), &rgb, opts).unwrap();
         let mit = mitsuba_z_test(&img, spp, &reference, &sample_var, &rgb).unwrap();
         failed_two += usize::from(!two.passed);
         failed_mitsuba += usize::from(!mit.passed);
         frac_two += (1.0 - two.pass_fraction) / seeds as f64;
         frac_mitsuba += (1.0 - mit.pass_fraction) / seeds as f64;
-        max_global = max_global.max(global_z(&img, &var, &reference, &var_ref, &rgb).unwrap().abs());
+        max_global = max_global.max(
+            global_z(&img, &var, &reference, &var_ref, &rgb)
+                .unwrap()
+                .abs(),
+        );
     }
     println!(
         "cornell_box, {seeds} unbiased renders at {spp} spp: two-sided test failed {failed_two}/{seeds} verdicts, \

@@ -285,3 +285,43 @@ fn cli_renders_and_writes_atomically() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+/// Every example scene renders in f32, f64 and mp:64 (at a reduced resolution), with every
+/// integrator that applies to it, and the images are finite.
+#[test]
+fn every_example_scene_renders_in_f32_f64_mp64() {
+    use raycheck::real::Precision;
+    use raycheck::render::{render_loaded, IntegratorKind, RenderOptions};
+    use raycheck::scene::IntersectConfig;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for name in ["slide19", "cornell", "mesh", "far_from_origin"] {
+        let mut s = load_scene(&dir.join(format!("{name}.toml"))).unwrap();
+        s.camera.width = 24;
+        s.camera.height = 18;
+        for p in [Precision::F32, Precision::F64, Precision::Mp(64)] {
+            for integrator in [
+                IntegratorKind::Whitted,
+                IntegratorKind::Aov,
+                IntegratorKind::Path,
+            ] {
+                let o = RenderOptions {
+                    integrator,
+                    spp: 2,
+                    max_depth: 4,
+                    ..RenderOptions::default()
+                };
+                let job = render_loaded(&s, p, IntersectConfig::default(), &o);
+                let img = &job.output.image;
+                assert_eq!((img.width, img.height), (24, 18));
+                for c in &img.channels {
+                    assert!(
+                        c.data.iter().all(|v| v.is_finite()),
+                        "{name} {p} {integrator}: {} not finite",
+                        c.name
+                    );
+                }
+                assert!(job.output.stats.primary_rays >= 24 * 18);
+            }
+        }
+    }
+}

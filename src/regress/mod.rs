@@ -332,10 +332,15 @@ pub fn load_manifest(path: &Path) -> Result<Manifest, RegressError> {
         }
         for c in &t.checks {
             if !["pixels", "aov", "ztest"].contains(&c.kind.as_str()) {
-                return Err(bad(format!("unknown check kind `{}` (pixels, aov, ztest)", c.kind)));
+                return Err(bad(format!(
+                    "unknown check kind `{}` (pixels, aov, ztest)",
+                    c.kind
+                )));
             }
             if c.kind == "ztest" && c.sample_variance.is_none() == c.variance.is_none() {
-                return Err(bad("a ztest check needs exactly one of `sample_variance`, `variance`".into()));
+                return Err(bad(
+                    "a ztest check needs exactly one of `sample_variance`, `variance`".into(),
+                ));
             }
         }
     }
@@ -387,10 +392,9 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
             integrator,
             spp: t.spp,
             max_depth,
-            offset: t
-                .offset
-                .as_deref()
-                .map_or(OffsetStrategy::ErrorBound, |o| o.parse().expect("validated")),
+            offset: t.offset.as_deref().map_or(OffsetStrategy::ErrorBound, |o| {
+                o.parse().expect("validated")
+            }),
             seed: t.seed,
             progress: false,
         };
@@ -401,7 +405,10 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
             let render_time = start.elapsed();
             for (ci, c) in t.checks.iter().enumerate() {
                 if let Some(only) = &c.precisions {
-                    if !only.iter().any(|q| Precision::parse(q).ok() == Some(precision)) {
+                    if !only
+                        .iter()
+                        .any(|q| Precision::parse(q).ok() == Some(precision))
+                    {
                         continue;
                     }
                 }
@@ -416,7 +423,8 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                         std::fs::create_dir_all(d)
                             .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
                     }
-                    write_exr(&ref_path, &job.output.image).map_err(|e| RegressError::Output(e.to_string()))?;
+                    write_exr(&ref_path, &job.output.image)
+                        .map_err(|e| RegressError::Output(e.to_string()))?;
                     results.push(CheckResult {
                         test: t.name.clone(),
                         precision: precision.name(),
@@ -450,7 +458,14 @@ fn channels(names: &[&str]) -> Vec<String> {
 }
 
 /// Runs one check of a rendered image against its reference.
-fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, render_time: Duration) -> CheckResult {
+fn check(
+    c: &CheckSpec,
+    base: &Path,
+    img: &Image,
+    ref_path: &Path,
+    spp: u32,
+    render_time: Duration,
+) -> CheckResult {
     let fail = |summary: String| CheckResult {
         test: String::new(),
         precision: String::new(),
@@ -467,7 +482,10 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
         Err(e) => return fail(format!("cannot read reference: {e}")),
     };
     let exclude = match &c.silhouettes {
-        Some(s) => match read_image(base.join(s)).map_err(|e| e.to_string()).and_then(|a| silhouette_mask(&a).map_err(|e| e.to_string())) {
+        Some(s) => match read_image(base.join(s))
+            .map_err(|e| e.to_string())
+            .and_then(|a| silhouette_mask(&a).map_err(|e| e.to_string()))
+        {
             Ok(m) => Some(m),
             Err(e) => return fail(format!("silhouettes: {e}")),
         },
@@ -547,7 +565,11 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
                 }
             }
             let ids = m.shape_mismatches.unwrap_or(0) + m.prim_mismatches.unwrap_or(0);
-            let frac = if m.hit_in_both == 0 { 0.0 } else { ids as f64 / m.hit_in_both as f64 };
+            let frac = if m.hit_in_both == 0 {
+                0.0
+            } else {
+                ids as f64 / m.hit_in_both as f64
+            };
             s += &format!(", id mismatch {:.4}%", 100.0 * frac);
             if c.max_id_mismatch.is_some_and(|cap| frac > cap) {
                 worse(Verdict::Fail);
@@ -574,7 +596,11 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
                 for ch in &rgb {
                     match img.channel(&format!("{ch}.var")) {
                         Some(d) => var_img.set_channel(ch, d.to_vec()),
-                        None => return fail(format!("the render has no {ch}.var channel (use path/direct with spp > 1)")),
+                        None => {
+                            return fail(format!(
+                                "the render has no {ch}.var channel (use path/direct with spp > 1)"
+                            ))
+                        }
                     }
                 }
                 let opts = ZTestOptions {
@@ -602,7 +628,10 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
             if !z.passed {
                 worse(Verdict::Fail);
             }
-            let mut s = format!("Z-test {:.3}% of tests pass (need 99.75%)", 100.0 * z.pass_fraction);
+            let mut s = format!(
+                "Z-test {:.3}% of tests pass (need 99.75%)",
+                100.0 * z.pass_fraction
+            );
             if let Some(gz) = global {
                 s += &format!("; global z {gz:+.2}");
             }
@@ -614,7 +643,10 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
                     }
                 }
             }
-            (s, serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global }))
+            (
+                s,
+                serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global }),
+            )
         }
         other => return fail(format!("unknown check kind {other}")),
     };
@@ -634,10 +666,21 @@ fn check(c: &CheckSpec, base: &Path, img: &Image, ref_path: &Path, spp: u32, ren
 /// The z-score of the image-wide mean difference: `Σ(a − b) / √Σ(Var a + Var b)` over all pixels
 /// and `channels`, the variances being variances of the pixel means (independent pixels).
 #[must_use]
-pub fn global_z(a: &Image, var_a: &Image, b: &Image, var_b: &Image, channels: &[String]) -> Option<f64> {
+pub fn global_z(
+    a: &Image,
+    var_a: &Image,
+    b: &Image,
+    var_b: &Image,
+    channels: &[String],
+) -> Option<f64> {
     let (mut d, mut v) = (0.0f64, 0.0f64);
     for c in channels {
-        let (xa, xb, va, vb) = (a.channel(c)?, b.channel(c)?, var_a.channel(c)?, var_b.channel(c)?);
+        let (xa, xb, va, vb) = (
+            a.channel(c)?,
+            b.channel(c)?,
+            var_a.channel(c)?,
+            var_b.channel(c)?,
+        );
         for i in 0..xa.len() {
             d += f64::from(xa[i]) - f64::from(xb[i]);
             v += f64::from(va[i].max(0.0)) + f64::from(vb[i].max(0.0));
@@ -671,10 +714,12 @@ fn write_failure(
     ref_path: &Path,
 ) -> Result<(), RegressError> {
     let dir = out.join(&t.name).join(precision.name());
-    std::fs::create_dir_all(&dir).map_err(|e| RegressError::Output(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| RegressError::Output(format!("{}: {e}", dir.display())))?;
     let stem = format!("check{ci}");
     let w = |name: &str, i: &Image| {
-        write_exr(dir.join(format!("{stem}_{name}.exr")), i).map_err(|e| RegressError::Output(e.to_string()))
+        write_exr(dir.join(format!("{stem}_{name}.exr")), i)
+            .map_err(|e| RegressError::Output(e.to_string()))
     };
     w("img", img)?;
     if let Ok(reference) = read_image(ref_path) {
@@ -688,7 +733,10 @@ fn write_failure(
                 .collect();
             let mut err = Image::new(img.width, img.height);
             for n in &names {
-                let d = abs_diff_map(&[(img.channel(n).unwrap_or(&[]), reference.channel(n).unwrap_or(&[]))]);
+                let d = abs_diff_map(&[(
+                    img.channel(n).unwrap_or(&[]),
+                    reference.channel(n).unwrap_or(&[]),
+                )]);
                 err.set_channel(n, d);
             }
             w("error", &err)?;
@@ -697,8 +745,14 @@ fn write_failure(
                 .filter_map(|n| Some((img.channel(n)?, reference.channel(n)?)))
                 .collect();
             let all = abs_diff_map(&pairs);
-            write_heatmap(dir.join(format!("{stem}_heatmap.png")), &all, img.width, img.height, HeatmapScale::auto(&all))
-                .map_err(|e| RegressError::Output(e.to_string()))?;
+            write_heatmap(
+                dir.join(format!("{stem}_heatmap.png")),
+                &all,
+                img.width,
+                img.height,
+                HeatmapScale::auto(&all),
+            )
+            .map_err(|e| RegressError::Output(e.to_string()))?;
         }
     }
     Ok(())
@@ -735,9 +789,19 @@ pub fn table(results: &[CheckResult]) -> String {
             r.summary
         );
     }
-    let fails = results.iter().filter(|r| r.verdict == Verdict::Fail).count();
-    let warns = results.iter().filter(|r| r.verdict == Verdict::Warn).count();
-    s += &format!("{} checks: {} pass, {warns} warn, {fails} fail\n", results.len(), results.len() - fails - warns);
+    let fails = results
+        .iter()
+        .filter(|r| r.verdict == Verdict::Fail)
+        .count();
+    let warns = results
+        .iter()
+        .filter(|r| r.verdict == Verdict::Warn)
+        .count();
+    s += &format!(
+        "{} checks: {} pass, {warns} warn, {fails} fail\n",
+        results.len(),
+        results.len() - fails - warns
+    );
     s
 }
 
@@ -747,9 +811,11 @@ pub fn table(results: &[CheckResult]) -> String {
 /// [`RegressError::Output`].
 pub fn write_summary(path: &Path, results: &[CheckResult]) -> Result<(), RegressError> {
     if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
+        std::fs::create_dir_all(d)
+            .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
     }
-    let text = serde_json::to_string_pretty(results).map_err(|e| RegressError::Output(e.to_string()))?;
+    let text =
+        serde_json::to_string_pretty(results).map_err(|e| RegressError::Output(e.to_string()))?;
     crate::image::write_atomic(path, |w| {
         use std::io::Write;
         w.write_all(text.as_bytes())
