@@ -58,6 +58,10 @@ fn prepass(text: &str, file: &Path) -> Result<(), ObjError> {
         message,
     };
     let mut vertices: i64 = 0;
+    // Texture coordinates and normals defined so far: face references to them are checked too
+    // (tobj computes `index * 2` / `index * 3` on an unchecked relative index, which overflows).
+    let mut texcoords: i64 = 0;
+    let mut normals: i64 = 0;
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let mut words = raw.split_whitespace();
@@ -76,6 +80,8 @@ fn prepass(text: &str, file: &Path) -> Result<(), ObjError> {
                 }
                 vertices += 1;
             }
+            Some("vt") => texcoords += 1,
+            Some("vn") => normals += 1,
             Some("f") => {
                 let refs: Vec<&str> = words.collect();
                 if refs.len() < 3 {
@@ -85,21 +91,32 @@ fn prepass(text: &str, file: &Path) -> Result<(), ObjError> {
                     ));
                 }
                 for r in refs {
-                    let idx = r.split('/').next().unwrap_or("");
-                    let k: i64 = idx
-                        .parse()
-                        .map_err(|_| err(line, format!("bad vertex index `{r}`")))?;
-                    // OBJ indices are 1-based; negative ones count back from the last vertex.
-                    let ok = if k > 0 {
-                        k <= vertices
-                    } else {
-                        k < 0 && -k <= vertices
-                    };
-                    if !ok {
-                        return Err(err(
-                            line,
-                            format!("vertex index {k} out of range ({vertices} vertices so far)"),
-                        ));
+                    // `v`, `v/vt`, `v//vn` or `v/vt/vn`: the vertex index is required, the others
+                    // are checked when present.
+                    let parts = [
+                        ("vertex", vertices, true),
+                        ("texture coordinate", texcoords, false),
+                        ("normal", normals, false),
+                    ];
+                    for (idx, (what, count, required)) in r.split('/').zip(parts) {
+                        if idx.is_empty() && !required {
+                            continue;
+                        }
+                        let k: i64 = idx
+                            .parse()
+                            .map_err(|_| err(line, format!("bad {what} index `{r}`")))?;
+                        // OBJ indices are 1-based; negative ones count back from the last one.
+                        let ok = if k > 0 {
+                            k <= count
+                        } else {
+                            k < 0 && k.checked_neg().is_some_and(|n| n <= count)
+                        };
+                        if !ok {
+                            return Err(err(
+                                line,
+                                format!("{what} index {k} out of range ({count} so far)"),
+                            ));
+                        }
                     }
                 }
             }

@@ -49,8 +49,8 @@ pub struct SlabSpan<R> {
     /// Exit distance.
     pub t_far: R,
     /// The exit distance the overlap test used: `t_far` itself for [`BoxMethod::Slabs`],
-    /// `t_far·(1 + 2γ(3))` for [`BoxMethod::RobustSlabs`]. Traversal compares this one with the
-    /// ray's `t_min`.
+    /// `t_far·(1 + 2γ(3))` for [`BoxMethod::RobustSlabs`] (`t_far·(1 − 2γ(3))` when `t_far < 0`:
+    /// always moved up). Traversal compares this one with the ray's `t_min`.
     pub t_far_test: R,
     /// Axis of the entry plane (`None` when no slab constrained the entry).
     pub near_axis: Option<usize>,
@@ -114,8 +114,14 @@ impl<R: Real> Aabb<R> {
             }
         }
         // Scaling the minimum equals the minimum of the scaled values: rounding is monotone.
+        // A factor > 1 raises a positive t_far but lowers a negative one (a box behind the
+        // origin, with t_min < 0), so a negative t_far is scaled by 1 − 2γ(3) instead: the
+        // widening always moves t_far up (as the BVH's `raise` does).
         let t_far_test = match m {
             BoxMethod::Slabs => t_far.clone(),
+            BoxMethod::RobustSlabs if t_far < R::zero() => {
+                t_far.clone() * (R::one() - R::lit(2.0) * R::gamma(3))
+            }
             BoxMethod::RobustSlabs => t_far.clone() * robust_far_scale::<R>(),
         };
         if t_near > t_far_test {

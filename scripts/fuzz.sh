@@ -1,0 +1,119 @@
+#!/bin/sh
+# Builds the cargo-fuzz crate (fuzz/) and runs each fuzz target for a bounded time.
+#
+#   scripts/fuzz.sh [SECONDS] [TARGET...]
+#
+# SECONDS per target (default 20); TARGETs default to all of them. Each target starts from its
+# committed seeds (fuzz/corpus/TARGET, read only) plus a scratch corpus that libFuzzer grows
+# (fuzz/target/corpus/TARGET, git-ignored and kept between runs). Prints, per target, the number of
+# executions from libFuzzer's final stats; exits non-zero if any target crashed, printing the
+# crash artifact's path (under fuzz/artifacts/TARGET/). Reproduce one with
+#   cargo fuzz run -s none TARGET fuzz/artifacts/TARGET/crash-…
+# and add its minimal input as a named test in tests/fuzz_regressions.rs.
+#
+# Works on stable Rust (`-s none`: libFuzzer's coverage guidance without a sanitizer).
+# FUZZ_ASAN=1 builds with AddressSanitizer instead, which needs nightly features: RUSTC_BOOTSTRAP=1
+# enables them on the stable toolchain (a full rebuild, since the flags change).
+#
+# On a fresh Debian machine (as root) this installs what is missing: m4 and a C toolchain through
+# scripts/setup.sh, and cargo-fuzz 0.13.2 from the crate registry.
+set -eu
+
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+seconds=20
+case "${1:-}" in
+    '' | *[!0-9]*) ;;
+    *)
+        seconds=$1
+        shift
+        ;;
+esac
+all="sphere plane disc triangle quadric box scene obj"
+targets=${*:-$all}
+for t in $targets; do
+    case " $all " in
+        *" $t "*) ;;
+        *)
+            echo "fuzz: unknown target \`$t\`; expected one of: $all" >&2
+            exit 2
+            ;;
+    esac
+done
+
+sh scripts/setup.sh
+if ! cargo fuzz --version 2>/dev/null | grep -q '0\.13\.2'; then
+    echo "fuzz: installing cargo-fuzz 0.13.2" >&2
+    cargo install cargo-fuzz --version 0.13.2 --locked
+fi
+
+if [ "${FUZZ_ASAN:-0}" = 1 ]; then
+    export RUSTC_BOOTSTRAP=1
+    # Its own target folder, so switching modes does not rebuild the other one.
+    sanitizer="-s address --target-dir fuzz/target/asan"
+    mode="AddressSanitizer"
+else
+    sanitizer="-s none"
+    mode="no sanitizer"
+fi
+# -a: debug assertions and overflow checks on, so integer overflow in a parser is a crash too.
+flags="$sanitizer -a"
+
+start=$(date +%s)
+echo "fuzz: building (${mode})" >&2
+# shellcheck disable=SC2086
+cargo fuzz build $flags
+echo "fuzz: built in $(($(date +%s) - start)) s" >&2
+
+status=0
+summary=""
+for t in $targets; do
+    scratch="fuzz/target/corpus/$t"
+    artifacts="fuzz/artifacts/$t"
+    mkdir -p "$scratch" "$artifacts"
+    before=$(ls "$artifacts")
+    log="fuzz/target/fuzz-$t.log"
+    echo "fuzz: $t for $seconds s" >&2
+    # The scratch corpus comes first: libFuzzer writes new inputs there, never into the seeds.
+    # shellcheck disable=SC2086
+    if cargo fuzz run $flags "$t" "$scratch" "fuzz/corpus/$t" -- \
+        -max_total_time="$seconds" -print_final_stats=1 >"$log" 2>&1; then
+        rc=0
+    else
+        rc=$?
+    fi
+    execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+    if [ -z "$execs" ]; then
+        execs=$(sed -n 's/^Done \([0-9]*\) runs.*/\1/p' "$log" | tail -n 1)
+    fi
+    new=""
+    for f in $(ls "$artifacts"); do
+        case "
+$before
+" in
+            *"
+$f
+"*) ;;
+            *) new="$new $artifacts/$f" ;;
+        esac
+    done
+    if [ "$rc" -ne 0 ] || [ -n "$new" ]; then
+        status=1
+        tail -n 40 "$log" >&2
+        line="$t: CRASH after ${execs:-?} executions (exit $rc);"
+        if [ -n "$new" ]; then
+            line="$line artifact:$new"
+        else
+            line="$line no artifact written; log: $log"
+        fi
+    else
+        line="$t: ${execs:-?} executions in $seconds s, no crash"
+    fi
+    echo "$line"
+    summary="$summary
+$line"
+done
+
+echo "fuzz: done in $(($(date +%s) - start)) s${summary}" >&2
+exit "$status"

@@ -1,0 +1,755 @@
+//! The fuzz targets' checks under `cargo test`, without cargo-fuzz: every committed corpus file
+//! (`fuzz/corpus/<target>/*`) goes through exactly the checks of its target
+//! (`fuzz/fuzz_targets/common.rs`, included below), and every crash the fuzzer ever found has a
+//! named test with its minimal input.
+//!
+//! The seed corpora are written by the ignored test `write_seed_corpora` from the cases listed
+//! here (`cargo test --release --test fuzz_regressions -- --ignored write_seed_corpora`), so each
+//! seed is readable as source.
+
+#[path = "../fuzz/fuzz_targets/common.rs"]
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{
+    check_box, check_bytes, check_obj, check_quadric, check_scene, check_triangle, BoxCase,
+    DiscCase, PlaneCase, QuadricCase, RayCase, SphereCase, TriangleCase, TARGETS,
+};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An empty folder for the scene checks (no scene may read a file).
+fn scratch() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("raycheck-fuzz-regressions-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("create scratch folder");
+    d
+}
+
+/// A ray case from `o` along `d` over `(0, ∞)` (flags 0: no aiming, no normalising).
+fn ray(o: [f64; 3], d: [f64; 3]) -> RayCase {
+    RayCase {
+        flags: 0,
+        o,
+        d,
+        aim: [0.0; 3],
+        t_min: 0.0,
+        t_max: f64::INFINITY,
+    }
+}
+
+/// A ray case from `o` aimed at the family's target point built from `aim` (flags bit 0).
+fn aimed(o: [f64; 3], aim: [f64; 3]) -> RayCase {
+    RayCase {
+        flags: 1,
+        aim,
+        ..ray(o, [0.0; 3])
+    }
+}
+
+/// The seed inputs of every target: `(target, file name, bytes)`.
+fn seeds() -> Vec<(&'static str, &'static str, Vec<u8>)> {
+    let far = 1e5;
+    let mut s = vec![
+        // Spheres: head-on from outside, from inside, grazing, far from the origin, tiny.
+        (
+            "sphere",
+            "unit-head-on",
+            SphereCase {
+                center: [0.0; 3],
+                radius: 1.0,
+                ray: ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "sphere",
+            "from-inside",
+            SphereCase {
+                center: [0.5, 0.25, 0.0],
+                radius: 2.0,
+                ray: ray([0.5, 0.25, 0.0], [1.0, 2.0, 3.0]),
+            }
+            .encode(),
+        ),
+        (
+            "sphere",
+            "grazing",
+            SphereCase {
+                center: [0.0; 3],
+                radius: 1.0,
+                ray: ray([1.0, -5.0, 0.0], [0.0, 1.0, 0.0]),
+            }
+            .encode(),
+        ),
+        (
+            "sphere",
+            "far-aimed",
+            SphereCase {
+                center: [99998.9, 100000.7, 99999.7],
+                radius: 0.7,
+                ray: aimed([far, far + 1.6, far + 5.5], [0.3, 0.4, 1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "sphere",
+            "tiny-aimed",
+            SphereCase {
+                center: [1.0, 2.0, 3.0],
+                radius: 1e-9,
+                ray: aimed([0.0; 3], [-1.0, -2.0, -3.0]),
+            }
+            .encode(),
+        ),
+        // Planes: straight down, oblique far away.
+        (
+            "plane",
+            "floor",
+            PlaneCase {
+                point: [0.0; 3],
+                normal: [0.0, 1.0, 0.0],
+                ray: ray([0.0, 1.0, 5.0], [0.0, -0.2, -1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "plane",
+            "far-oblique",
+            PlaneCase {
+                point: [far; 3],
+                normal: [1.0, 2.0, 3.0],
+                ray: aimed([far + 3.0, far - 1.0, far + 7.0], [0.5, 0.5, 0.0]),
+            }
+            .encode(),
+        ),
+        // Discs: through the middle, just inside the rim.
+        (
+            "disc",
+            "middle",
+            DiscCase {
+                center: [0.0, 1.99, 0.0],
+                normal: [0.0, -1.0, 0.0],
+                radius: 0.3,
+                ray: ray([0.0, 1.0, 0.0], [0.1, 1.0, 0.0]),
+            }
+            .encode(),
+        ),
+        (
+            "disc",
+            "near-rim",
+            DiscCase {
+                center: [1.0, 2.0, 3.0],
+                normal: [1.0, 1.0, 1.0],
+                radius: 1.0,
+                ray: aimed([5.0, 5.0, 5.0], [0.7, -0.7, 0.0]),
+            }
+            .encode(),
+        ),
+        // Triangles: interior, exactly on an edge, exactly on a vertex, small and far away.
+        (
+            "triangle",
+            "interior",
+            TriangleCase {
+                flags: 0,
+                v: [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                ray: aimed([0.2, 0.3, 2.0], [0.25, 0.25, 0.0]),
+            }
+            .encode(),
+        ),
+        (
+            "triangle",
+            "on-edge",
+            TriangleCase {
+                flags: 0,
+                v: [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                ray: ray([0.5, 0.5, 1.0], [0.0, 0.0, -1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "triangle",
+            "on-vertex",
+            TriangleCase {
+                flags: 0,
+                v: [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
+                ray: ray([0.0, 1.0, -3.0], [0.0, 0.0, 1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "triangle",
+            "far-small",
+            TriangleCase {
+                flags: 1,
+                v: [[far, far, far], [1e-3, 0.0, 0.0], [0.0, 1e-3, 1e-4]],
+                ray: aimed([far - 1.0, far - 2.0, far + 3.0], [0.3, 0.3, 0.0]),
+            }
+            .encode(),
+        ),
+        // Quadrics: a sphere, the far-from-origin scene's cylinder, a centred cone (flags 0b11).
+        (
+            "quadric",
+            "sphere",
+            QuadricCase {
+                flags: 0,
+                coef: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0],
+                min: [-2.0; 3],
+                max: [2.0; 3],
+                ray: ray([0.0, 0.0, -5.0], [0.01, 0.02, 1.0]),
+            }
+            .encode(),
+        ),
+        (
+            "quadric",
+            "far-cylinder",
+            QuadricCase {
+                flags: 0,
+                coef: [
+                    1.0,
+                    0.0,
+                    1.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    -199999.8,
+                    0.0,
+                    -199996.8,
+                    19999660002.4475,
+                ],
+                min: [99999.55, 100000.0, 99998.05],
+                max: [100000.25, 100001.3, 99998.75],
+                ray: aimed([far, far + 1.6, far + 5.5], [99999.9, 100000.5, 99998.4]),
+            }
+            .encode(),
+        ),
+        (
+            "quadric",
+            "centred-cone",
+            QuadricCase {
+                flags: 3,
+                coef: [1.0, 1.0, -0.25, 0.0, 0.0, 0.0, 3.0, -2.0, 1.0, 0.0],
+                min: [0.0; 3],
+                max: [2.0, 2.0, 2.0],
+                ray: aimed([3.0, -2.0, 6.0], [3.5, -2.0, 2.0]),
+            }
+            .encode(),
+        ),
+        // Boxes: from outside, from inside, along a face plane (the IEEE ±0 / NaN slab case).
+        (
+            "box",
+            "outside",
+            BoxCase {
+                flags: 0,
+                min: [-1.0; 3],
+                max: [1.0; 3],
+                ray: aimed([3.0, 4.0, 5.0], [0.5, 0.5, 0.5]),
+            }
+            .encode(),
+        ),
+        (
+            "box",
+            "inside",
+            BoxCase {
+                flags: 0,
+                min: [100000.9, 100000.0, 99999.0],
+                max: [100001.7, 100000.8, 99999.8],
+                ray: ray([100001.0, 100000.5, 99999.5], [1.0, -1.0, 0.5]),
+            }
+            .encode(),
+        ),
+        (
+            "box",
+            "in-face-plane",
+            BoxCase {
+                flags: 0,
+                min: [0.0; 3],
+                max: [1.0; 3],
+                ray: ray([-1.0, 0.0, 0.5], [1.0, 0.0, 0.0]),
+            }
+            .encode(),
+        ),
+        // OBJ: a quad (fan-triangulated), with negative indices, normals and texture coordinates.
+        (
+            "obj",
+            "quad",
+            b"# a unit quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -1\n"
+                .to_vec(),
+        ),
+    ];
+    // Scenes: the examples without meshes (a mesh would make the parser read a file), and the
+    // far-from-origin example with its mesh shape (the last one) and every mention of it cut.
+    for name in ["cornell", "slide19"] {
+        let text = std::fs::read(repo().join("scenes").join(format!("{name}.toml")))
+            .expect("example scene");
+        s.push(("scene", name, text));
+    }
+    let far_text =
+        std::fs::read_to_string(repo().join("scenes/far_from_origin.toml")).expect("example scene");
+    let mut kept = Vec::new();
+    let mut in_mesh = false;
+    for line in far_text.lines() {
+        if line.starts_with("[[") {
+            in_mesh = line.contains("mesh");
+        }
+        if in_mesh {
+            continue;
+        }
+        match line.find('#') {
+            Some(i) if line.to_ascii_lowercase().contains("mesh") => kept.push(&line[..i]),
+            _ => kept.push(line),
+        }
+    }
+    s.push((
+        "scene",
+        "far_from_origin-no-mesh",
+        kept.join("\n").into_bytes(),
+    ));
+    s
+}
+
+/// Writes the seeds into `fuzz/corpus/<target>/seed-<name>` (run explicitly; see the module docs).
+#[test]
+#[ignore = "writes the committed seed corpora; run explicitly"]
+fn write_seed_corpora() {
+    for (target, name, bytes) in seeds() {
+        let dir = repo().join("fuzz/corpus").join(target);
+        std::fs::create_dir_all(&dir).expect("corpus folder");
+        std::fs::write(dir.join(format!("seed-{name}")), bytes).expect("write seed");
+    }
+}
+
+/// Every seed, straight from the list (also when the corpus folders are missing).
+#[test]
+fn seeds_pass_the_fuzz_checks() {
+    let dir = scratch();
+    for (target, name, bytes) in seeds() {
+        eprintln!("{target}/{name}");
+        check_bytes(target, &bytes, &dir);
+        // The scene seeds must get past the mesh guard and parse, or they would test nothing.
+        if target == "scene" {
+            let text = std::str::from_utf8(&bytes).expect("UTF-8 seed");
+            assert!(!common::may_name_mesh(text), "{name} mentions a mesh");
+            raycheck::scene::parse_scene(text, &dir.join("seed.toml")).expect(name);
+        }
+    }
+}
+
+/// Every committed corpus file of every target, through that target's checks.
+#[test]
+fn corpus_files_pass_the_fuzz_checks() {
+    let dir = scratch();
+    let mut count = 0;
+    for target in TARGETS {
+        let folder = repo().join("fuzz/corpus").join(target);
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            panic!("missing corpus folder {}", folder.display());
+        };
+        let mut files: Vec<PathBuf> = entries
+            .map(|e| e.expect("corpus entry").path())
+            .filter(|p| p.is_file())
+            .collect();
+        files.sort();
+        assert!(!files.is_empty(), "empty corpus {}", folder.display());
+        for f in files {
+            eprintln!("{}", f.display());
+            check_bytes(target, &std::fs::read(&f).expect("read corpus file"), &dir);
+            count += 1;
+        }
+    }
+    assert!(count >= TARGETS.len());
+}
+
+/// The decoder reads past the end as zeros, so every input (even an empty one) is a case.
+#[test]
+fn empty_inputs_decode_and_pass() {
+    let dir = scratch();
+    for target in TARGETS {
+        check_bytes(target, &[], &dir);
+    }
+}
+
+/// A seed encodes its values exactly (selector 0, raw bits), NaN payloads and −0 included.
+#[test]
+fn encoding_round_trips() {
+    let c = BoxCase {
+        flags: 5,
+        min: [-0.0, f64::NAN, f64::MIN_POSITIVE / 4.0],
+        max: [f64::INFINITY, 1e300, -3.5],
+        ray: ray([1.0, 2.0, 3.0], [0.0, -0.0, 1e-320]),
+    };
+    let back = BoxCase::decode(&c.encode());
+    assert_eq!(
+        format!("{:?}", back.min.map(f64::to_bits)),
+        format!("{:?}", c.min.map(f64::to_bits))
+    );
+    assert_eq!(back.max, c.max);
+    assert_eq!(back.ray.d.map(f64::to_bits), c.ray.d.map(f64::to_bits));
+}
+
+/// The watertight check is not vacuous: on the seeds that hit the interior, the exact answer has
+/// a large margin in every precision, so `check_watertight` really compares (and on a clear miss
+/// beside the triangle, too).
+#[test]
+fn watertight_claims_on_clear_cases() {
+    use raycheck::shapes::Triangle;
+    use raycheck::{Ray, Real, Vec3};
+    fn claim<R: Real>(v: [[f64; 3]; 3], o: [f64; 3], d: [f64; 3]) -> Option<bool> {
+        let t = Triangle::new(
+            Vec3::<f64>::from_f64(v[0]).cast::<R>(),
+            Vec3::<f64>::from_f64(v[1]).cast(),
+            Vec3::<f64>::from_f64(v[2]).cast(),
+        )
+        .ok()?;
+        let r = Ray::<f64>::from_f64(o, d).cast::<R>();
+        common::watertight_claim(&t, &r, &R::zero(), &R::infinity())
+    }
+    let unit = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let far = [
+        [1e5, 1e5, 1e5],
+        [1e5 + 1e-3, 1e5, 1e5],
+        [1e5, 1e5 + 1e-3, 1e5 + 1e-4],
+    ];
+    let aim_far = [1e5 + 3e-4, 1e5 + 3e-4, 1e5 + 3e-5];
+    let o_far = [1e5 - 1.0, 1e5 - 2.0, 1e5 + 3.0];
+    let d_far = [
+        aim_far[0] - o_far[0],
+        aim_far[1] - o_far[1],
+        aim_far[2] - o_far[2],
+    ];
+    assert_eq!(
+        claim::<f64>(unit, [0.2, 0.3, 2.0], [0.05, -0.05, -2.0]),
+        Some(true)
+    );
+    assert_eq!(
+        claim::<f32>(unit, [0.2, 0.3, 2.0], [0.05, -0.05, -2.0]),
+        Some(true)
+    );
+    assert_eq!(
+        claim::<raycheck::Mp<64>>(unit, [0.2, 0.3, 2.0], [0.05, -0.05, -2.0]),
+        Some(true)
+    );
+    assert_eq!(claim::<f64>(far, o_far, d_far), Some(true));
+    // In f32 the 10⁻³ triangle at 10⁵ collapses (spacing 2⁻⁷ there): the constructor rejects it.
+    assert_eq!(claim::<f32>(far, o_far, d_far), None);
+    assert_eq!(
+        claim::<f64>(unit, [2.0, 2.0, 1.0], [0.0, 0.0, -1.0]),
+        Some(false)
+    );
+    // Behind the origin: a clear miss by t.
+    assert_eq!(
+        claim::<f64>(unit, [0.25, 0.25, -1.0], [0.0, 0.0, -1.0]),
+        Some(false)
+    );
+}
+
+/// The scene target's file guard: anything that could spell `mesh` is skipped.
+#[test]
+fn scene_guard_refuses_meshes_and_escapes() {
+    assert!(common::may_name_mesh("type = \"mesh\""));
+    assert!(common::may_name_mesh("type = \"MESH\""));
+    assert!(common::may_name_mesh("type = \"\\u006desh\""));
+    assert!(!common::may_name_mesh("type = \"sphere\""));
+    // And the example that has a mesh is indeed refused before parsing.
+    let text = std::fs::read_to_string(repo().join("scenes/mesh.toml")).expect("mesh scene");
+    assert!(common::may_name_mesh(&text));
+    check_scene(&text, Path::new("/nonexistent"));
+}
+
+/// The OBJ checks accept a plain triangle.
+#[test]
+fn obj_triangle_passes() {
+    check_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Crashes found by the fuzzer, one test each, minimal input inline
+// ---------------------------------------------------------------------------------------------
+
+/// Found by the `sphere` seed `tiny-aimed` (then by the fuzzer in many variants): a sphere of
+/// radius 1e-9 at (1, 2, 3), hit by the ray from the origin along (1, 2, 3). In `f32` the two roots
+/// `1 ± 2.7·10⁻¹⁰` both round to `t = 1`, so `o + t·d` is exactly the centre and Haines's
+/// re-projection `c + (p − c)·r/|p − c|` is `0/0`: the hit has `t` in range but a NaN point,
+/// normal and bound. A precision limit (the sphere is smaller than `R`'s spacing at the hit), so
+/// the checks exempt it — and check what is still true: `t` is in range, the point is non-finite
+/// only where `o + t·d` equals the centre, and the formulations that leave `p` on the ray give a
+/// finite point.
+#[test]
+fn haines_sphere_below_resolution_gives_nan_point() {
+    use raycheck::shapes::SphereMethod;
+    use raycheck::{Ray, Shape, Vec3};
+    let case = SphereCase {
+        center: [1.0, 2.0, 3.0],
+        radius: 1e-9,
+        ray: ray([0.0; 3], [1.0, 2.0, 3.0]),
+    };
+    common::check_sphere(&case);
+    let s = Shape::Sphere(
+        raycheck::shapes::Sphere::new(Vec3::<f32>::from_f64(case.center), 1e-9f32).unwrap(),
+    );
+    let r = Ray::<f32>::from_f64(case.ray.o, case.ray.d);
+    let (t_min, t_max) = (0.0f32, f32::INFINITY);
+    for m in [
+        SphereMethod::Algebraic,
+        SphereMethod::Geometric,
+        SphereMethod::Haines,
+    ] {
+        let h = s
+            .intersect(raycheck::Formulation::Sphere(m), &r, &t_min, &t_max)
+            .expect("the ray passes through the centre");
+        assert!(h.t > t_min && h.t < t_max);
+        if m == SphereMethod::Haines {
+            assert!(h.p.is_finite() || r.at(&h.t) == Vec3::from_f64(case.center));
+        } else {
+            assert!(h.p.is_finite(), "{m:?}: {h:?}");
+        }
+    }
+}
+
+/// Found by the `box` target (f32, a point box at the origin, origin `2.3e-41`): the robust slabs
+/// scaled `t_far` by `1 + 2γ(3)` also when it is negative, which *lowers* it, so for a box behind
+/// the origin (`t_min < 0`) whose entry and exit coincide, the plain slabs hit and the robust slabs
+/// — meant to be the conservative ones — missed. Minimal input: the zero-thickness wall `x = −1`,
+/// the ray from the origin along `+x`, `t` over `(−∞, ∞)`: both must hit at `t = −1`. Fixed in
+/// `src/shapes/aabb.rs` (a negative `t_far` is scaled by `1 − 2γ(3)`, as the BVH already did).
+#[test]
+fn robust_slabs_keep_a_flat_box_behind_the_origin() {
+    use raycheck::shapes::{Aabb, BoxMethod};
+    use raycheck::{Formulation, Ray, Shape, Vec3};
+    fn run<R: raycheck::Real>() {
+        let b = Shape::Box(
+            Aabb::new(
+                Vec3::<R>::from_f64([-1.0, -1.0, -1.0]),
+                Vec3::from_f64([-1.0, 1.0, 1.0]),
+            )
+            .unwrap(),
+        );
+        let r = Ray::<R>::from_f64([0.0; 3], [1.0, 0.0, 0.0]);
+        let (lo, hi) = (-R::infinity(), R::infinity());
+        for m in [BoxMethod::Slabs, BoxMethod::RobustSlabs] {
+            let h = b.intersect(Formulation::Box(m), &r, &lo, &hi);
+            assert_eq!(h.map(|h| h.t.to_f64()), Some(-1.0), "{} {m:?}", R::NAME);
+        }
+    }
+    run::<f32>();
+    run::<f64>();
+    run::<raycheck::Mp<64>>();
+    let case = BoxCase {
+        flags: 2 << 2,
+        min: [-1.0, -1.0, -1.0],
+        max: [-1.0, 1.0, 1.0],
+        ray: ray([0.0; 3], [1.0, 0.0, 0.0]),
+    };
+    check_box(&case);
+}
+
+/// Found by the `obj` target (with overflow checks on): a face referencing a texture coordinate
+/// (or normal) index out of range, `f 1/1/1 2/1/1 3/-3 -1`, passed the pre-pass (which checked
+/// only vertex indices) and made `tobj` compute `index * 2` on a wrapped-around relative index:
+/// "attempt to multiply with overflow", a panic in debug and test builds. Fixed in
+/// `src/scene/obj.rs`: the pre-pass checks `vt` and `vn` indices like vertex indices (and
+/// `i64::MIN` no longer overflows its negation). Each must now be a located error.
+#[test]
+fn obj_out_of_range_texcoord_or_normal_index_is_an_error() {
+    let head = "v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\n";
+    for face in [
+        "f 1/1/1 2/1/1 3/-3 -1",
+        "f 1/2 2/1 3/1",
+        "f 1//2 2//1 3//1",
+        "f 1//-2 2//1 3//1",
+        "f 1/0 2 3",
+        "f -9223372036854775808 2 3",
+        "f 1/-9223372036854775808 2 3",
+    ] {
+        let text = format!("{head}{face}\n");
+        let e = raycheck::scene::obj::parse_obj(&text, Path::new("t.obj"))
+            .expect_err(face)
+            .to_string();
+        assert!(
+            e.contains("t.obj:6:") && e.contains("out of range"),
+            "{face}: {e}"
+        );
+        check_obj(&text);
+    }
+    // In-range references of every form still load.
+    let text = format!("{head}f 1/1/1 2//1 3/1 \nf -3/-1/-1 -2 -1\n");
+    let mesh = raycheck::scene::obj::parse_obj(&text, Path::new("t.obj")).expect("valid");
+    assert_eq!(mesh.triangles.len(), 2);
+}
+
+/// Found by the `triangle` target (f64): coordinates near `3·10²³¹` make Möller–Trumbore's
+/// products `(o − v₀)·(d × e₂)` overflow, so it reports a hit with NaN barycentrics and a NaN
+/// point. Outside the range where `R` can form those products (`triangle_products_ok` in the
+/// checks), so a limit of the type, not a bug; the checks assert only what still holds (`t` in
+/// range).
+#[test]
+fn triangle_products_overflowing_f64_are_exempt() {
+    check_triangle(&TriangleCase {
+        flags: 0,
+        v: [
+            [0.0, 0.0, -1.0],
+            [-1.0, 0.0, 0.0],
+            [3.64556100977825e-304, 9.332636185032189e-302, 0.0],
+        ],
+        ray: ray(
+            [0.0, -3.1050365547505755e231, -1.3349918974505688e95],
+            [
+                -9.332636185032189e-302,
+                3.1050365547505755e231,
+                1.3349918974505688e95,
+            ],
+        ),
+    });
+}
+
+/// Found by the `plane` and `disc` targets (f64): a finite `t` near `10³⁰⁸` times a direction
+/// component of `10¹⁰` overflows, so the hit point has an infinite component and its bound a NaN.
+/// A limit of the type (the exact point is beyond `f64`); the checks exempt the bound of a
+/// non-finite point.
+#[test]
+fn plane_hit_point_beyond_f64_is_exempt() {
+    let case = PlaneCase {
+        point: [1e298, 0.0, 0.0],
+        normal: [1.0, 0.0, 0.0],
+        ray: ray([0.0; 3], [1e-10, 1e10, 0.0]),
+    };
+    common::check_plane(&case);
+    use raycheck::{Formulation, Ray, Shape, Vec3};
+    let p = Shape::Plane(
+        raycheck::shapes::Plane::new(
+            &Vec3::<f64>::from_f64(case.point),
+            &Vec3::from_f64([1.0, 0.0, 0.0]),
+        )
+        .unwrap(),
+    );
+    let r = Ray::<f64>::from_f64(case.ray.o, case.ray.d);
+    let h = p
+        .intersect(Formulation::Plane, &r, &0.0, &f64::INFINITY)
+        .expect("t = 1e308 is finite");
+    assert!(h.t.is_finite() && h.p.y.is_infinite());
+}
+
+/// Found by the `plane` target (f32) and the `disc` target (f64): a normal so short that its
+/// squared length is subnormal in `R` (here `(0, 0, 10⁻²¹)` in `f32`: `|n|² ≈ 10⁻⁴²`) passes
+/// the constructors' finiteness check after normalising, but the normalised normal is off unit
+/// length (here `|n|² − 1 ≈ −5·10⁻⁴`: the subnormal square keeps few bits). The hits stay correct for the
+/// plane as represented (`n·x = dist` with that `n`); only `Hit::n` is not the documented unit
+/// normal. Not changed in the library (a power-of-two pre-scaling in `Plane::new`/`Disc::new`
+/// would fix it without changing any in-range result); the checks skip `normal-unit` when the
+/// given normal is outside `normal_window`, and this test pins what is true.
+#[test]
+fn plane_normal_too_small_to_normalise_is_not_unit() {
+    use raycheck::shapes::Plane;
+    use raycheck::Vec3;
+    let case = PlaneCase {
+        point: [0.0, 0.0, 4.0],
+        normal: [0.0, 0.0, 1e-21],
+        ray: ray([1.0, 2.0, 0.0], [0.0, 0.0, 1.0]),
+    };
+    common::check_plane(&case);
+    if let Ok(p) = Plane::new(
+        &Vec3::<f32>::from_f64(case.point),
+        &Vec3::from_f64(case.normal),
+    ) {
+        // Whatever its length, the normal still points along +z.
+        assert!(
+            p.normal.z > 0.0 && p.normal.x == 0.0 && p.normal.y == 0.0,
+            "{p:?}"
+        );
+    }
+}
+
+/// Found by the `triangle` target's `exact-sheared-agrees-with-oracle` (f64): the oracle replaces
+/// an infinite `t_max` by `2^2000` (`rational_bound` in `src/oracle/mod.rs`, "beyond any finite
+/// scene"), but a `t` from `f64` inputs reaches ~`2^2100` (a coordinate near `2^1024` over a
+/// subnormal direction component). Here `t ≈ 2·10⁶²³`: the hit is in `(0, ∞)` and the oracle says
+/// miss. Not fixed (the proper fix passes unbounded ends as `None` through `oracle::rational`
+/// and `oracle::quadratic`); the fuzz checks skip the comparison beyond `2^2000`.
+#[test]
+#[ignore = "known oracle limitation: t_max = ∞ is treated as 2^2000"]
+fn oracle_infinite_t_max_is_only_2_pow_2000() {
+    use raycheck::oracle::exact_hit;
+    use raycheck::shapes::Triangle;
+    use raycheck::{Ray, Shape, Vec3};
+    let tri = Shape::Triangle(
+        Triangle::new(
+            Vec3::<f64>::from_f64([0.0, 0.0, 0.0]),
+            Vec3::from_f64([1.0, 0.0, 0.0]),
+            Vec3::from_f64([0.0, 1.0, 0.0]),
+        )
+        .unwrap(),
+    );
+    let r = Ray::<f64>::from_f64([0.25, 0.25, 1e300], [0.0, 0.0, -5e-324]);
+    assert!(exact_hit(&tri, &r, &0.0, &f64::INFINITY).is_some());
+}
+
+/// Found by the `triangle` target (f64): vertices `(4.2·10⁻¹⁴⁰, 1.35·10¹⁷, 0)`, `(0, 1, 0)`,
+/// `(0, 1.4·10⁻³¹², 3.9·10⁻²⁶⁵)`. Exactly, the face normal is about `(−5·10⁻²⁴⁸, 0, 4·10⁻¹⁴⁰)`
+/// (fine to normalise), but `v1 − v0` rounds `1 − 1.35·10¹⁷` to `−1.35·10¹⁷`, so the computed
+/// cross product is `(−5·10⁻²⁴⁸, 0, 0)`, whose square underflows: the constructor accepts the
+/// triangle (its normal is non-zero) and every hit's `n` is `(−∞, NaN, NaN)`. A limit of `f64`
+/// for such a sliver; the checks skip `normal-unit` when the computed face normal is outside
+/// `normal_window` and still check `t` (and the point, which is finite).
+#[test]
+fn triangle_normal_of_rounded_edges_underflows() {
+    let case = TriangleCase {
+        flags: 0,
+        v: [
+            [4.1986725672294305e-140, 1.350376200769372e17, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.35409856411e-312, 3.876776390666547e-265],
+        ],
+        ray: RayCase {
+            flags: 2 << 2,
+            ..ray(
+                [-2.714263627468746e30, 0.0, 0.0],
+                [2.714263627468746e30, 1.350376200769372e17, 0.0],
+            )
+        },
+    };
+    check_triangle(&case);
+}
+
+/// Found by the `quadric` target (f64): coefficients up to `10²⁷²` and a hit at `|p| ≈ 10²⁵⁷`
+/// make `∇Q(p)` overflow, so the normal `∇Q/|∇Q|` is the zero vector (which the formulation's
+/// `is_finite` test for singular points lets through) and the bound `|Q(p)|/|∇Q(p)|` is `∞/∞`,
+/// NaN. A limit of `f64`; the checks skip `normal-unit` and `p-error-sane` for quadric hits whose
+/// gradient is outside `normal_window`, and still check `t` and the point.
+#[test]
+fn quadric_gradient_overflow_gives_nan_bound() {
+    check_quadric(&QuadricCase {
+        flags: 0,
+        coef: [
+            1.0,
+            2.040001e-317,
+            0.0,
+            0.0,
+            3.2593855349227e-311,
+            0.0,
+            1.890851254427691e185,
+            9.88006591796875e-5,
+            -4.868709522009783e-33,
+            -1.0569192463532903e272,
+        ],
+        min: [
+            -1.0988526247621837e272,
+            -1.0937017530776991e272,
+            -1.0995129929261033e272,
+        ],
+        max: [
+            1.3824172084878715e306,
+            -5.237424931763692e151,
+            2.2260887253804215e74,
+        ],
+        ray: ray(
+            [
+                256.0102456922489,
+                2.2260887253803894e74,
+                5.3184707045317644e-225,
+            ],
+            [-1.1500451117396607e-72, -1.0, -2.3891548633682403e-299],
+        ),
+    });
+}
