@@ -661,15 +661,11 @@ fn plane_normal_too_small_to_normalise_is_not_unit() {
     }
 }
 
-/// Found by the `triangle` target's `exact-sheared-agrees-with-oracle` (f64): the oracle replaces
-/// an infinite `t_max` by `2^2000` (`rational_bound` in `src/oracle/mod.rs`, "beyond any finite
-/// scene"), but a `t` from `f64` inputs reaches ~`2^2100` (a coordinate near `2^1024` over a
-/// subnormal direction component). Here `t ≈ 2·10⁶²³`: the hit is in `(0, ∞)` and the oracle says
-/// miss. Not fixed (the proper fix passes unbounded ends as `None` through `oracle::rational`
-/// and `oracle::quadratic`); the fuzz checks skip the comparison beyond `2^2000`.
+/// Found by the `triangle` target (f64): a triangle hit at `t ≈ 2·10⁶²³` (a huge origin over a
+/// subnormal direction component). The oracle used to stand `2^2000` in for `t_max = ∞` and so
+/// reported a miss; it now uses a bound derived from the inputs' bit sizes that no hit can reach.
 #[test]
-#[ignore = "known oracle limitation: t_max = ∞ is treated as 2^2000"]
-fn oracle_infinite_t_max_is_only_2_pow_2000() {
+fn oracle_infinite_t_max_admits_huge_t() {
     use raycheck::oracle::exact_hit;
     use raycheck::shapes::Triangle;
     use raycheck::{Ray, Shape, Vec3};

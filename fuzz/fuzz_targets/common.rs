@@ -1147,12 +1147,9 @@ pub fn watertight_claim<R: Real>(
         .as_ref()
         .map_or(!t_max.is_nan() && !t_max.is_sign_negative(), |m| t < *m);
     let inside_exact = b.iter().all(|x| *x >= 0) && above_min && below_max;
-    // The oracle stands in for an infinite t_max with 2^2000 (`rational_bound`), which a t from
-    // f64 inputs can exceed (a subnormal direction: t up to ~2^2100); no comparison there (see
-    // `oracle_infinite_t_max_is_only_2_pow_2000` in tests/fuzz_regressions.rs).
-    let beyond_oracle = t.clone().abs() >= (rug::Integer::from(1) << 2000u32);
+    // (The oracle once stood 2^2000 in for an infinite t_max and missed hits beyond it; see
+    // `oracle_infinite_t_max_admits_huge_t` in tests/fuzz_regressions.rs.)
     match &oracle {
-        _ if beyond_oracle => {}
         Some(h) => {
             let ob = h.bary.as_ref().expect("triangle hits carry barycentrics");
             let ot = h.t.cmp_rational(&t);

@@ -153,8 +153,20 @@ pub fn exact_hit<R: Real>(
     t_max: &R,
 ) -> Option<ExactHit> {
     let (o, d) = exact_ray(ray)?;
-    let t_min = rational_bound(t_min, false);
-    let t_max = rational_bound(t_max, true);
+    let inputs = shape_rationals(shape)?;
+    // An infinite end of the range becomes a bound no hit can reach: every t is a ratio of
+    // polynomials of degree ≤ 9 in the inputs (a quadric's root), so |t| < 2^(16·E + 64) where E
+    // bounds the bit sizes of every input's numerator plus denominator.
+    let e = inputs
+        .iter()
+        .chain(o.iter())
+        .chain(d.iter())
+        .map(|q| u64::from(q.numer().significant_bits()) + u64::from(q.denom().significant_bits()))
+        .max()
+        .unwrap_or(1);
+    let unreachable = Rational::from(rug::Integer::from(1) << (16 * e + 64) as u32);
+    let t_min = rational_bound(t_min, false, &unreachable);
+    let t_max = rational_bound(t_max, true, &unreachable);
     match shape {
         Shape::Triangle(tri) => {
             let v = [
@@ -213,12 +225,50 @@ pub fn exact_hit<R: Real>(
     }
 }
 
-/// `t_min`/`t_max` as rationals; ±∞ become ∓/± a bound beyond any finite scene (`2^2000`).
-fn rational_bound<R: Real>(t: &R, upper: bool) -> Rational {
+/// Every input of a shape, as rationals (`None` when one is not finite).
+fn shape_rationals<R: Real>(shape: &Shape<R>) -> Option<Vec<Rational>> {
+    let v3 = |v: &crate::geometry::Vec3<R>| v.to_rational().map(|a| a.to_vec());
+    let mut out = Vec::new();
+    match shape {
+        Shape::Triangle(t) => {
+            for v in &t.v {
+                out.extend(v3(v)?);
+            }
+        }
+        Shape::Plane(p) => {
+            out.extend(v3(&p.normal)?);
+            out.push(p.dist.to_rational()?);
+        }
+        Shape::Disc(s) => {
+            out.extend(v3(&s.center)?);
+            out.extend(v3(&s.normal)?);
+            out.push(s.radius.to_rational()?);
+        }
+        Shape::Box(b) => {
+            out.extend(v3(&b.min)?);
+            out.extend(v3(&b.max)?);
+        }
+        Shape::Sphere(s) => {
+            out.extend(v3(&s.center)?);
+            out.push(s.radius.to_rational()?);
+        }
+        Shape::Quadric(q) => {
+            for c in &q.coef {
+                out.push(c.to_rational()?);
+            }
+            out.extend(v3(&q.bounds.min)?);
+            out.extend(v3(&q.bounds.max)?);
+        }
+    }
+    Some(out)
+}
+
+/// `t_min`/`t_max` as rationals; ±∞ become ∓/± `unreachable`, a magnitude no hit reaches; a NaN
+/// bound admits nothing (the empty side of the interval).
+fn rational_bound<R: Real>(t: &R, upper: bool, unreachable: &Rational) -> Rational {
     t.to_rational().unwrap_or_else(|| {
-        let huge = Rational::from(rug::Integer::from(1) << 2000u32);
+        let huge = unreachable.clone();
         if t.is_nan() {
-            // A NaN bound admits nothing: the empty side of the interval.
             if upper {
                 -huge
             } else {
