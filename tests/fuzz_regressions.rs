@@ -634,13 +634,11 @@ fn plane_hit_point_beyond_f64_is_exempt() {
 /// Found by the `plane` target (f32) and the `disc` target (f64): a normal so short that its
 /// squared length is subnormal in `R` (here `(0, 0, 10⁻²¹)` in `f32`: `|n|² ≈ 10⁻⁴²`) passes
 /// the constructors' finiteness check after normalising, but the normalised normal is off unit
-/// length (here `|n|² − 1 ≈ −5·10⁻⁴`: the subnormal square keeps few bits). The hits stay correct for the
-/// plane as represented (`n·x = dist` with that `n`); only `Hit::n` is not the documented unit
-/// normal. Not changed in the library (a power-of-two pre-scaling in `Plane::new`/`Disc::new`
-/// would fix it without changing any in-range result); the checks skip `normal-unit` when the
-/// given normal is outside `normal_window`, and this test pins what is true.
+/// length (it was `|n|² − 1 ≈ −5·10⁻⁴`: the subnormal square keeps few bits). Fixed: the
+/// constructors now divide such a normal by its largest component before normalising
+/// (`shapes::unit_normal`; in-range normals take the unchanged plain path).
 #[test]
-fn plane_normal_too_small_to_normalise_is_not_unit() {
+fn plane_normal_too_small_to_square_is_prescaled() {
     use raycheck::shapes::Plane;
     use raycheck::Vec3;
     let case = PlaneCase {
@@ -653,9 +651,10 @@ fn plane_normal_too_small_to_normalise_is_not_unit() {
         &Vec3::<f32>::from_f64(case.point),
         &Vec3::from_f64(case.normal),
     ) {
-        // Whatever its length, the normal still points along +z.
+        // The constructor pre-scales normals whose squared length leaves the normal range, so
+        // the stored normal is unit (it was 1 − 5e-4 before that fix).
         assert!(
-            p.normal.z > 0.0 && p.normal.x == 0.0 && p.normal.y == 0.0,
+            p.normal.z == 1.0 && p.normal.x == 0.0 && p.normal.y == 0.0,
             "{p:?}"
         );
     }

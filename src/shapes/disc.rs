@@ -37,7 +37,7 @@ impl<R: Real> Disc<R> {
         if radius <= R::zero() {
             return Err(ShapeError::NotPositive { field: "radius" });
         }
-        let normal = normal.normalize();
+        let normal = super::unit_normal(normal);
         if !normal.is_finite() {
             return Err(ShapeError::ZeroVector { field: "normal" });
         }

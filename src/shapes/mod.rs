@@ -139,6 +139,22 @@ pub(crate) fn plane_residual_bound<R: Real>(
     n.map(bound)
 }
 
+/// `n / |n|`. When `|n|²` would leave the comfortable range of `R` (below 2⁻¹⁰⁰ or above 2¹⁰⁰:
+/// underflow makes the squared length inexact, overflow makes it infinite), `n` is first divided
+/// by its largest component; in-range normals take the plain path, so their results do not
+/// change.
+#[must_use]
+pub(crate) fn unit_normal<R: Real>(n: &Vec3<R>) -> Vec3<R> {
+    let nn = n.length_squared();
+    let tiny = R::lit(2f64.powi(-100));
+    let huge = R::lit(2f64.powi(100));
+    if nn >= tiny && nn <= huge {
+        return n.normalize();
+    }
+    let m = n.abs().max_component();
+    n.div_scalar(&m).normalize()
+}
+
 /// The primitives, each in the representation its intersectors use.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape<R: Real> {

@@ -29,7 +29,7 @@ impl<R: Real> Plane<R> {
         if normal.is_zero() {
             return Err(ShapeError::ZeroVector { field: "normal" });
         }
-        let normal = normal.normalize();
+        let normal = super::unit_normal(normal);
         if !normal.is_finite() {
             // |n|² under- or overflowed.
             return Err(ShapeError::ZeroVector { field: "normal" });
