@@ -6,7 +6,11 @@
 //! The error of a formulation is then the difference between what it computes and the oracle's
 //! exact answer for the very same inputs.
 
+pub mod cli;
+pub mod experiments;
+pub mod mesh;
 pub mod survey;
+pub mod table;
 
 use rand::Rng;
 

@@ -244,8 +244,11 @@ impl<R: Real> Div for &Interval<R> {
         if q.iter().any(Real::is_nan) {
             return Interval::entire();
         }
-        // A non-zero numerator over a huge divisor that gave zero underflowed.
-        let underflowed = !self.contains_zero() && q.iter().any(Real::is_zero);
+        // A non-zero numerator endpoint over a huge divisor that gave zero underflowed. Checked
+        // per endpoint: a numerator interval that merely contains zero, such as [0, tiny], still
+        // has a non-zero endpoint whose quotient can underflow.
+        let nums = [&self.lo, &self.lo, &self.hi, &self.hi];
+        let underflowed = q.iter().zip(nums).any(|(v, n)| v.is_zero() && !n.is_zero());
         outward_hull(&q, underflowed)
     }
 }

@@ -134,7 +134,14 @@ impl<R: Real> Sphere<R> {
         // point's error no longer grows with the error of t (pbrt-v4, Mitsuba 3).
         let p_ray = ray.at(&t);
         let local = &p_ray - &self.center;
-        let local = local.scale(&(self.radius.clone() / local.length()));
+        let len = local.length();
+        if len.is_zero() || !len.is_finite() {
+            // No radial direction to re-project along: the computed point is the centre itself
+            // (a radius below the coordinates' ulp) or |p − c|² overflowed. Keep the point on the
+            // ray with its a-posteriori bound instead of dividing by 0 or ∞ (which gave NaN).
+            return Some(self.hit_on_ray(ray, t));
+        }
+        let local = local.scale(&(self.radius.clone() / len));
         let p = &self.center + &local;
         // pbrt-v4's bound for the re-projected point is γ(5)·|p_local|; adding the centre back
         // rounds once more, which γ(1)·|p| covers.
@@ -162,7 +169,12 @@ impl<R: Real> Sphere<R> {
     fn hit_on_ray(&self, ray: &Ray<R>, t: R) -> Hit<R> {
         let p = ray.at(&t);
         let local = &p - &self.center;
-        let n = local.normalize();
+        // At the centre itself the normal is undefined; face the incoming ray.
+        let n = if local.is_zero() {
+            (-&ray.d).normalize()
+        } else {
+            local.normalize()
+        };
         let pi = interval_vec(&p);
         let ci = interval_vec(&self.center);
         let d0 = &pi[0] - &ci[0];

@@ -1,0 +1,413 @@
+//! The probe table: every intersector × precision × offset strategy measured at one magnitude, the
+//! library side of `raycheck probe`.
+//!
+//! For each formulation and precision, [`probe`] draws `rays` random queries whose primitives sit
+//! at distance `magnitude` from the origin (`probe::random_query`, unit-size primitives) and
+//! measures, against the exact oracle:
+//!
+//! - the ULP error of `t` on common hits (median, p99, max) and the false hit/miss counts;
+//! - **bound violations**: hits whose error box `[p − p_error, p + p_error]` contains no point of
+//!   the exact surface (decided exactly; for quadrics, whose bound is first-order, a measured
+//!   estimate — see [`super::experiments::BoxVerdict::NoSignChange`]);
+//! - the time per intersection test (a sequential pass, so it is a per-core figure);
+//! - per offset strategy, the **re-hit rate**: from each hit, [`REHIT_DIRECTIONS`] rays into the
+//!   outgoing hemisphere (half unbounded, half shadow rays to points), any second hit on the same
+//!   primitive counting (see [`super::experiments::depart`] for when none is possible);
+//! - for triangle formulations, the **leak rate**: rays from strictly inside random closed unit
+//!   meshes at that distance (random, vertex, edge and grazing aims, a quarter each), any that
+//!   hits no triangle counting.
+//!
+//! Each query is generated from its own seed, so the table is the same whatever the thread count.
+
+use std::time::Instant;
+
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::geometry::Ray;
+use crate::offset::OffsetStrategy;
+use crate::oracle::{exact_hit, ulp_error};
+use crate::real::{Precision, Real};
+use crate::shapes::{Formulation, Shape, ShapeKind, TriangleMethod};
+use crate::with_real;
+
+use super::experiments::{depart, error_box_meets_surface, mesh_hit, respawn, BoxVerdict, Respawn};
+use super::mesh::{self, Aim, Mesh};
+use super::{random_query, random_unit};
+
+/// Spawned rays per hit for the re-hit rate (half unbounded, half shadow rays).
+pub const REHIT_DIRECTIONS: usize = 4;
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct ProbeConfig {
+    /// Queries per formulation and precision (and mesh rays per triangle formulation).
+    pub rays: u64,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Distance of the primitives (and meshes) from the origin.
+    pub magnitude: f64,
+    /// Only rows whose key `formulation/precision/offset` contains this.
+    pub filter: Option<String>,
+    /// Precisions to run.
+    pub precisions: Vec<Precision>,
+}
+
+/// One row: a formulation in a precision with an offset strategy.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ProbeRow {
+    /// `formulation/precision/offset`, what `--filter` matches.
+    pub key: String,
+    /// Formulation name.
+    pub formulation: String,
+    /// Precision name.
+    pub precision: String,
+    /// Offset strategy.
+    pub offset: String,
+    /// Queries run.
+    pub queries: u64,
+    /// Common hits (both the formulation and the oracle hit).
+    pub hits: u64,
+    /// Formulation hits where the oracle does not.
+    pub false_hits: u64,
+    /// Oracle hits the formulation misses.
+    pub false_misses: u64,
+    /// Median |ULP error| of `t` over common hits.
+    pub ulp_median: Option<f64>,
+    /// 99th percentile.
+    pub ulp_p99: Option<f64>,
+    /// Maximum.
+    pub ulp_max: Option<f64>,
+    /// Hits whose error box misses the exact surface.
+    pub bound_violations: u64,
+    /// Hits whose bound was checked.
+    pub bounds_checked: u64,
+    /// Mean nanoseconds per intersection test.
+    pub ns_per_test: f64,
+    /// Spawned rays for the re-hit rate.
+    pub spawned: u64,
+    /// Spawned rays that hit their primitive again.
+    pub rehits: u64,
+    /// Mesh rays from inside (triangle formulations only).
+    pub leak_rays: Option<u64>,
+    /// Mesh rays that hit nothing.
+    pub leaks: Option<u64>,
+}
+
+impl ProbeRow {
+    /// Re-hit rate (NaN without spawned rays).
+    #[must_use]
+    pub fn rehit_rate(&self) -> f64 {
+        self.rehits as f64 / self.spawned as f64
+    }
+    /// Leak rate, for triangle formulations.
+    #[must_use]
+    pub fn leak_rate(&self) -> Option<f64> {
+        Some(self.leaks? as f64 / self.leak_rays? as f64)
+    }
+    /// True when a guarantee the library documents is broken in this row: a bound violation on
+    /// a formulation whose bound is not documented as first-order (every one but the quadric).
+    #[must_use]
+    pub fn broken(&self) -> bool {
+        self.bound_violations > 0 && !self.formulation.starts_with("quadric")
+    }
+}
+
+/// The statistics of one (formulation, precision) pair, shared by its offset rows.
+#[derive(Default)]
+struct Acc {
+    queries: u64,
+    hits: u64,
+    false_hits: u64,
+    false_misses: u64,
+    ulps: Vec<f64>,
+    bound_violations: u64,
+    bounds_checked: u64,
+    spawned: Vec<u64>,
+    rehits: Vec<u64>,
+}
+
+impl Acc {
+    fn new() -> Self {
+        Acc {
+            spawned: vec![0; OffsetStrategy::ALL.len()],
+            rehits: vec![0; OffsetStrategy::ALL.len()],
+            ..Acc::default()
+        }
+    }
+    fn merge(mut self, o: Acc) -> Acc {
+        self.queries += o.queries;
+        self.hits += o.hits;
+        self.false_hits += o.false_hits;
+        self.false_misses += o.false_misses;
+        self.ulps.extend(o.ulps);
+        self.bound_violations += o.bound_violations;
+        self.bounds_checked += o.bounds_checked;
+        for i in 0..self.spawned.len() {
+            self.spawned[i] += o.spawned[i];
+            self.rehits[i] += o.rehits[i];
+        }
+        self
+    }
+}
+
+/// The seed of query `i` of kind `kind`.
+fn query_seed(seed: u64, kind: ShapeKind, i: u64) -> u64 {
+    seed ^ ((kind as u64) << 56) ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// One query in `R`: the primitive at `magnitude` from the origin, and its ray.
+fn make_query<R: Real>(kind: ShapeKind, magnitude: f64, seed: u64) -> (Shape<R>, Ray<R>) {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let dir = random_unit(&mut rng);
+    let (shape, ray) = random_query(kind, dir.map(|c| c * magnitude), &mut rng);
+    (shape.cast(), ray.cast())
+}
+
+fn measure_query<R: Real>(f: Formulation, magnitude: f64, seed: u64) -> Acc {
+    let mut acc = Acc::new();
+    let (shape, ray) = make_query::<R>(f.kind(), magnitude, seed);
+    acc.queries = 1;
+    let hit = shape.intersect(f, &ray, &R::zero(), &R::infinity());
+    let exact = exact_hit(&shape, &ray, &R::zero(), &R::infinity());
+    match (&hit, &exact) {
+        (Some(h), Some(e)) => {
+            acc.hits = 1;
+            acc.ulps.push(ulp_error(&h.t, &e.t).abs());
+        }
+        (Some(_), None) => acc.false_hits = 1,
+        (None, Some(_)) => acc.false_misses = 1,
+        (None, None) => {}
+    }
+    if let Some(h) = &hit {
+        match error_box_meets_surface(&shape, &h.p, &h.p_error) {
+            BoxVerdict::Meets => acc.bounds_checked = 1,
+            BoxVerdict::Misses | BoxVerdict::NoSignChange => {
+                acc.bounds_checked = 1;
+                acc.bound_violations = 1;
+            }
+            BoxVerdict::Infinite => {}
+        }
+    }
+    // Re-hits: from the hit, a few directions per strategy (the same for all strategies).
+    if let Some(dep) = depart(&shape, f, &ray) {
+        let mut rng = SmallRng::seed_from_u64(seed ^ 0x5EED);
+        let dirs: Vec<([f64; 3], Option<f64>)> = (0..REHIT_DIRECTIONS)
+            .map(|k| {
+                let w = random_unit(&mut rng);
+                let to = (k % 2 == 1).then(|| 10f64.powf(rng.random_range(-2.0..2.0)));
+                (w, to)
+            })
+            .collect();
+        for (si, s) in OffsetStrategy::ALL.into_iter().enumerate() {
+            for &(w, to) in &dirs {
+                match respawn(&shape, f, &dep, w, s, to) {
+                    Respawn::Excluded => {}
+                    Respawn::Clean => acc.spawned[si] += 1,
+                    Respawn::Rehit { .. } => {
+                        acc.spawned[si] += 1;
+                        acc.rehits[si] += 1;
+                    }
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// Nanoseconds per intersection test of `f` in `R`, over up to 2000 of the queries, sequentially.
+fn time_per_test<R: Real>(f: Formulation, cfg: &ProbeConfig) -> f64 {
+    let n = cfg.rays.min(2000);
+    let queries: Vec<(Shape<R>, Ray<R>)> = (0..n)
+        .map(|i| make_query::<R>(f.kind(), cfg.magnitude, query_seed(cfg.seed, f.kind(), i)))
+        .collect();
+    let (t_min, t_max) = (R::zero(), R::infinity());
+    let reps = (20_000 / n.max(1)).clamp(1, 50);
+    let start = Instant::now();
+    let mut hits = 0u64;
+    for _ in 0..reps {
+        for (s, r) in &queries {
+            hits += u64::from(std::hint::black_box(s.intersect(f, r, &t_min, &t_max)).is_some());
+        }
+    }
+    std::hint::black_box(hits);
+    start.elapsed().as_nanos() as f64 / (n * reps).max(1) as f64
+}
+
+/// A random closed unit mesh at `magnitude` from the origin.
+fn probe_mesh(magnitude: f64, rng: &mut SmallRng) -> Mesh {
+    let base = match rng.random_range(0..4) {
+        0 => mesh::uv_sphere(
+            rng.random_range(3..=16),
+            1.0,
+            rng.random_range(0.0..0.3),
+            rng,
+        ),
+        1 => mesh::cube(),
+        2 => mesh::tetrahedron(rng),
+        _ => mesh::random_convex(rng.random_range(5..=12), rng),
+    };
+    let rot = mesh::random_rotation(rng);
+    let t = random_unit(rng).map(|c| c * magnitude);
+    base.transformed(&rot, 1.0, t)
+}
+
+/// Leak counts of triangle formulation `m` in `R`: `(rays, leaks)`.
+fn leaks<R: Real>(m: TriangleMethod, cfg: &ProbeConfig) -> (u64, u64) {
+    (0..cfg.rays)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = SmallRng::seed_from_u64(cfg.seed ^ 0x1EA4 ^ i.wrapping_mul(0x2545_F491));
+            let m_ = probe_mesh(cfg.magnitude, &mut rng);
+            let (tris, _) = m_.shapes::<R>();
+            if tris.len() != m_.faces.len() {
+                return (0, 0);
+            }
+            let verts = m_.vertices_in::<R>();
+            let aim = Aim::ALL[(i % 4) as usize];
+            match mesh::inside_ray(&m_, &verts, aim, &mut rng) {
+                Some(ray) => (1, u64::from(!mesh_hit(&tris, m, &ray))),
+                None => (0, 0),
+            }
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    Some(sorted[((sorted.len() - 1) as f64 * q).round() as usize])
+}
+
+fn key(f: Formulation, p: Precision, s: OffsetStrategy) -> String {
+    format!("{}/{}/{}", f.name(), p.name(), s)
+}
+
+fn wanted(cfg: &ProbeConfig, k: &str) -> bool {
+    cfg.filter.as_ref().is_none_or(|s| k.contains(s.as_str()))
+}
+
+/// The (formulation, precision) pairs the filter keeps, in table order.
+#[must_use]
+pub fn selected(cfg: &ProbeConfig) -> Vec<(Formulation, Precision)> {
+    let mut out = Vec::new();
+    for f in Formulation::ALL {
+        for &p in &cfg.precisions {
+            if OffsetStrategy::ALL
+                .iter()
+                .any(|&s| wanted(cfg, &key(f, p, s)))
+            {
+                out.push((f, p));
+            }
+        }
+    }
+    out
+}
+
+fn rows_for<R: Real>(
+    f: Formulation,
+    p: Precision,
+    cfg: &ProbeConfig,
+    tick: &(dyn Fn(u64) + Sync),
+) -> Vec<ProbeRow> {
+    let acc = (0..cfg.rays)
+        .into_par_iter()
+        .map(|i| {
+            let a = measure_query::<R>(f, cfg.magnitude, query_seed(cfg.seed, f.kind(), i));
+            tick(1);
+            a
+        })
+        .reduce(Acc::new, Acc::merge);
+    let mut ulps = acc.ulps.clone();
+    ulps.sort_by(f64::total_cmp);
+    let ns = time_per_test::<R>(f, cfg);
+    let (leak_rays, leak_count) = match f {
+        Formulation::Triangle(m) => {
+            let (n, l) = leaks::<R>(m, cfg);
+            (Some(n), Some(l))
+        }
+        _ => (None, None),
+    };
+    OffsetStrategy::ALL
+        .into_iter()
+        .enumerate()
+        .filter(|(_, s)| wanted(cfg, &key(f, p, *s)))
+        .map(|(si, s)| ProbeRow {
+            key: key(f, p, s),
+            formulation: f.name().to_string(),
+            precision: p.name(),
+            offset: s.to_string(),
+            queries: acc.queries,
+            hits: acc.hits,
+            false_hits: acc.false_hits,
+            false_misses: acc.false_misses,
+            ulp_median: quantile(&ulps, 0.5),
+            ulp_p99: quantile(&ulps, 0.99),
+            ulp_max: ulps.last().copied(),
+            bound_violations: acc.bound_violations,
+            bounds_checked: acc.bounds_checked,
+            ns_per_test: ns,
+            spawned: acc.spawned[si],
+            rehits: acc.rehits[si],
+            leak_rays,
+            leaks: leak_count,
+        })
+        .collect()
+}
+
+/// Runs the probe: one row per formulation × precision × offset the filter keeps. `tick` is
+/// called with the number of queries done (for a progress bar).
+#[must_use]
+pub fn probe(cfg: &ProbeConfig, tick: &(dyn Fn(u64) + Sync)) -> Vec<ProbeRow> {
+    let mut rows = Vec::new();
+    for (f, p) in selected(cfg) {
+        rows.extend(with_real!(p, R => rows_for::<R>(f, p, cfg, tick)));
+    }
+    rows
+}
+
+fn fmt_opt(x: Option<f64>) -> String {
+    x.map_or("—".into(), super::survey::fmt_ulps)
+}
+
+fn fmt_rate(part: u64, whole: u64) -> String {
+    if whole == 0 {
+        "—".into()
+    } else if part == 0 {
+        "0".into()
+    } else {
+        format!("{:.3} %", 100.0 * part as f64 / whole as f64)
+    }
+}
+
+/// The rows as one Markdown table.
+#[must_use]
+pub fn markdown_table(rows: &[ProbeRow]) -> String {
+    let mut s = String::from(
+        "| intersector | precision | offset | leak rate | re-hit rate | median ulp | p99 ulp | max ulp | bound violations | ns/test |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let leak = match (r.leaks, r.leak_rays) {
+            (Some(l), Some(n)) => fmt_rate(l, n),
+            _ => "—".into(),
+        };
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {}/{} | {:.0} |\n",
+            r.formulation,
+            r.precision,
+            r.offset,
+            leak,
+            fmt_rate(r.rehits, r.spawned),
+            fmt_opt(r.ulp_median),
+            fmt_opt(r.ulp_p99),
+            fmt_opt(r.ulp_max),
+            r.bound_violations,
+            r.bounds_checked,
+            r.ns_per_test
+        );
+    }
+    s
+}

@@ -1,0 +1,563 @@
+//! Soundness of every error bound the library computes, checked against exact answers:
+//!
+//! 1. every `Interval<R>` operation contains the exact result (pbrt-v4's `FloatInterval` tests:
+//!    adversarial values, two thirds of the sample points at the exact endpoints);
+//! 2. every intersector's hit-point bound: the box `[p − p_error, p + p_error]` contains a point
+//!    of the exact surface, decided exactly (`probe::experiments::error_box_meets_surface`); the
+//!    quadric's bound is documented as first-order only, so its violations are measured and
+//!    printed, not asserted;
+//! 3. the watertight triangle's conservative `t` test never rejects a true hit whose exact `t`
+//!    exceeds its bound `δt` by a factor 2 (and a barycentric margin), and never accepts a hit
+//!    whose exact `t` is not positive.
+//!
+//! Tables print with `cargo test --release --test bounds -- --nocapture`.
+
+#[macro_use]
+mod support;
+
+use std::cmp::Ordering;
+
+use rand::Rng;
+use raycheck::geometry::{Ray, Vec3};
+use raycheck::oracle::rational;
+use raycheck::oracle::{exact_hit, ExactT};
+use raycheck::probe::experiments::{error_box_meets_surface, BoxVerdict};
+use raycheck::probe::random_unit;
+use raycheck::real::{Interval, Real};
+use raycheck::shapes::{Formulation, Shape, ShapeKind, Triangle, TriangleMethod};
+use rug::Rational;
+use support::strategies::{self as st, extreme_query};
+use support::{markdown, percent, query, watertight_bounds, KINDS};
+
+// ---------------------------------------------------------------------------------------------
+// 1. Interval arithmetic
+// ---------------------------------------------------------------------------------------------
+
+/// A random value of `R` for interval endpoints: mostly `±10^U(−8, 8)`, sometimes 0, ±1, a
+/// power of two, a tiny or a huge value (`10^±30`), so endpoints hit the cases where rounding
+/// and signs matter.
+fn value<R: Real>(rng: &mut impl Rng) -> R {
+    let sign = if rng.random_bool(0.5) { -1.0 } else { 1.0 };
+    let x = match rng.random_range(0..16) {
+        0 => 0.0,
+        1 => 1.0,
+        2 => 2f64.powi(rng.random_range(-30..30)),
+        3 => 10f64.powf(rng.random_range(-30.0..-8.0)),
+        4 => 10f64.powf(rng.random_range(8.0..30.0)),
+        _ => 10f64.powf(rng.random_range(-8.0..8.0)),
+    };
+    R::lit(sign * x)
+}
+
+/// True for the MPFR types (their exponent range, and their speed, differ from IEEE's).
+fn is_mpfr<R: Real>() -> bool {
+    R::NAME.starts_with("mp")
+}
+
+/// A random interval: two random values, or a point interval (1 in 8), or a value and its
+/// neighbour (1 in 8).
+fn interval<R: Real>(rng: &mut impl Rng) -> Interval<R> {
+    let a = value::<R>(rng);
+    match rng.random_range(0..8) {
+        0 => Interval::point(a),
+        // The next value up; from 0 in MPFR that is 2^(−2³⁰), whose exact rational is too large
+        // to compute with, so there take f64's least subnormal instead.
+        1 if a.is_zero() && is_mpfr::<R>() => Interval::new(a, R::lit(5e-324)),
+        1 => Interval::new(a.clone(), a.next_up()),
+        _ => Interval::new(a, value::<R>(rng)),
+    }
+}
+
+/// An exact point of `[lo, hi]`: `lo` or `hi` (a third of the time each, as pbrt-v4's tests),
+/// otherwise `lo + (hi − lo)·k/2²⁰`.
+fn point<R: Real>(i: &Interval<R>, rng: &mut impl Rng) -> Rational {
+    let lo = i.lo.to_rational().expect("finite");
+    let hi = i.hi.to_rational().expect("finite");
+    match rng.random_range(0..3) {
+        0 => lo,
+        1 => hi,
+        _ => {
+            let k = Rational::from((rng.random_range(0..=(1u32 << 20)), 1u32 << 20));
+            Rational::from(&hi - &lo) * k + lo
+        }
+    }
+}
+
+/// Tally of one operation.
+#[derive(Default, Clone)]
+struct OpCount {
+    trials: u64,
+    skipped: u64,
+}
+
+/// Every interval operation contains the exact result of the operation on exact points of its
+/// operands, over `1e6` trials (scaled by `PROPTEST_CASES/64`) per precision, spread over the
+/// operations. The first counterexample is printed with its operands.
+fn interval_operations_contain_the_exact_result<R: Real>() {
+    let ops = [
+        "add",
+        "sub",
+        "mul",
+        "div",
+        "neg",
+        "sqr",
+        "sqrt",
+        "abs",
+        "with_error",
+    ];
+    let mut counts = vec![OpCount::default(); ops.len()];
+    // MPFR operations are slower; a quarter of the trials keeps the suite within minutes.
+    let trials = st::scaled(if is_mpfr::<R>() { 250_000 } else { 1_000_000 });
+    let mut rng = st::rng(st::name_seed("interval_operations"));
+    for _ in 0..trials {
+        let oi = rng.random_range(0..ops.len());
+        let (a, b) = (interval::<R>(&mut rng), interval::<R>(&mut rng));
+        let (x, y) = (point(&a, &mut rng), point(&b, &mut rng));
+        let (result, exact): (Interval<R>, Option<Rational>) = match ops[oi] {
+            "add" => (&a + &b, Some(Rational::from(&x + &y))),
+            "sub" => (&a - &b, Some(Rational::from(&x - &y))),
+            "mul" => (&a * &b, Some(Rational::from(&x * &y))),
+            "div" => {
+                if b.contains_zero() {
+                    counts[oi].skipped += 1;
+                    continue;
+                }
+                (&a / &b, Some(Rational::from(&x / &y)))
+            }
+            "neg" => (-a.clone(), Some(-x.clone())),
+            "sqr" => (a.sqr(), Some(Rational::from(&x * &x))),
+            "abs" => (a.abs(), Some(x.clone().abs())),
+            "with_error" => {
+                // [v − e, v + e] contains every point within e of v.
+                let e = b.hi.abs();
+                let eq = e.to_rational().unwrap();
+                let s =
+                    Rational::from((rng.random_range(-(1i64 << 20)..=(1i64 << 20)), 1i64 << 20));
+                let v = a.lo.clone();
+                let q = v.to_rational().unwrap() + eq * s;
+                (Interval::with_error(&v, &e), Some(q))
+            }
+            "sqrt" => {
+                // √x for x ≥ 0: [L, H] contains √x iff L² ≤ x ≤ H² (L ≥ 0).
+                let a = a.abs();
+                let x = point(&a, &mut rng);
+                let r = a.sqrt();
+                let (l, h) = (r.lo.to_rational().unwrap(), r.hi.to_rational().unwrap());
+                let ok = l >= 0 && Rational::from(&l * &l) <= x && x <= Rational::from(&h * &h);
+                assert!(ok, "{}: sqrt({a:?}) = {r:?} misses √{x}", R::NAME);
+                counts[oi].trials += 1;
+                continue;
+            }
+            _ => unreachable!(),
+        };
+        let exact = exact.unwrap();
+        assert!(
+            result.contains_rational(&exact),
+            "{}: {}({a:?}, {b:?}) = {result:?} does not contain the exact {} at x = {x}, y = {y}",
+            R::NAME,
+            ops[oi],
+            exact.to_f64()
+        );
+        counts[oi].trials += 1;
+    }
+    let rows: Vec<Vec<String>> = ops
+        .iter()
+        .zip(&counts)
+        .map(|(o, c)| vec![o.to_string(), c.trials.to_string(), c.skipped.to_string()])
+        .collect();
+    println!(
+        "interval soundness, {}: every result contains the exact value\n{}",
+        R::NAME,
+        markdown(&["operation", "trials", "skipped (divisor ∋ 0)"], &rows)
+    );
+    assert!(counts.iter().all(|c| c.trials > 0));
+}
+
+/// Regression (found by `interval_operations_contain_the_exact_result`): `[0, 2⁻¹⁴⁹] /
+/// [−556736.6, −17586.6]` in f32. The quotient of the non-zero endpoint underflows to −0, and the
+/// division's underflow check only looked at numerators that exclude zero, so the result was the
+/// exact point [−0, −0], missing the tiny negative exact quotients. Fixed in
+/// `real::interval` (the check is per endpoint now).
+fn interval_division_underflow_from_a_numerator_containing_zero<R: Real>() {
+    let tiny = if R::MANTISSA_BITS == 24 {
+        R::lit(1e-45)
+    } else {
+        R::lit(5e-324)
+    };
+    let num = Interval::new(R::zero(), tiny);
+    let den = Interval::new(R::lit(-556_736.6), R::lit(-17_586.557));
+    let q = &num / &den;
+    let exact = num.hi.to_rational().unwrap() / den.hi.to_rational().unwrap();
+    assert!(
+        q.contains_rational(&exact),
+        "{}: {q:?} misses {exact}",
+        R::NAME
+    );
+}
+
+/// Endpoint regressions pbrt-v4's interval tests single out: products and quotients whose
+/// result is exactly representable keep it, and a product that underflows is widened, never
+/// collapsed to an exact zero.
+fn interval_edge_cases<R: Real>() {
+    let one = Interval::point(R::one());
+    let three = Interval::point(R::lit(3.0));
+    // 1/3 is not representable: the enclosure must straddle it strictly.
+    let q = &one / &three;
+    let third = Rational::from((1, 3));
+    assert!(
+        q.contains_rational(&third) && q.lo < q.hi,
+        "{}: {q:?}",
+        R::NAME
+    );
+    // Exact operations may keep point results or widen, but must contain them.
+    let s = &three + &three;
+    assert!(s.contains(&R::lit(6.0)));
+    // Underflow (f32/f64 only; MPFR's exponent range is far wider): the product of two tiny
+    // values must not be the exact point 0.
+    if R::MANTISSA_BITS <= 53 {
+        let tiny = Interval::point(R::lit(if R::MANTISSA_BITS == 24 {
+            1e-30
+        } else {
+            1e-200
+        }));
+        let p = &tiny * &tiny;
+        let exact = tiny.lo.to_rational().unwrap().square();
+        assert!(p.contains_rational(&exact), "{}: {p:?}", R::NAME);
+    }
+    // Division by an interval containing zero is the whole line.
+    let z = Interval::new(-R::one(), R::one());
+    let d = &one / &z;
+    assert!(!d.lo.is_finite() && !d.hi.is_finite());
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Hit-point error bounds
+// ---------------------------------------------------------------------------------------------
+
+/// Per formulation: hits checked, violations (the box misses the exact surface), and the first
+/// violating case.
+#[derive(Default, Clone)]
+struct BoundCount {
+    hits: u64,
+    violations: u64,
+    first: Option<String>,
+}
+
+/// Every intersector's `p_error` box contains a point of the exact surface, for random queries
+/// at distances 1, 10³, 10⁶ from the origin and pbrt-style extreme primitives (coordinates
+/// `±10^U(−8, 8)`); the quadric's violations are printed, not asserted.
+fn hit_point_bounds_contain_the_surface<R: Real>() {
+    let mut counts: Vec<BoundCount> = vec![BoundCount::default(); Formulation::ALL.len()];
+    let mut check = |shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
+        let (s, r): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());
+        for (fi, f) in Formulation::ALL.iter().enumerate() {
+            if f.kind() != s.kind() {
+                continue;
+            }
+            let Some(h) = s.intersect(*f, &r, &R::zero(), &R::infinity()) else {
+                continue;
+            };
+            let verdict = error_box_meets_surface(&s, &h.p, &h.p_error);
+            let c = &mut counts[fi];
+            c.hits += 1;
+            let bad = match verdict {
+                BoxVerdict::Meets => false,
+                BoxVerdict::Misses | BoxVerdict::NoSignChange => true,
+                // An infinite bound claims nothing false; a NaN one, or a non-finite point from
+                // finite inputs, is not a bound.
+                BoxVerdict::Infinite => {
+                    !h.p.is_finite()
+                        || h.p_error.x.is_nan()
+                        || h.p_error.y.is_nan()
+                        || h.p_error.z.is_nan()
+                }
+            };
+            if bad {
+                c.violations += 1;
+                if c.first.is_none() {
+                    c.first = Some(format!("{what}: {s:?}, ray {r:?}, hit {h:?}"));
+                }
+            }
+        }
+    };
+    let n = st::scaled(800);
+    for kind in KINDS {
+        for distance in [1.0, 1e3, 1e6] {
+            for i in 0..n {
+                let (shape, ray) = query(kind, distance, 23, i);
+                check(&shape, &ray, &format!("query {i} at {distance}"));
+            }
+        }
+        let mut runner = st::runner(&format!("bounds/{kind:?}"), 0);
+        let strategy = extreme_query(kind);
+        for i in 0..n {
+            let (shape, ray) = st::draw(&mut runner, &strategy);
+            check(&shape, &ray, &format!("extreme {i}"));
+        }
+    }
+    let rows: Vec<Vec<String>> = Formulation::ALL
+        .iter()
+        .zip(&counts)
+        .map(|(f, c)| {
+            vec![
+                f.name().to_string(),
+                c.hits.to_string(),
+                format!("{} ({})", percent(c.violations, c.hits), c.violations),
+            ]
+        })
+        .collect();
+    println!(
+        "hit-point bounds, {}: the box [p − e, p + e] contains a point of the exact surface\n{}",
+        R::NAME,
+        markdown(&["formulation", "hits", "violations"], &rows)
+    );
+    for (f, c) in Formulation::ALL.iter().zip(&counts) {
+        if let Some(first) = &c.first {
+            println!("first {f} violation in {}: {first}", R::NAME);
+        }
+        if f.kind() != ShapeKind::Quadric {
+            assert_eq!(
+                c.violations,
+                0,
+                "{f} in {}: unsound hit-point bound: {}",
+                R::NAME,
+                c.first.as_deref().unwrap_or("")
+            );
+        }
+        assert!(c.hits > 0, "{f}: no hits to check");
+    }
+}
+
+/// Regression (found by `hit_point_bounds_contain_the_surface` with `PROPTEST_CASES=640`): a
+/// sphere of radius 0.01 at 5·10⁷ in f32 (ulp 4), hit at `t = 1` where `o + t·d` is *exactly* the
+/// centre. Haines' re-projection divided by `|p − c| = 0` and returned a NaN point, normal and
+/// bound. Fixed in `shapes::sphere` (fall back to the point on the ray with its a-posteriori
+/// bound; face the ray where the normal is undefined).
+#[test]
+fn sphere_hit_at_its_own_centre_is_finite_and_bounded() {
+    use raycheck::shapes::{Sphere, SphereMethod};
+    let s = Shape::Sphere(
+        Sphere::new(
+            Vec3::new(1_036_865.06_f32, -48_022_816.0, -3_529_337.8),
+            0.010_418_745,
+        )
+        .unwrap(),
+    );
+    let ray = Ray::new(
+        Vec3::new(-0.003_971_387_f32, 10_615_080.0, -20_239.227),
+        Vec3::new(1_036_865.06, -58_637_896.0, -3_509_098.5),
+    );
+    for m in [
+        SphereMethod::Algebraic,
+        SphereMethod::Geometric,
+        SphereMethod::Haines,
+    ] {
+        let Some(h) = s.intersect(Formulation::Sphere(m), &ray, &0.0, &f32::INFINITY) else {
+            continue;
+        };
+        assert!(
+            h.p.is_finite() && h.n.is_finite() && h.p_error.is_finite(),
+            "{m:?}: {h:?}"
+        );
+        assert_eq!(
+            error_box_meets_surface(&s, &h.p, &h.p_error),
+            BoxVerdict::Meets,
+            "{m:?}: {h:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. The watertight triangle's conservative t test
+// ---------------------------------------------------------------------------------------------
+
+/// The exact intersection of `ray` with the plane of `tri` and its barycentrics (any `t`).
+fn exact_plane_hit<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> Option<(Rational, [Rational; 3])> {
+    let v = [
+        tri.v[0].to_rational()?,
+        tri.v[1].to_rational()?,
+        tri.v[2].to_rational()?,
+    ];
+    let (o, d) = (ray.o.to_rational()?, ray.d.to_rational()?);
+    // Cramer's rule as the oracle does, without the inside and range tests.
+    let e1 = rational::sub(&v[1], &v[0]);
+    let e2 = rational::sub(&v[2], &v[0]);
+    let p = rational::cross(&d, &e2);
+    let det = rational::dot(&e1, &p);
+    if det == 0 {
+        return None;
+    }
+    let s = rational::sub(&o, &v[0]);
+    let u = rational::dot(&s, &p) / &det;
+    let q = rational::cross(&s, &e1);
+    let w = rational::dot(&d, &q) / &det;
+    let t = rational::dot(&e2, &q) / &det;
+    let b0 = Rational::from(1) - &u - &w;
+    Some((t, [b0, u, w]))
+}
+
+/// The watertight test's conservative `t` check (`t ≤ δt` → reject) never rejects a true hit
+/// whose exact `t` exceeds `2·δt` and whose exact barycentrics all exceed twice their error bound;
+/// and it never accepts a ray whose exact `t` is ≤ 0 while the exact plane point is clearly
+/// inside. Rays start near random triangles (`10^U(−12, 1)` of the triangle's size from a point
+/// of it, on either side), so exact `t` spans both sides of `δt`.
+fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
+    let mut rng = st::rng(st::name_seed("conservative_t"));
+    let (mut in_scope, mut near, mut rejected_near, mut negatives) = (0u64, 0u64, 0u64, 0u64);
+    let n = st::scaled(20_000);
+    for i in 0..n {
+        let (shape, _) = query(
+            ShapeKind::Triangle,
+            [1.0, 1e3, 1e6][(i % 3) as usize],
+            29,
+            i,
+        );
+        let Shape::Triangle(t64) = &shape else {
+            unreachable!()
+        };
+        // A point of the triangle (barycentrics in [0.05, 0.9]), a direction, a start at a
+        // log-uniform distance before (or behind) it.
+        let b1 = rng.random_range(0.05..0.9);
+        let b2 = rng.random_range(0.05..(0.95 - b1));
+        let v = t64.v.clone().map(|x| x.to_f64());
+        let q: [f64; 3] =
+            std::array::from_fn(|k| v[0][k] + b1 * (v[1][k] - v[0][k]) + b2 * (v[2][k] - v[0][k]));
+        let size = (0..3)
+            .map(|k| (v[1][k] - v[0][k]).abs())
+            .fold(0.0, f64::max);
+        let d = random_unit(&mut rng);
+        let behind = rng.random_bool(0.2);
+        let s = size * 10f64.powf(rng.random_range(-12.0..1.0)) * if behind { -1.0 } else { 1.0 };
+        let o: [f64; 3] = std::array::from_fn(|k| q[k] - d[k] * s);
+        let tri: Triangle<R> = match shape.cast::<R>() {
+            Shape::Triangle(t) => t,
+            _ => unreachable!(),
+        };
+        let ray: Ray<R> = Ray::new(Vec3::from_f64(o), Vec3::from_f64(d));
+        let Some(bounds) = watertight_bounds(&tri, &ray) else {
+            continue;
+        };
+        let Some((t_exact, b)) = exact_plane_hit(&tri, &ray) else {
+            continue;
+        };
+        let margin = 2.0 * bounds.bary_error.to_f64();
+        let clearly_inside = b.iter().all(|x| x.to_f64() > margin);
+        if !clearly_inside {
+            continue;
+        }
+        let hit = tri.intersect(TriangleMethod::Watertight, &ray, &R::zero(), &R::infinity());
+        let te = t_exact.to_f64();
+        let dt = bounds.delta_t.to_f64();
+        if t_exact.cmp0() != Ordering::Greater {
+            // Exact t ≤ 0: never a hit.
+            negatives += 1;
+            assert!(
+                hit.is_none(),
+                "{}: accepted exact t = {te:e} ≤ 0: {tri:?}, {ray:?}, hit {hit:?}",
+                R::NAME
+            );
+        } else if te > 2.0 * dt {
+            in_scope += 1;
+            assert!(
+                hit.is_some(),
+                "{}: rejected a true hit, exact t = {te:e} > 2·δt = {:e}: {tri:?}, {ray:?}",
+                R::NAME,
+                2.0 * dt
+            );
+        } else {
+            near += 1;
+            rejected_near += u64::from(hit.is_none());
+        }
+    }
+    println!(
+        "conservative t test, {}: {in_scope} clear hits (t > 2δt) all accepted; {negatives} rays with exact t ≤ 0 all rejected; {near} hits with t ≤ 2δt, {} rejected",
+        R::NAME,
+        percent(rejected_near, near)
+    );
+    assert!(in_scope > n / 4, "too few clear hits: {in_scope}");
+    assert!(negatives > 0, "no ray with t ≤ 0 was tried");
+}
+
+/// A hit's `t` from the oracle must also be what the watertight test's own rounding cannot move
+/// past zero: on the rays above whose exact `t` is within `δt`, the oracle still decides exactly
+/// (a cross-check of the harness, not of the library).
+#[test]
+fn exact_plane_hit_agrees_with_the_oracle() {
+    for i in 0..200 {
+        let (shape, ray) = query(ShapeKind::Triangle, 1.0, 31, i);
+        let Shape::Triangle(t) = &shape else {
+            unreachable!()
+        };
+        let (te, b) = exact_plane_hit(t, &ray).unwrap();
+        let inside = b.iter().all(|x| x.cmp0() != Ordering::Less) && te > 0;
+        let o = exact_hit(&shape, &ray, &0.0, &f64::INFINITY);
+        assert_eq!(inside, o.is_some(), "query {i}");
+        if let Some(o) = o {
+            assert_eq!(o.t, ExactT::Rational(te));
+        }
+    }
+}
+
+per_precision!(
+    interval_operations_contain_the_exact_result,
+    interval_edge_cases,
+    interval_division_underflow_from_a_numerator_containing_zero,
+    hit_point_bounds_contain_the_surface,
+    conservative_t_test_rejects_only_uncertain_hits,
+);
+
+/// `raycheck probe` end to end through its library entry point (the lead wires it into
+/// `src/main.rs`): a small run prints the table, writes JSON atomically, and reports what the
+/// suites assert — no bound violations, no re-hits for `skip-self` nor for the watertight test
+/// with `error-bound`.
+#[test]
+fn probe_reports_the_table_and_writes_json() {
+    use raycheck::probe::cli::{run_probe, ProbeArgs};
+    use raycheck::real::Precision;
+    let dir = std::env::temp_dir().join(format!("raycheck-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("probe.json");
+    let args = ProbeArgs {
+        rays: 60,
+        seed: 3,
+        magnitude: 1e3,
+        filter: Some("triangle".into()),
+        precisions: vec![Precision::F32, Precision::F64],
+        json: Some(json.clone()),
+    };
+    assert_eq!(run_probe(&args), std::process::ExitCode::SUCCESS);
+    let text = std::fs::read_to_string(&json).unwrap();
+    assert!(
+        !dir.join("probe.json.tmp").exists(),
+        "the temporary file was left behind"
+    );
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    // 4 triangle formulations × 2 precisions × 6 offsets.
+    assert_eq!(rows.len(), 48);
+    for r in rows {
+        let key = r["key"].as_str().unwrap();
+        assert!(key.starts_with("triangle/"), "{key}");
+        assert_eq!(r["bound_violations"], 0, "{key}");
+        assert!(r["leak_rays"].as_u64().unwrap() > 0, "{key}");
+        if key.ends_with("/skip-self")
+            || key.contains("watertight") && key.ends_with("/error-bound")
+        {
+            assert_eq!(r["rehits"], 0, "{key}");
+        }
+    }
+    // A filter that matches nothing, and a bad magnitude, are usage errors (exit status 2).
+    let bad = ProbeArgs {
+        filter: Some("no-such-row".into()),
+        json: None,
+        ..args.clone()
+    };
+    assert_eq!(run_probe(&bad), std::process::ExitCode::from(2));
+    let bad = ProbeArgs {
+        magnitude: f64::NAN,
+        json: None,
+        ..args
+    };
+    assert_eq!(run_probe(&bad), std::process::ExitCode::from(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,593 @@
+//! Watertightness: rays that must hit a closed surface do, for the watertight triangle test (Woop,
+//! Benthin & Wald 2013) in every precision, `f32` included; the other triangle formulations' leak
+//! rates are measured on the same rays and printed (`cargo test --release --test watertight --
+//! --nocapture`), and the suite shows them leaking — evidence that it can fail, as Mitsuba 3's
+//! `test10_embree_robust_flag` shows Embree's fast mode missing where its robust mode does not.
+//!
+//! What "must hit" means, exactly:
+//! - **closed meshes**: a ray from a point strictly inside a closed, consistently oriented mesh
+//!   (as rounded to the precision under test) crosses the surface; "inside" is decided exactly
+//!   (`probe::mesh::inside_exact`: strictly on the inner side of every face plane, so the winding
+//!   number is ≥ 1). The rays aim at random directions, *exactly* at vertices, *exactly* at
+//!   representable points of shared edges, and at edge points at grazing angles.
+//! - **a triangle pair**: a ray through a representable point of the shared edge that crosses from
+//!   one side of the pair to the other (both triangles' exact normals on the same side of the
+//!   ray direction) meets the closed union of the two triangles; the oracle confirms it.
+//!
+//! **Scope: the conservative `t` test.** The watertight formulation follows pbrt-v4 in rejecting
+//! a hit whose `t` it cannot prove positive (`t ≤ δt`, the bound of Woop et al.'s error
+//! analysis). For a ray that grazes a face it leaves through, `δt` grows like `u/θ` relative to
+//! `t` (`θ` the angle between ray and face, `u` the unit roundoff), and once it exceeds `t` the
+//! face is rejected although its edge test accepted it: if that face won the edge tie, the ray
+//! leaks. That is the acne guard working as designed, not a crack in the edge logic — but it is
+//! a leak, and in `f32` it happens at angles up to ~10⁻³ for thin triangles. So the "never leaks"
+//! properties cover rays whose every exit face (the faces through the exact exit point, found by
+//! the oracle) has an exact `t` above `2·δt` (`δt` mirrored by `support::watertight_delta_t`);
+//! the others are measured and printed, and
+//! `watertight_f32_loses_a_grazed_edge_to_the_conservative_t_test` pins the minimal case.
+//!
+//! Both are checked for a brute-force loop over the triangles and through the scene
+//! (`Scene::closest`, which goes through `accel::Bvh` and its conservative traversal: a leak
+//! there that the brute-force loop does not show is a traversal bug).
+
+#[macro_use]
+mod support;
+
+use proptest::prelude::*;
+use raycheck::geometry::{Ray, Vec3};
+use raycheck::oracle::rational::{cross, dot, sub};
+use raycheck::oracle::{exact_hit, ExactT, Feature};
+use raycheck::probe::experiments::mesh_hit;
+use raycheck::probe::mesh::{
+    self, inside_by_construction, inside_exact, inside_ray, random_edge_point, ray_through, Aim,
+};
+use raycheck::real::Real;
+use raycheck::scene::{IntersectConfig, Scene};
+use raycheck::shapes::{Shape, Triangle, TriangleMethod};
+use support::strategies::{self as st, mesh_case, pair_spec, MeshSpec, PairSpec};
+use support::{markdown, percent, watertight_delta_t};
+
+/// Every triangle formulation, in table order.
+const METHODS: [TriangleMethod; 4] = [
+    TriangleMethod::PlaneBased,
+    TriangleMethod::EdgeBased,
+    TriangleMethod::MollerTrumbore,
+    TriangleMethod::Watertight,
+];
+
+fn method_name(m: TriangleMethod) -> &'static str {
+    raycheck::shapes::Formulation::Triangle(m).name()
+}
+
+/// Closed meshes of size `10^U(−3, 3)`, translated by up to `10⁸`.
+fn meshes() -> impl Strategy<Value = (MeshSpec, Aim, u64)> + Clone {
+    mesh_case(-3.0, 3.0, 8.0)
+}
+
+/// The sine of the angle between `ray` and the plane of `t`, from exact values.
+fn sine_to_plane<R: Real>(t: &Triangle<R>, ray: &Ray<R>) -> f64 {
+    let v = t.v.clone().map(|x| x.to_rational().expect("finite vertex"));
+    let n = cross(&sub(&v[1], &v[0]), &sub(&v[2], &v[0]));
+    let d = ray.d.to_rational().expect("finite direction");
+    let nd = dot(&n, &d).to_f64().abs();
+    let nn = dot(&n, &n).to_f64().sqrt();
+    let dd = dot(&d, &d).to_f64().sqrt();
+    nd / (nn * dd)
+}
+
+/// True when the conservative `t` test provably accepts `tri` for `ray`: the exact `t` exceeds
+/// twice the bound `δt` the formulation computes.
+fn t_certified<R: Real>(tri: &Triangle<R>, ray: &Ray<R>, exact_t: &rug::Rational) -> bool {
+    match watertight_delta_t(tri, ray) {
+        Some((_, dt)) => exact_t.to_f64() > 2.0 * dt.to_f64(),
+        None => false,
+    }
+}
+
+/// True when every face through which `ray` exactly first leaves (several at an edge or a
+/// vertex; found by the oracle over all faces) passes the conservative `t` test with a margin
+/// ([`t_certified`]): the rays the "never leaks" properties are about.
+fn exit_certified<R: Real>(tris: &[Triangle<R>], ray: &Ray<R>) -> bool {
+    let hits: Vec<(rug::Rational, &Triangle<R>)> = tris
+        .iter()
+        .filter_map(|t| {
+            let e = exact_hit(&Shape::Triangle(t.clone()), ray, &R::zero(), &R::infinity())?;
+            let ExactT::Rational(q) = e.t else {
+                unreachable!("triangle t is rational")
+            };
+            Some((q, t))
+        })
+        .collect();
+    let Some(t_exit) = hits.iter().map(|(q, _)| q).min().cloned() else {
+        return false;
+    };
+    hits.iter()
+        .filter(|(q, _)| *q == t_exit)
+        .all(|(q, t)| t_certified(t, ray, q))
+}
+
+/// Builds the case in `R`: the mesh, its triangles, and the aimed ray. `None` (a rejected case)
+/// when a face degenerates in `R` or no exactly aimed inside ray was found.
+fn mesh_ray<R: Real>(
+    spec: &MeshSpec,
+    aim: Aim,
+    seed: u64,
+) -> Option<(mesh::Mesh, Vec<Triangle<R>>, Ray<R>)> {
+    let m = spec.build();
+    let (tris, _) = m.shapes::<R>();
+    if tris.len() != m.faces.len() {
+        return None;
+    }
+    let verts = m.vertices_in::<R>();
+    let ray = inside_ray(&m, &verts, aim, &mut st::rng(seed))?;
+    Some((m, tris, ray))
+}
+
+/// The watertight formulation never leaks out of a closed mesh, whatever the aim (brute force
+/// over the mesh's triangles).
+fn watertight_never_leaks_from_inside_a_closed_mesh<R: Real>() {
+    let name = "watertight_never_leaks_from_inside_a_closed_mesh";
+    st::check(name, 192, &meshes(), |(spec, aim, seed)| {
+        let Some((_, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
+            return Err(TestCaseError::reject("no exact inside ray"));
+        };
+        if !exit_certified(&tris, &ray) {
+            return Err(TestCaseError::reject("exit t not certifiable"));
+        }
+        prop_assert!(
+            mesh_hit(&tris, TriangleMethod::Watertight, &ray),
+            "{}: the watertight test leaks: ray {ray:?} from inside misses all {} triangles",
+            R::NAME,
+            tris.len()
+        );
+        Ok(())
+    });
+}
+
+/// The same through the scene: `Scene::closest` over the mesh finds a hit.
+fn watertight_scene_closest_never_leaks<R: Real>() {
+    let name = "watertight_scene_closest_never_leaks";
+    st::check(name, 96, &meshes(), |(spec, aim, seed)| {
+        let Some((m, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
+            return Err(TestCaseError::reject("no exact inside ray"));
+        };
+        if !exit_certified(&tris, &ray) {
+            return Err(TestCaseError::reject("exit t not certifiable"));
+        }
+        let scene = Scene::<R>::build(&m.scene(), IntersectConfig::default());
+        prop_assert_eq!(scene.prims.len(), tris.len());
+        let hit = scene.closest(&ray, &R::zero(), &R::infinity(), None);
+        prop_assert!(
+            hit.is_some(),
+            "{}: Scene::closest leaks: ray {ray:?} from inside",
+            R::NAME
+        );
+        Ok(())
+    });
+}
+
+/// Leak counts per formulation and column: the first `in_scope` columns hold rays in scope of
+/// the properties (by aim or direction), the last one the rays whose exit `t` the conservative
+/// test cannot certify ([`exit_certified`], [`pair_certified`]).
+struct LeakTable {
+    in_scope: usize,
+    rays: [[u64; 5]; 4],
+    leaks: [[u64; 5]; 4],
+}
+
+impl LeakTable {
+    fn new(in_scope: usize) -> Self {
+        LeakTable {
+            in_scope,
+            rays: [[0; 5]; 4],
+            leaks: [[0; 5]; 4],
+        }
+    }
+    fn in_scope_leaks(&self, mi: usize) -> u64 {
+        self.leaks[mi][..self.in_scope].iter().sum()
+    }
+    fn render(&self, title: &str, columns: &[&str]) -> String {
+        let mut header = vec!["formulation"];
+        header.extend(columns);
+        header.push("all in scope");
+        let rows: Vec<Vec<String>> = METHODS
+            .iter()
+            .enumerate()
+            .map(|(mi, m)| {
+                let mut r = vec![method_name(*m).to_string()];
+                for ci in 0..columns.len() {
+                    r.push(format!(
+                        "{} ({}/{})",
+                        percent(self.leaks[mi][ci], self.rays[mi][ci]),
+                        self.leaks[mi][ci],
+                        self.rays[mi][ci]
+                    ));
+                }
+                let n = self.rays[mi][..self.in_scope].iter().sum();
+                r.push(percent(self.in_scope_leaks(mi), n));
+                r
+            })
+            .collect();
+        format!("{title}\n{}", markdown(&header, &rows))
+    }
+}
+
+/// Measures every formulation's leak rate through `Scene::closest` on the cases of the property
+/// above, prints the table, and asserts: the watertight formulation leaks nowhere in scope (exit
+/// exit `t` certified), and in `f32`, where rounding is coarsest, at least one other formulation
+/// leaks somewhere — the suite generates cases that separate the formulations.
+fn leak_rates_through_the_scene<R: Real>() {
+    let mut runner = st::runner("leak_rates", 0);
+    let strategy = meshes();
+    let mut table = LeakTable::new(4);
+    let mut first_leak: Vec<Option<String>> = vec![None; 4];
+    let n = st::scaled(600);
+    let mut done = 0;
+    while done < n {
+        let (spec, aim, seed) = st::draw(&mut runner, &strategy);
+        let Some((m, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
+            continue;
+        };
+        done += 1;
+        let in_scope = exit_certified(&tris, &ray);
+        let ci = if in_scope {
+            Aim::ALL.iter().position(|a| *a == aim).unwrap()
+        } else {
+            4
+        };
+        for (mi, &method) in METHODS.iter().enumerate() {
+            let config = IntersectConfig {
+                triangle: method,
+                ..IntersectConfig::default()
+            };
+            let scene = Scene::<R>::build(&m.scene(), config);
+            table.rays[mi][ci] += 1;
+            if scene
+                .closest(&ray, &R::zero(), &R::infinity(), None)
+                .is_none()
+            {
+                table.leaks[mi][ci] += 1;
+                if in_scope {
+                    first_leak[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
+                }
+            }
+        }
+    }
+    let columns = ["random", "vertex", "edge", "grazing", "t not certified"];
+    println!(
+        "{}",
+        table.render(
+            &format!(
+                "leak rate from inside closed meshes through Scene::closest, {} ({done} rays)",
+                R::NAME,
+            ),
+            &columns
+        )
+    );
+    for (mi, m) in METHODS.iter().enumerate() {
+        if let Some(case) = &first_leak[mi] {
+            println!(
+                "first in-scope {} leak in {}: {case}",
+                method_name(*m),
+                R::NAME
+            );
+        }
+    }
+    assert_eq!(
+        table.in_scope_leaks(3),
+        0,
+        "{}: the watertight formulation leaked: {:?}",
+        R::NAME,
+        first_leak[3]
+    );
+    if R::NAME == "f32" {
+        let others: u64 = (0..3).map(|mi| table.in_scope_leaks(mi)).sum();
+        assert!(
+            others > 0,
+            "no non-watertight formulation leaked in f32: the cases do not separate the formulations"
+        );
+    }
+}
+
+/// Builds the pair case in `R`: the two triangles, and a ray through a representable point of the
+/// shared edge (exactly). `None` when a triangle degenerates or no exact edge point exists.
+fn pair_ray<R: Real>(spec: &PairSpec) -> Option<(Triangle<R>, Triangle<R>, Ray<R>)> {
+    let [a, b, c, d] = spec.vertices().map(Vec3::<R>::from_f64);
+    let ta = Triangle::new(a.clone(), b.clone(), c).ok()?;
+    let tb = Triangle::new(b.clone(), a.clone(), d).ok()?;
+    let mut r = st::rng(spec.seed);
+    let e = random_edge_point(&a, &b, 32, &mut r)?;
+    // The direction, in the pair's local frame (edge along x, first apex towards +y): random, or
+    // crossing the edge from −y to +y at the grazing angle θ above or below the plane.
+    let dir_local = match spec.grazing {
+        None => raycheck::probe::random_unit(&mut r),
+        Some(theta) => {
+            use rand::Rng;
+            let s: f64 = r.random_range(-1.0..1.0);
+            let l = (1.0 + s * s).sqrt();
+            let up = if r.random_bool(0.5) { 1.0 } else { -1.0 };
+            [s / l * theta.cos(), 1.0 / l * theta.cos(), up * theta.sin()]
+        }
+    };
+    let dir = mesh::rotate(&spec.rotation, dir_local);
+    let dist = spec.scale * 2.0;
+    let ef = e.to_f64();
+    let o = Vec3::<R>::from_f64(std::array::from_fn(|i| ef[i] - dir[i] * dist));
+    let ray = ray_through(&o, &e)?;
+    Some((ta, tb, ray))
+}
+
+/// True when the ray crosses the pair's surface at the shared edge rather than touching a fold:
+/// its direction is on the same (non-zero) side of both triangles' exact normals.
+fn crosses<R: Real>(ta: &Triangle<R>, tb: &Triangle<R>, ray: &Ray<R>) -> bool {
+    let q = |t: &Triangle<R>| t.v.clone().map(|v| v.to_rational().unwrap());
+    let side = |t: &Triangle<R>| {
+        let v = q(t);
+        let n = cross(&sub(&v[1], &v[0]), &sub(&v[2], &v[0]));
+        dot(&n, &ray.d.to_rational().unwrap()).cmp0()
+    };
+    let (sa, sb) = (side(ta), side(tb));
+    sa == sb && sa != std::cmp::Ordering::Equal
+}
+
+/// Both triangles of the pair pass the conservative `t` test with a margin (the ray hits both at
+/// the shared edge, exactly at `t = 1`).
+fn pair_certified<R: Real>(ta: &Triangle<R>, tb: &Triangle<R>, ray: &Ray<R>) -> bool {
+    let one = rug::Rational::from(1);
+    t_certified(ta, ray, &one) && t_certified(tb, ray, &one)
+}
+
+/// A ray through a representable point of the shared edge of two triangles (planar or folded,
+/// any scale and place, random or grazing) that crosses the pair is hit by the watertight test on
+/// at least one of them. The oracle first confirms the ray passes exactly through the shared edge
+/// of both triangles.
+fn watertight_pair_has_no_crack<R: Real>() {
+    let name = "watertight_pair_has_no_crack";
+    st::check(name, 256, &pair_spec(-3.0, 3.0, 8.0), |spec| {
+        let Some((ta, tb, ray)) = pair_ray::<R>(&spec) else {
+            return Err(TestCaseError::reject("no exact edge ray"));
+        };
+        if !crosses(&ta, &tb, &ray) {
+            return Err(TestCaseError::reject("touches a fold"));
+        }
+        if !pair_certified(&ta, &tb, &ray) {
+            return Err(TestCaseError::reject("t not certifiable"));
+        }
+        let (sa, sb) = (Shape::Triangle(ta.clone()), Shape::Triangle(tb.clone()));
+        let (ea, eb) = (
+            exact_hit(&sa, &ray, &R::zero(), &R::infinity()),
+            exact_hit(&sb, &ray, &R::zero(), &R::infinity()),
+        );
+        // The oracle: the ray meets both triangles exactly on their shared edge.
+        prop_assert!(
+            matches!(ea.as_ref().map(|h| h.feature), Some(Feature::Edge(_)))
+                && matches!(eb.as_ref().map(|h| h.feature), Some(Feature::Edge(_))),
+            "oracle: not an edge hit: {ea:?} {eb:?} for ray {ray:?}"
+        );
+        let hits = mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray);
+        prop_assert!(
+            hits,
+            "{}: crack between {sa:?} and {sb:?}: ray {ray:?}",
+            R::NAME
+        );
+        Ok(())
+    });
+}
+
+/// The same pairs, every formulation: crack rates for random and grazing directions (in scope)
+/// and for rays whose `t` is not certified on both triangles, printed; watertight asserted zero in
+/// scope, and in `f32` at least one other formulation must crack.
+fn pair_crack_rates<R: Real>() {
+    let mut runner = st::runner("pair_crack_rates", 0);
+    let strategy = pair_spec(-3.0, 3.0, 8.0);
+    let mut table = LeakTable::new(2);
+    let mut first: Vec<Option<String>> = vec![None; 4];
+    let n = st::scaled(3000);
+    let mut done = 0;
+    while done < n {
+        let spec = st::draw(&mut runner, &strategy);
+        let Some((ta, tb, ray)) = pair_ray::<R>(&spec) else {
+            continue;
+        };
+        if !crosses(&ta, &tb, &ray) {
+            continue;
+        }
+        done += 1;
+        let in_scope = pair_certified(&ta, &tb, &ray);
+        let ci = match (in_scope, spec.grazing.is_some()) {
+            (false, _) => 2,
+            (true, false) => 0,
+            (true, true) => 1,
+        };
+        let pair = [ta, tb];
+        for (mi, &m) in METHODS.iter().enumerate() {
+            table.rays[mi][ci] += 1;
+            if !mesh_hit(&pair, m, &ray) {
+                table.leaks[mi][ci] += 1;
+                if in_scope {
+                    first[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
+                }
+            }
+        }
+    }
+    println!(
+        "{}",
+        table.render(
+            &format!(
+                "crack rate at an exact shared-edge point, {} ({done} rays)",
+                R::NAME,
+            ),
+            &["random direction", "grazing", "t not certified"]
+        )
+    );
+    for (mi, m) in METHODS.iter().enumerate() {
+        if let Some(c) = &first[mi] {
+            println!(
+                "first in-scope {} crack in {}: {c}",
+                method_name(*m),
+                R::NAME
+            );
+        }
+    }
+    assert_eq!(
+        table.in_scope_leaks(3),
+        0,
+        "{}: watertight cracked: {:?}",
+        R::NAME,
+        first[3]
+    );
+    if R::NAME == "f32" {
+        assert!(
+            (0..3).map(|mi| table.in_scope_leaks(mi)).sum::<u64>() > 0,
+            "no formulation cracked at an exact shared-edge point in f32"
+        );
+    }
+}
+
+per_precision!(
+    watertight_never_leaks_from_inside_a_closed_mesh,
+    watertight_scene_closest_never_leaks,
+    leak_rates_through_the_scene,
+    watertight_pair_has_no_crack,
+    pair_crack_rates,
+);
+
+/// Embree's `WatertightTest` set-up (tests/verify.cpp): a sphere of radius 2 tessellated with 50
+/// and 200 segments, centred at (148376, 1234, −223423), rays from `centre + U(−1, 1)³` in
+/// directions `U(−1, 1)³`, through the scene. Embree fails the test when more than 2·10⁻⁵ of the
+/// rays miss (robust mode only). Ours, watertight in `f32`: no miss at all. The origins are
+/// inside by construction (at most √3 from the centre; the tessellation's faces are more than
+/// 1.97 away and rounding to `f32` moves no vertex by more than 0.014), certified per origin by
+/// `inside_by_construction`. (The exact face-plane test does not apply: at this distance the
+/// `f32` grid, 1/64, folds the tiny pole triangles of the 200-segment sphere.) Exit angles are
+/// large here (the origin is within √3 of the centre of a radius-2 sphere), so the conservative
+/// `t` test never comes into play.
+#[test]
+fn embree_watertight_sphere_f32() {
+    let centre = [148_376.0, 1234.0, -223_423.0];
+    let mut report = String::new();
+    for (segments, rays) in [(50u32, st::scaled(4000)), (200, st::scaled(400))] {
+        let m = mesh::uv_sphere(segments, 2.0, 0.0, &mut st::rng(0)).transformed(
+            &mesh::IDENTITY,
+            1.0,
+            centre,
+        );
+        let mut r = st::rng(u64::from(segments));
+        let ray_list: Vec<Ray<f32>> = (0..rays)
+            .map(|_| {
+                use rand::Rng;
+                let mut u3 = || -> [f64; 3] { std::array::from_fn(|_| r.random_range(-1.0..1.0)) };
+                let off = u3();
+                let o = Vec3::<f32>::from_f64(std::array::from_fn(|i| centre[i] + off[i]));
+                assert!(
+                    inside_by_construction(&m, &o),
+                    "origin {o:?} not certified inside"
+                );
+                Ray::new(o, Vec3::from_f64(u3()))
+            })
+            .collect();
+        let mut rows = Vec::new();
+        for m_ in METHODS {
+            let config = IntersectConfig {
+                triangle: m_,
+                ..IntersectConfig::default()
+            };
+            let scene = Scene::<f32>::build(&m.scene(), config);
+            let misses = ray_list
+                .iter()
+                .filter(|ray| scene.closest(ray, &0.0, &f32::INFINITY, None).is_none())
+                .count() as u64;
+            rows.push(vec![
+                method_name(m_).to_string(),
+                format!("{misses}/{rays}"),
+                percent(misses, rays),
+                if (misses as f64) / (rays as f64) > 2e-5 {
+                    "fails".into()
+                } else {
+                    "passes".into()
+                },
+            ]);
+            if m_ == TriangleMethod::Watertight {
+                assert_eq!(
+                    misses, 0,
+                    "watertight f32 missed {misses} of {rays} rays ({segments} segments)"
+                );
+            }
+        }
+        report += &format!(
+            "Embree WatertightTest, sphere r=2 at {centre:?}, {segments} segments ({} triangles), f32\n{}",
+            m.faces.len(),
+            markdown(&["formulation", "misses", "rate", "Embree's 2e-5 criterion"], &rows)
+        );
+    }
+    println!("{report}");
+}
+
+/// The meshes the generators make are closed and outward-oriented (every face normal points away
+/// from the centre for the convex kinds), so "inside" means what the tests assume.
+#[test]
+fn generated_meshes_are_closed_and_outward() {
+    let mut runner = st::runner("generated_meshes_are_closed_and_outward", 0);
+    let strategy = st::mesh_spec(0.0, 0.1, 0.0);
+    for _ in 0..200 {
+        let spec = st::draw(&mut runner, &strategy);
+        let m = spec.build();
+        assert!(m.is_closed(), "not closed: {spec:?}");
+        let verts = m.vertices_in::<f64>();
+        assert!(
+            inside_exact(&verts, &m.faces, &Vec3::from_f64(m.center)),
+            "centre not inside: {spec:?}"
+        );
+    }
+}
+
+/// Regression (found by `watertight_pair_has_no_crack`, minimal input from its shrinking): a ray
+/// through the shared edge of a folded pair, grazing the first triangle at 2.9·10⁻⁷ rad and
+/// crossing the second at a large angle. In `f32` the shared edge's function rounds so that the
+/// *first* triangle wins the edge tie, and its conservative `t` bound (δt ≈ 3·10³ against
+/// `t ≈ 1.1`) rejects it; the second triangle loses the tie (edge function `+5.8·10⁻¹¹`, exact
+/// value 0). Neither reports a hit: the ray leaks. In `f64` the same pair is hit. This pins the
+/// documented limitation: the conservative `t` test trades watertightness for acne safety when
+/// it cannot certify `t`. If the library gains a wider-precision fallback for `t ≤ δt`, flip the first
+/// assertion.
+#[test]
+fn watertight_f32_loses_a_grazed_edge_to_the_conservative_t_test() {
+    fn case<R: Real>() -> (Triangle<R>, Triangle<R>, Ray<R>) {
+        let v = |a: [f32; 3]| Vec3::<R>::from_f64(a.map(f64::from));
+        let ta = Triangle::new(
+            v([1.209_978_8, 0.0, 0.486_705_24]),
+            v([1.193_414_2, 0.047_846_075, 0.506_485_94]),
+            v([1.283_757_7, -0.018_560_085, 0.518_745]),
+        )
+        .unwrap();
+        let tb = Triangle::new(
+            v([1.193_414_2, 0.047_846_075, 0.506_485_94]),
+            v([1.209_978_8, 0.0, 0.486_705_24]),
+            v([1.214_981_4, 0.009_650_933, 0.467_550_58]),
+        )
+        .unwrap();
+        let ray = Ray::new(
+            v([1.130_473_7, -0.020_231_83, 0.427_333_1]),
+            v([0.071_222_78, 0.044_154_868, 0.069_262_505]),
+        );
+        (ta, tb, ray)
+    }
+    let (ta, tb, ray) = case::<f32>();
+    // The oracle: the ray passes exactly through the shared edge of both, crossing the pair.
+    for t in [&ta, &tb] {
+        let e = exact_hit(&Shape::Triangle(t.clone()), &ray, &0.0, &f32::INFINITY).unwrap();
+        assert!(matches!(e.feature, Feature::Edge(_)), "{e:?}");
+        assert_eq!(e.t, ExactT::Rational(1.into()));
+    }
+    assert!(crosses(&ta, &tb, &ray));
+    // Out of scope of the properties: the conservative bound dwarfs t on the grazed triangle.
+    assert!(sine_to_plane(&ta, &ray) < 1e-6);
+    assert!(!pair_certified(&ta, &tb, &ray));
+    assert!(
+        !mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray),
+        "f32 now hits this grazing edge: update the documented limitation"
+    );
+    // The same (exactly representable) inputs in f64 are hit.
+    let (ta, tb, ray) = case::<f64>();
+    assert!(mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray));
+}
