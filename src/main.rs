@@ -40,6 +40,9 @@ enum Command {
     /// Compare two images (EXR or PNG): pixel metrics, FLIP, Z-test, AOV metrics, idiff-style
     /// thresholds; exit 0 on PASS/WARN, 1 on FAIL, 2 on bad input.
     Compare(raycheck::metrics::cli::CompareArgs),
+    /// Precision experiments at a chosen size: leak rate, re-hit rate, ULP error of t, bound
+    /// violations and ns per test, per intersector × precision × offset.
+    Probe(raycheck::probe::cli::ProbeArgs),
     /// Run the regression suite of a manifest: render each scene in each listed precision,
     /// compare with each reference, print PASS/WARN/FAIL; exit 1 when anything fails.
     Regress(RegressArgs),
@@ -197,6 +200,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cmd_render(&args),
         Command::Compare(args) => return raycheck::metrics::cli::run_compare(&args),
         Command::Regress(args) => cmd_regress(&args),
+        Command::Probe(args) => return raycheck::probe::cli::run_probe(&args),
         Command::Demo {
             distance,
             precisions,

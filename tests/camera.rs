@@ -11,11 +11,18 @@ use serde_json::Value;
 
 fn arr3(v: &Value) -> [f64; 3] {
     let a = v.as_array().expect("array");
-    [a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap()]
+    [
+        a[0].as_f64().unwrap(),
+        a[1].as_f64().unwrap(),
+        a[2].as_f64().unwrap(),
+    ]
 }
 
 fn check<R: Real>(tolerance: f64) -> usize {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/reference/camera/mitsuba_rays.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/reference/camera/mitsuba_rays.json"
+    );
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let json: Value = serde_json::from_str(&text).unwrap();
     let mut n = 0;
@@ -32,7 +39,10 @@ fn check<R: Real>(tolerance: f64) -> usize {
         let cam = Camera::<R>::new(&spec);
         for r in setup["rays"].as_array().unwrap() {
             let film = arr3(&serde_json::json!([r["film"][0], r["film"][1], 0.0]));
-            let ray = cam.ray(film[0] * f64::from(spec.width), film[1] * f64::from(spec.height));
+            let ray = cam.ray(
+                film[0] * f64::from(spec.width),
+                film[1] * f64::from(spec.height),
+            );
             let want = arr3(&r["direction"]);
             let got = ray.d.to_f64();
             let err = (0..3).map(|i| (got[i] - want[i]).abs()).fold(0.0, f64::max);
@@ -44,8 +54,8 @@ fn check<R: Real>(tolerance: f64) -> usize {
             );
             // Mitsuba stores the origin in f32.
             let o = arr3(&r["origin"]);
-            for i in 0..3 {
-                assert!((ray.o.to_f64()[i] - o[i]).abs() <= 1e-6 * o[i].abs().max(1.0));
+            for (got, want) in ray.o.to_f64().iter().zip(o) {
+                assert!((got - want).abs() <= 1e-6 * want.abs().max(1.0));
             }
             n += 1;
         }
@@ -81,9 +91,15 @@ fn wrong_fov_axis_is_detected() {
     };
     let right = Camera::<f64>::new(&spec).pixel_center_ray(0, 0).d.to_f64();
     let wrong_spec = CameraSpec {
-        fov: 2.0 * ((20f64.to_radians().tan()) * 128.0 / 96.0).atan().to_degrees(),
+        fov: 2.0
+            * ((20f64.to_radians().tan()) * 128.0 / 96.0)
+                .atan()
+                .to_degrees(),
         ..spec
     };
-    let wrong = Camera::<f64>::new(&wrong_spec).pixel_center_ray(0, 0).d.to_f64();
+    let wrong = Camera::<f64>::new(&wrong_spec)
+        .pixel_center_ray(0, 0)
+        .d
+        .to_f64();
     assert!((right[0] - wrong[0]).abs() > 1e-3);
 }
