@@ -2,10 +2,17 @@
 # Builds the cargo-fuzz crate (fuzz/) and runs each fuzz target for a bounded time.
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
+#   scripts/fuzz.sh --ci [TARGET...]
 #
 # SECONDS per target (default 20); TARGETs default to all of them. Each target starts from its
 # committed seeds (fuzz/corpus/TARGET, read only) plus a scratch corpus that libFuzzer grows
-# (fuzz/target/corpus/TARGET, git-ignored and kept between runs). Prints, per target, the number of
+# (fuzz/target/corpus/TARGET, git-ignored and kept between runs).
+#
+# --ci is the reproducible form the test suite runs: a fixed number of executions per target
+# (about 20 s each on the 2-core CI machine) with a fixed libFuzzer seed, from the committed seeds
+# and an empty scratch corpus. The same commit then fuzzes the same inputs wherever it runs, so a
+# CI verdict can be reproduced exactly (a time bound would make it depend on the machine's speed);
+# exploring further is the time-bounded form's job. Prints, per target, the number of
 # executions from libFuzzer's final stats; exits non-zero if any target crashed, printing the
 # crash artifact's path (under fuzz/artifacts/TARGET/). Reproduce one with
 #   cargo fuzz run -s none TARGET fuzz/artifacts/TARGET/crash-…
@@ -23,13 +30,32 @@ cd "$(dirname "$0")/.."
 root=$(pwd)
 
 seconds=20
+ci=0
 case "${1:-}" in
+    --ci)
+        ci=1
+        shift
+        ;;
     '' | *[!0-9]*) ;;
     *)
         seconds=$1
         shift
         ;;
 esac
+# Executions per target in --ci mode: roughly 20 s each at the rates measured on the CI machine
+# (2 cores, no sanitizer, debug assertions on).
+ci_runs() {
+    case $1 in
+        sphere) echo 600000 ;;
+        plane) echo 650000 ;;
+        disc) echo 700000 ;;
+        triangle) echo 120000 ;;
+        quadric) echo 750000 ;;
+        box) echo 1000000 ;;
+        scene) echo 250000 ;;
+        obj) echo 450000 ;;
+    esac
+}
 all="sphere plane disc triangle quadric box scene obj"
 targets=${*:-$all}
 for t in $targets; do
@@ -69,16 +95,26 @@ echo "fuzz: built in $(($(date +%s) - start)) s" >&2
 status=0
 summary=""
 for t in $targets; do
-    scratch="fuzz/target/corpus/$t"
+    if [ "$ci" = 1 ]; then
+        scratch="fuzz/target/ci-corpus/$t"
+        rm -rf "$scratch"
+        bound="-runs=$(ci_runs "$t") -seed=1"
+        what="$(ci_runs "$t") executions, seed 1"
+    else
+        scratch="fuzz/target/corpus/$t"
+        bound="-max_total_time=$seconds"
+        what="$seconds s"
+    fi
     artifacts="fuzz/artifacts/$t"
     mkdir -p "$scratch" "$artifacts"
     before=$(ls "$artifacts")
     log="fuzz/target/fuzz-$t.log"
-    echo "fuzz: $t for $seconds s" >&2
+    echo "fuzz: $t for $what" >&2
+    t0=$(date +%s)
     # The scratch corpus comes first: libFuzzer writes new inputs there, never into the seeds.
     # shellcheck disable=SC2086
     if cargo fuzz run $flags "$t" "$scratch" "fuzz/corpus/$t" -- \
-        -max_total_time="$seconds" -print_final_stats=1 >"$log" 2>&1; then
+        $bound -print_final_stats=1 >"$log" 2>&1; then
         rc=0
     else
         rc=$?
@@ -108,7 +144,7 @@ $f
             line="$line no artifact written; log: $log"
         fi
     else
-        line="$t: ${execs:-?} executions in $seconds s, no crash"
+        line="$t: ${execs:-?} executions in $(($(date +%s) - t0)) s, no crash"
     fi
     echo "$line"
     summary="$summary

@@ -27,6 +27,6 @@ step "precision table (small sample)"
 cargo run --release --quiet --example ulp_table -- --rays 500 >/dev/null
 
 step "fuzzing"
-./scripts/fuzz.sh 20
+./scripts/fuzz.sh --ci
 
 step "OK"

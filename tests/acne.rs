@@ -308,10 +308,12 @@ fn int_offset_leaves_a_far_hit_on_a_plane_behind_it() {
 /// |x| ≈ 1 and |y|, |z| up to 1.3·10⁷, normal ≈ −x, hit by Möller–Trumbore on the wrong side of
 /// the plane (`none` re-hits, confirmed). `int-offset` pushes x by 255 ulps of x ≈ 0.12
 /// (≈ 3·10⁻¹⁵) while the error box's extent along the normal, from y and z through the plane's
-/// slope, is ≈ 1.3·10⁻¹³: the push crosses the exact plane (no re-hit is confirmed) but stays
-/// within Möller–Trumbore's rounding error at the new origin, which reports false hits. The
-/// watertight test rejects them by its conservative `t` bound, and `error-bound`'s full push is
-/// clean with either.
+/// slope, is ≈ 1.3·10⁻¹³. From Möller–Trumbore's hit point the push crosses the exact plane (no
+/// re-hit is confirmed) but stays within its rounding error at the new origin, which reports
+/// false hits. From the watertight test's hit point it does not cross it: the re-hits are real
+/// (every one confirmed by the oracle). The watertight test used to hide them by rejecting
+/// their `t` as uncertified in f64; its second certification, in `Mp<113>`, proves them positive.
+/// `error-bound`'s full push is clean with either.
 #[test]
 fn int_offset_fails_on_a_sliver_of_mixed_magnitudes() {
     let tri = Shape::Triangle(
@@ -343,9 +345,11 @@ fn int_offset_fails_on_a_sliver_of_mixed_magnitudes() {
         rehits > 0 && confirmed == 0,
         "{rehits}/{n} re-hits, {confirmed} confirmed"
     );
-    assert_eq!(
-        minimal_case(tri.clone(), ray.clone(), wt, OffsetStrategy::IntOffset).1,
-        0
+    let (n, rehits, confirmed) =
+        minimal_case(tri.clone(), ray.clone(), wt, OffsetStrategy::IntOffset);
+    assert!(
+        rehits > 0 && confirmed == rehits,
+        "watertight: {rehits}/{n} re-hits, {confirmed} confirmed"
     );
     assert_eq!(
         minimal_case(tri.clone(), ray.clone(), mt, OffsetStrategy::ErrorBound).1,
@@ -565,14 +569,13 @@ fn smallest_gap_handled_per_strategy() {
             );
         }
     }
-    // At unit scale the error bound handles gaps far below epsilon's fixed 1e-4 in f64 (six
-    // orders of magnitude). In f32 every strategy meets the same floor, ≈ 3e-5: the blocker is
-    // then at t ≈ g/|d| ≈ 1e-5, below the watertight test's own conservative bound δt, so it is
-    // rejected whatever the origin (no offset at all does no better); error-bound reaches that
-    // floor, epsilon does not.
+    // At unit scale the error bound handles gaps far below epsilon's fixed 1e-4: six orders of
+    // magnitude in f64, more than one in f32. (In f32 the blocker is then at t ≈ 1e-6, below the
+    // watertight test's conservative bound δt in f32; its second certification in f64 accepts
+    // it, so the floor is the offset itself — before that certification existed every strategy
+    // met the same ≈ 3e-5 floor in f32.)
     assert!(get(&t64, "error-bound", 0) <= get(&t64, "epsilon", 0) * 1e-6);
-    assert!(get(&t32, "error-bound", 0) < get(&t32, "epsilon", 0));
-    assert!(get(&t32, "error-bound", 0) <= 3.2 * get(&t32, "none", 0));
+    assert!(get(&t32, "error-bound", 0) <= get(&t32, "epsilon", 0) * 0.1);
     // More precision, smaller gaps.
     for mi in 0..MAGNITUDES.len() as u64 {
         assert!(get(&t64, "error-bound", mi) <= get(&t32, "error-bound", mi));

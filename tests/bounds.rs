@@ -396,14 +396,16 @@ fn exact_plane_hit<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> Option<(Rational
     Some((t, [b0, u, w]))
 }
 
-/// The watertight test's conservative `t` check (`t ≤ δt` → reject) never rejects a true hit
-/// whose exact `t` exceeds `2·δt` and whose exact barycentrics all exceed twice their error bound;
-/// and it never accepts a ray whose exact `t` is ≤ 0 while the exact plane point is clearly
-/// inside. Rays start near random triangles (`10^U(−12, 1)` of the triangle's size from a point
+/// The watertight test's conservative `t` check (a positive `t ≤ δt` → certify again in
+/// `R::Wide`, reject when that fails too) never rejects a true hit whose exact barycentrics all
+/// exceed twice their error bound and whose exact `t` exceeds `2·δt` in `R`, or — when the `t`
+/// computed in `R` is positive — the smaller `2·δt` of `R::Wide`; and it never accepts a ray whose
+/// exact `t` is ≤ 0 while the exact plane point is clearly inside. Rays start near random triangles (`10^U(−12, 1)` of the triangle's size from a point
 /// of it, on either side), so exact `t` spans both sides of `δt`.
 fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
     let mut rng = st::rng(st::name_seed("conservative_t"));
-    let (mut in_scope, mut near, mut rejected_near, mut negatives) = (0u64, 0u64, 0u64, 0u64);
+    let (mut in_scope, mut wide_scope, mut near, mut rejected_near, mut negatives) =
+        (0u64, 0u64, 0u64, 0u64, 0u64);
     let n = st::scaled(20_000);
     for i in 0..n {
         let (shape, _) = query(
@@ -464,17 +466,33 @@ fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
                 R::NAME,
                 2.0 * dt
             );
+        } else if bounds.t > R::zero()
+            && tri
+                .watertight_bounds_wide(&ray)
+                .is_some_and(|w| te > 2.0 * w.delta_t.to_f64())
+        {
+            wide_scope += 1;
+            assert!(
+                hit.is_some(),
+                "{}: the wide certification rejected a true hit, exact t = {te:e}: {tri:?}, {ray:?}",
+                R::NAME
+            );
         } else {
             near += 1;
             rejected_near += u64::from(hit.is_none());
         }
     }
     println!(
-        "conservative t test, {}: {in_scope} clear hits (t > 2δt) all accepted; {negatives} rays with exact t ≤ 0 all rejected; {near} hits with t ≤ 2δt, {} rejected",
+        "conservative t test, {}: {in_scope} clear hits (t > 2δt) and {wide_scope} hits certified only in {} (t > 2δt_wide) all accepted; {negatives} rays with exact t ≤ 0 all rejected; {near} hits with t ≤ 2δt_wide, {} rejected",
         R::NAME,
+        <R::Wide as Real>::NAME,
         percent(rejected_near, near)
     );
     assert!(in_scope > n / 4, "too few clear hits: {in_scope}");
+    if R::MANTISSA_BITS <= 53 {
+        // At 10⁻¹² of the triangle's size, f32 and f64 cannot certify some hits by themselves.
+        assert!(wide_scope > 0, "no hit needed the wide certification");
+    }
     assert!(negatives > 0, "no ray with t ≤ 0 was tried");
 }
 

@@ -579,6 +579,40 @@ fn obj_out_of_range_texcoord_or_normal_index_is_an_error() {
     assert_eq!(mesh.triangles.len(), 2);
 }
 
+/// Found by the `obj` target in a CI run (`crash-b8e818ea…`, kept as
+/// `fuzz/corpus/obj/regression-polyline-texcoord`): tobj parses `l` (polyline) elements exactly as
+/// faces, and `l 1/-41` resolved the relative texture-coordinate index to a wrapped-around `usize`
+/// whose `index * 2` overflowed — a panic in debug and fuzz builds. The pre-pass skipped `l`
+/// lines. Fixed in `src/scene/obj.rs`: `l` references get the face checks, and polylines are
+/// blanked before tobj sees them (it would turn `l 1 2 3` into a triangle).
+#[test]
+fn obj_polyline_with_out_of_range_index_is_an_error() {
+    let head = "v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nf 1 2 3\n";
+    for (element, what) in [
+        ("l 1/-41 2", "out of range"),
+        ("l\x0c\x0c 1/-41 / -3 -1", "out of range"),
+        ("l 9 1", "out of range"),
+        ("l 1", "at least 2"),
+    ] {
+        let text = format!("{head}{element}\n");
+        let e = raycheck::scene::obj::parse_obj(&text, Path::new("t.obj"))
+            .expect_err(element)
+            .to_string();
+        assert!(
+            e.contains("t.obj:6:") && e.contains(what),
+            "{element:?}: {e}"
+        );
+        check_obj(&text);
+    }
+    // A valid polyline is accepted and contributes no triangle.
+    let mesh = raycheck::scene::obj::parse_obj(&format!("{head}l 1 2 3\n"), Path::new("t.obj"))
+        .expect("valid");
+    assert_eq!(mesh.triangles.len(), 1);
+    // The fuzzer's input itself, byte for byte.
+    let raw = std::fs::read(repo().join("fuzz/corpus/obj/regression-polyline-texcoord")).unwrap();
+    check_obj(&String::from_utf8_lossy(&raw));
+}
+
 /// Found by the `triangle` target (f64): coordinates near `3·10²³¹` make Möller–Trumbore's
 /// products `(o − v₀)·(d × e₂)` overflow, so it reports a hit with NaN barycentrics and a NaN
 /// point. Outside the range where `R` can form those products (`triangle_products_ok` in the

@@ -14,17 +14,19 @@
 //!   one side of the pair to the other (both triangles' exact normals on the same side of the
 //!   ray direction) meets the closed union of the two triangles; the oracle confirms it.
 //!
-//! **Scope: the conservative `t` test.** The watertight formulation follows pbrt-v4 in rejecting
-//! a hit whose `t` it cannot prove positive (`t ≤ δt`, the bound of Woop et al.'s error
-//! analysis). For a ray that grazes a face it leaves through, `δt` grows like `u/θ` relative to
-//! `t` (`θ` the angle between ray and face, `u` the unit roundoff), and once it exceeds `t` the
-//! face is rejected although its edge test accepted it: if that face won the edge tie, the ray
-//! leaks. That is the acne guard working as designed, not a crack in the edge logic — but it is
-//! a leak, and in `f32` it happens at angles up to ~10⁻³ for thin triangles. So the "never leaks"
-//! properties cover rays whose every exit face (the faces through the exact exit point, found by
-//! the oracle) has an exact `t` above `2·δt` (`δt` mirrored by `support::watertight_delta_t`);
-//! the others are measured and printed, and
-//! `watertight_f32_loses_a_grazed_edge_to_the_conservative_t_test` pins the minimal case.
+//! **The conservative `t` test.** The watertight formulation follows pbrt-v4 in rejecting a hit
+//! whose `t` it cannot prove positive (`t ≤ δt`, the bound of Woop et al.'s error analysis). For a
+//! ray that grazes a face it leaves through, `δt` grows like `u/θ` relative to `t` (`θ` the angle
+//! between ray and face, `u` the unit roundoff); in `f32` it exceeds `t` at angles up to ~10⁻³ for
+//! thin triangles, and a grazed face that won the edge tie would then be rejected although its
+//! edge test accepted it: a leak. The library therefore certifies such a hit again in
+//! `Real::Wide` (`u` smaller by 2²⁹ from `f32` to `f64`, by 2⁶⁰ from `f64` to `Mp<113>`). The
+//! "never leaks" properties cover every ray whose exit faces (the faces through the exact exit
+//! point, found by the oracle) have an exact `t` above twice the bound in `R`, or a positive
+//! computed `t` and an exact one above twice the *wide* bound — in practice nearly all of them
+//! (the `t not certified` column counts the others, and
+//! `watertight_f32_hits_a_grazed_edge_through_the_wide_certification` pins the case that leaked
+//! before the second certification existed).
 //!
 //! Both are checked for a brute-force loop over the triangles and through the scene
 //! (`Scene::closest`, which goes through `accel::Bvh` and its conservative traversal: a leak
@@ -45,7 +47,7 @@ use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
 use raycheck::shapes::{Shape, Triangle, TriangleMethod};
 use support::strategies::{self as st, mesh_case, pair_spec, MeshSpec, PairSpec};
-use support::{markdown, percent, watertight_delta_t};
+use support::{markdown, percent, watertight_delta_t, watertight_delta_t_wide};
 
 /// Every triangle formulation, in table order.
 const METHODS: [TriangleMethod; 4] = [
@@ -76,11 +78,17 @@ fn sine_to_plane<R: Real>(t: &Triangle<R>, ray: &Ray<R>) -> f64 {
 }
 
 /// True when the conservative `t` test provably accepts `tri` for `ray`: the exact `t` exceeds
-/// twice the bound `δt` the formulation computes.
+/// twice the bound `δt` in `R`, or the `t` computed in `R` is positive (so that a hit it cannot
+/// certify goes to the second certification) and the exact `t` exceeds twice the bound in
+/// `R::Wide`.
 fn t_certified<R: Real>(tri: &Triangle<R>, ray: &Ray<R>, exact_t: &rug::Rational) -> bool {
+    let te = exact_t.to_f64();
     match watertight_delta_t(tri, ray) {
-        Some((_, dt)) => exact_t.to_f64() > 2.0 * dt.to_f64(),
-        None => false,
+        Some((_, dt)) if te > 2.0 * dt.to_f64() => true,
+        Some((t, _)) if t > R::zero() => {
+            watertight_delta_t_wide(tri, ray).is_some_and(|(_, dtw)| te > 2.0 * dtw.to_f64())
+        }
+        _ => false,
     }
 }
 
@@ -331,10 +339,32 @@ fn crosses<R: Real>(ta: &Triangle<R>, tb: &Triangle<R>, ray: &Ray<R>) -> bool {
 }
 
 /// Both triangles of the pair pass the conservative `t` test with a margin (the ray hits both at
-/// the shared edge, exactly at `t = 1`).
+/// the shared edge, exactly at `t = 1`), and both are resolved in the test's rounded sheared
+/// projection: each barycentric error bound is below half the exact barycentrics of the edge
+/// point. (A sliver grazed at ~10⁻⁶ rad far from the origin projects, in `f32`, to a triangle
+/// narrower than the rounding of its sheared coordinates: its outer edges then move across the
+/// ray, and a lone pair has no neighbour there to catch it. The shared edge itself never cracks —
+/// its edge function is exactly antisymmetric — which is what the property tests; a closed mesh
+/// covers the outer edges too, and its tests have no such scope.)
 fn pair_certified<R: Real>(ta: &Triangle<R>, tb: &Triangle<R>, ray: &Ray<R>) -> bool {
     let one = rug::Rational::from(1);
-    t_certified(ta, ray, &one) && t_certified(tb, ray, &one)
+    let resolved = |t: &Triangle<R>| {
+        let Some(b) = t.watertight_bounds(ray) else {
+            return false;
+        };
+        let Some(e) = exact_hit(&Shape::Triangle(t.clone()), ray, &R::zero(), &R::infinity())
+        else {
+            return false;
+        };
+        let Some(exact) = e.bary else { return false };
+        let smallest = exact
+            .iter()
+            .filter(|x| x.cmp0() == std::cmp::Ordering::Greater)
+            .map(rug::Rational::to_f64)
+            .fold(f64::INFINITY, f64::min);
+        2.0 * b.bary_error.to_f64() < smallest
+    };
+    resolved(ta) && resolved(tb) && t_certified(ta, ray, &one) && t_certified(tb, ray, &one)
 }
 
 /// A ray through a representable point of the shared edge of two triangles (planar or folded,
@@ -417,7 +447,11 @@ fn pair_crack_rates<R: Real>() {
                 "crack rate at an exact shared-edge point, {} ({done} rays)",
                 R::NAME,
             ),
-            &["random direction", "grazing", "t not certified"]
+            &[
+                "random direction",
+                "grazing",
+                "t or projection not certified"
+            ]
         )
     );
     for (mi, m) in METHODS.iter().enumerate() {
@@ -544,14 +578,12 @@ fn generated_meshes_are_closed_and_outward() {
 /// Regression (found by `watertight_pair_has_no_crack`, minimal input from its shrinking): a ray
 /// through the shared edge of a folded pair, grazing the first triangle at 2.9·10⁻⁷ rad and
 /// crossing the second at a large angle. In `f32` the shared edge's function rounds so that the
-/// *first* triangle wins the edge tie, and its conservative `t` bound (δt ≈ 3·10³ against
-/// `t ≈ 1.1`) rejects it; the second triangle loses the tie (edge function `+5.8·10⁻¹¹`, exact
-/// value 0). Neither reports a hit: the ray leaks. In `f64` the same pair is hit. This pins the
-/// documented limitation: the conservative `t` test trades watertightness for acne safety when
-/// it cannot certify `t`. If the library gains a wider-precision fallback for `t ≤ δt`, flip the first
-/// assertion.
+/// *first* triangle wins the edge tie, and its conservative `t` bound in `f32` (δt ≈ 3·10³
+/// against `t ≈ 1.1`) cannot certify it; the second triangle loses the tie (edge function
+/// `+5.8·10⁻¹¹`, exact value 0). Before the second certification in `Real::Wide` existed,
+/// neither reported a hit and the ray leaked; now the grazed triangle's `t` is certified in `f64`.
 #[test]
-fn watertight_f32_loses_a_grazed_edge_to_the_conservative_t_test() {
+fn watertight_f32_hits_a_grazed_edge_through_the_wide_certification() {
     fn case<R: Real>() -> (Triangle<R>, Triangle<R>, Ray<R>) {
         let v = |a: [f32; 3]| Vec3::<R>::from_f64(a.map(f64::from));
         let ta = Triangle::new(
@@ -572,22 +604,50 @@ fn watertight_f32_loses_a_grazed_edge_to_the_conservative_t_test() {
         );
         (ta, tb, ray)
     }
-    let (ta, tb, ray) = case::<f32>();
-    // The oracle: the ray passes exactly through the shared edge of both, crossing the pair.
-    for t in [&ta, &tb] {
-        let e = exact_hit(&Shape::Triangle(t.clone()), &ray, &0.0, &f32::INFINITY).unwrap();
-        assert!(matches!(e.feature, Feature::Edge(_)), "{e:?}");
-        assert_eq!(e.t, ExactT::Rational(1.into()));
+    fn check<R: Real>() {
+        let (ta, tb, ray) = case::<R>();
+        // The oracle: the ray passes exactly through the shared edge of both, crossing the pair.
+        for t in [&ta, &tb] {
+            let e = exact_hit(
+                &Shape::Triangle(t.clone()),
+                &ray,
+                &R::zero(),
+                &R::infinity(),
+            )
+            .unwrap();
+            assert!(matches!(e.feature, Feature::Edge(_)), "{e:?}");
+            assert_eq!(e.t, ExactT::Rational(1.into()));
+        }
+        assert!(crosses(&ta, &tb, &ray));
+        assert!(sine_to_plane(&ta, &ray) < 1e-6);
+        let one = rug::Rational::from(1);
+        assert!(
+            t_certified(&ta, &ray, &one) && t_certified(&tb, &ray, &one),
+            "{}",
+            R::NAME
+        );
+        assert!(
+            mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray),
+            "{}",
+            R::NAME
+        );
     }
-    assert!(crosses(&ta, &tb, &ray));
-    // Out of scope of the properties: the conservative bound dwarfs t on the grazed triangle.
-    assert!(sine_to_plane(&ta, &ray) < 1e-6);
-    assert!(!pair_certified(&ta, &tb, &ray));
+    // In f32 the first certification fails on the grazed triangle: the case exercises the second.
+    let (ta, _, ray) = case::<f32>();
+    let (t, dt) = watertight_delta_t(&ta, &ray).unwrap();
     assert!(
-        !mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray),
-        "f32 now hits this grazing edge: update the documented limitation"
+        t <= dt,
+        "f32 certifies t = {t:e} > δt = {dt:e} by itself now"
     );
-    // The same (exactly representable) inputs in f64 are hit.
-    let (ta, tb, ray) = case::<f64>();
-    assert!(mesh_hit(&[ta, tb], TriangleMethod::Watertight, &ray));
+    let (tw, dtw) = watertight_delta_t_wide(&ta, &ray).unwrap();
+    assert!(
+        tw > dtw * 2.0,
+        "f64 no longer certifies t = {tw:e}, δt = {dtw:e}"
+    );
+    // Mp<24> takes the same path to Mp<53>; every precision hits.
+    check::<f32>();
+    check::<raycheck::real::Mp<24>>();
+    check::<f64>();
+    check::<raycheck::real::Mp<53>>();
+    check::<raycheck::real::Mp<256>>();
 }

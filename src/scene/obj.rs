@@ -2,7 +2,9 @@
 //!
 //! `tobj` parses; a pre-pass over the text first checks what `tobj` would accept silently or
 //! report without a location: non-finite coordinates (`nan` and `inf` parse as floats) and face
-//! indices outside the vertices defined so far, each reported with its line number.
+//! indices (of faces and of polylines) outside the vertices, texture coordinates and normals
+//! defined so far, each reported with its line number. Polylines (`l`) are then ignored: they are
+//! not surfaces.
 
 use std::path::{Path, PathBuf};
 
@@ -82,9 +84,17 @@ fn prepass(text: &str, file: &Path) -> Result<(), ObjError> {
             }
             Some("vt") => texcoords += 1,
             Some("vn") => normals += 1,
-            Some("f") => {
+            // Polylines (`l`) are ignored (see `parse_obj`), but a reference out of range is
+            // still a malformed file.
+            Some(kind @ ("f" | "l")) => {
                 let refs: Vec<&str> = words.collect();
-                if refs.len() < 3 {
+                if kind == "l" && refs.len() < 2 {
+                    return Err(err(
+                        line,
+                        format!("line needs at least 2 vertices: `{raw}`"),
+                    ));
+                }
+                if kind == "f" && refs.len() < 3 {
                     return Err(err(
                         line,
                         format!("face needs at least 3 vertices: `{raw}`"),
@@ -149,7 +159,19 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ObjError> {
         single_index: true,
         ..Default::default()
     };
-    let mut reader = std::io::BufReader::new(text.as_bytes());
+    // Polylines are not surfaces, but tobj parses `l` exactly as `f`: `l 1 2 3` would become a
+    // triangle. Blank those lines (keeping the numbering) before it sees them.
+    let is_polyline = |l: &str| l.split_whitespace().next() == Some("l");
+    let surfaces: std::borrow::Cow<'_, str> = if text.lines().any(is_polyline) {
+        text.lines()
+            .map(|l| if is_polyline(l) { "" } else { l })
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into()
+    } else {
+        text.into()
+    };
+    let mut reader = std::io::BufReader::new(surfaces.as_bytes());
     // Materials are not used; a missing .mtl is not an error.
     let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| {
         Err(tobj::LoadError::OpenFileFailed)

@@ -37,7 +37,7 @@ pub use disc::Disc;
 pub use plane::Plane;
 pub use quadric::Quadric;
 pub use sphere::{Sphere, SphereMethod};
-pub use triangle::{Triangle, TriangleMethod};
+pub use triangle::{Triangle, TriangleMethod, WatertightBounds};
 
 /// The nearest intersection of a ray with a primitive.
 #[derive(Clone, Debug, PartialEq)]

@@ -33,7 +33,8 @@ pub enum TriangleMethod {
     MollerTrumbore,
     /// Woop, Benthin & Wald (2013): translate to the origin, permute so the dominant direction
     /// axis is z, shear, and test 2D edge functions, recomputed in [`Real::Wide`] when one is
-    /// exactly zero; conservative `t` test (pbrt-v4).
+    /// exactly zero; conservative `t` test (pbrt-v4), with a hit it cannot certify certified
+    /// again in [`Real::Wide`] so that grazed faces do not leak.
     Watertight,
 }
 
@@ -200,6 +201,101 @@ impl<R: Real> Triangle<R> {
 
     /// Woop, Benthin & Wald, "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013.
     fn intersect_watertight(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let s = Sheared::new(&self.v, ray);
+        let [u, v, w] = s.e.clone();
+        // Inside when the three edge functions share a sign (zero counts as either side, so
+        // points exactly on an edge or a vertex are hits).
+        let zero = R::zero();
+        if (u < zero || v < zero || w < zero) && (u > zero || v > zero || w > zero) {
+            return None;
+        }
+        if s.det.is_zero() {
+            return None;
+        }
+        // Range test on T before dividing, with det's sign folded in (no division needed to
+        // reject): t_min·|det| < T·sign(det) < t_max·|det|.
+        let (t_signed, det_abs) = if s.det < zero {
+            (-s.tt.clone(), -s.det.clone())
+        } else {
+            (s.tt.clone(), s.det.clone())
+        };
+        if !(t_signed > t_min.clone() * &det_abs && t_signed < t_max.clone() * &det_abs) {
+            return None;
+        }
+        let inv_det = R::one() / &s.det;
+        let mut t = s.tt.clone() * &inv_det;
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): reject hits
+        // whose t is not provably positive, so a ray spawned from this triangle cannot hit it again
+        // at a rounded-positive t.
+        if t <= s.delta_t(&inv_det) {
+            // The bound grows like u/θ for a ray at angle θ to the plane, and a grazed face that
+            // won an edge tie would then be rejected although the edge logic accepted it: a leak.
+            // Certify t again in the wide type (the same vertices and ray, exactly widened; the
+            // bound shrinks by the ratio of the unit roundoffs). Only t comes from the wide pass:
+            // the hit/miss decision above stays in R, which is what keeps shared edges watertight.
+            t = certified_wide_t(&self.v, ray)?;
+            if !in_range(&t, t_min, t_max) {
+                return None;
+            }
+        }
+        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
+        Some(self.make_hit(t, b))
+    }
+
+    /// The watertight test's quantities for `ray` as it computes them in `R`: `t`, the
+    /// conservative bound `δt` (a hit with `t ≤ δt` is certified again in [`Real::Wide`]) and the
+    /// error bound of the barycentrics. `None` when `det` is zero. For the property suites.
+    #[must_use]
+    pub fn watertight_bounds(&self, ray: &Ray<R>) -> Option<WatertightBounds<R>> {
+        Sheared::new(&self.v, ray).bounds()
+    }
+
+    /// [`Self::watertight_bounds`] computed in [`Real::Wide`] on the exactly widened triangle and
+    /// ray: the bound the second certification of `t` uses.
+    #[must_use]
+    pub fn watertight_bounds_wide(&self, ray: &Ray<R>) -> Option<WatertightBounds<R::Wide>> {
+        let (v, ray) = widen(&self.v, ray);
+        Sheared::new(&v, &ray).bounds()
+    }
+}
+
+/// The error bounds of the watertight test for one ray (pbrt-v4's, after Woop et al.).
+#[derive(Clone, Debug)]
+pub struct WatertightBounds<R> {
+    /// `t = T/det` as the test computes it (the distance to the plane, inside or not).
+    pub t: R,
+    /// The conservative bound: `|t − t_exact| ≤ δt`.
+    pub delta_t: R,
+    /// `4·δE/|det|`: a bound on the error of each barycentric weight `eᵢ/det` (each edge
+    /// function is off by at most `δE`, their sum `det` by `3δE`, and `bᵢ ≤ 1` inside).
+    pub bary_error: R,
+    /// `det`, the sum of the edge functions: twice the signed area of the triangle in the ray's
+    /// sheared projection, as computed. Two triangles sharing an edge cover both sides of it in
+    /// that projection only when their `det`s have the same sign.
+    pub det: R,
+    /// The edge functions `(u, v, w)` opposite `v0, v1, v2`, as computed (with the wide fallback
+    /// at exact zeros): the hit/miss decision is that they share a sign.
+    pub edge: [R; 3],
+}
+
+/// The triangle in the ray's sheared space: 2D edge functions, their sum, the scaled hit
+/// distance, and the magnitudes the error bounds need.
+struct Sheared<R> {
+    /// Edge functions (u, v, w) opposite v0, v1, v2.
+    e: [R; 3],
+    det: R,
+    /// T = Σ eᵢ·zᵢ; t = T/det.
+    tt: R,
+    max_xt: R,
+    max_yt: R,
+    max_zt: R,
+}
+
+impl<R: Real> Sheared<R> {
+    fn new(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> Self {
         // Permute: kz is the dominant axis of d; swapping kx and ky when d_kz < 0 keeps the
         // winding (and so the sign of the edge functions) independent of the ray's direction.
         let kz = ray.d.max_abs_axis();
@@ -214,9 +310,9 @@ impl<R: Real> Triangle<R> {
         let sx = d.x.clone() * &sz;
         let sy = d.y.clone() * &sz;
         // Translate the vertices to the ray origin and permute.
-        let a = (&self.v[0] - &ray.o).permute(kx, ky, kz);
-        let b = (&self.v[1] - &ray.o).permute(kx, ky, kz);
-        let c = (&self.v[2] - &ray.o).permute(kx, ky, kz);
+        let a = (&vs[0] - &ray.o).permute(kx, ky, kz);
+        let b = (&vs[1] - &ray.o).permute(kx, ky, kz);
+        let c = (&vs[2] - &ray.o).permute(kx, ky, kz);
         // Shear x and y. A vertex shared by two triangles gets exactly the same sheared
         // coordinates in both, which is what makes the test watertight.
         let shear = |p: &Vec3<R>| {
@@ -237,7 +333,6 @@ impl<R: Real> Triangle<R> {
         // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
         // three in the wide type, where each product of two R values is exact and the difference
         // rounds once: the sign is then exact. Rounding back to R keeps the sign.
-        let zero = R::zero();
         if u.is_zero() || v.is_zero() || w.is_zero() {
             let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
                 let p1 = x1.to_wide() * &y1.to_wide();
@@ -248,58 +343,75 @@ impl<R: Real> Triangle<R> {
             v = ew(&ax, &cy, &ay, &cx);
             w = ew(&bx, &ay, &by, &ax);
         }
-        // Inside when the three edge functions share a sign (zero counts as either side, so
-        // points exactly on an edge or a vertex are hits).
-        if (u < zero || v < zero || w < zero) && (u > zero || v > zero || w > zero) {
-            return None;
-        }
         let det = u.clone() + &v + &w;
-        if det.is_zero() {
-            return None;
-        }
-        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z; t = T/det.
+        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z.
         let az = sz.clone() * &a.z;
         let bz = sz.clone() * &b.z;
         let cz = sz * &c.z;
         let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
-        // Range test on T before dividing, with det's sign folded in (no division needed to
-        // reject): t_min·|det| < T·sign(det) < t_max·|det|.
-        let (t_signed, det_abs) = if det < zero {
-            (-tt.clone(), -det.clone())
-        } else {
-            (tt.clone(), det.clone())
-        };
-        if !(t_signed > t_min.clone() * &det_abs && t_signed < t_max.clone() * &det_abs) {
-            return None;
-        }
-        let inv_det = R::one() / &det;
-        let t = tt * &inv_det;
-        if !in_range(&t, t_min, t_max) {
-            return None;
-        }
-        // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): reject hits
-        // whose t is not provably positive, so a ray spawned from this triangle cannot hit it again
-        // at a rounded-positive t.
         let max_abs3 = |x: &R, y: &R, z: &R| x.abs().max_of(y.abs()).max_of(z.abs());
-        let max_zt = max_abs3(&az, &bz, &cz);
-        let max_xt = max_abs3(&ax, &bx, &cx);
-        let max_yt = max_abs3(&ay, &by, &cy);
-        // Error of the sheared z, x, y coordinates.
-        let delta_z = R::gamma(3) * &max_zt;
-        let delta_x = R::gamma(5) * (max_xt.clone() + &max_zt);
-        let delta_y = R::gamma(5) * (max_yt.clone() + &max_zt);
-        // Error of the edge functions.
-        let delta_e =
-            R::lit(2.0) * (R::gamma(2) * &max_xt * &max_yt + delta_y * &max_xt + delta_x * &max_yt);
-        let max_e = max_abs3(&u, &v, &w);
-        // Error of t = T/det.
-        let delta_t = R::lit(3.0)
-            * (R::gamma(3) * &max_e * &max_zt + delta_e * &max_zt + delta_z * &max_e)
-            * inv_det.abs();
-        if t <= delta_t {
+        Sheared {
+            max_xt: max_abs3(&ax, &bx, &cx),
+            max_yt: max_abs3(&ay, &by, &cy),
+            max_zt: max_abs3(&az, &bz, &cz),
+            e: [u, v, w],
+            det,
+            tt,
+        }
+    }
+
+    /// Bound on the error of each edge function.
+    fn delta_e(&self) -> R {
+        // Error of the sheared x and y coordinates.
+        let delta_x = R::gamma(5) * (self.max_xt.clone() + &self.max_zt);
+        let delta_y = R::gamma(5) * (self.max_yt.clone() + &self.max_zt);
+        R::lit(2.0)
+            * (R::gamma(2) * &self.max_xt * &self.max_yt
+                + delta_y * &self.max_xt
+                + delta_x * &self.max_yt)
+    }
+
+    /// Bound on the error of t = T/det (`inv_det` = 1/det as computed).
+    fn delta_t(&self, inv_det: &R) -> R {
+        // Error of the sheared z.
+        let delta_z = R::gamma(3) * &self.max_zt;
+        let [u, v, w] = &self.e;
+        let max_e = u.abs().max_of(v.abs()).max_of(w.abs());
+        R::lit(3.0)
+            * (R::gamma(3) * &max_e * &self.max_zt
+                + self.delta_e() * &self.max_zt
+                + delta_z * &max_e)
+            * inv_det.abs()
+    }
+
+    fn bounds(&self) -> Option<WatertightBounds<R>> {
+        if self.det.is_zero() {
             return None;
         }
-        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
-        Some(self.make_hit(t, b))
+        let inv_det = R::one() / &self.det;
+        Some(WatertightBounds {
+            t: self.tt.clone() * &inv_det,
+            delta_t: self.delta_t(&inv_det),
+            bary_error: R::lit(4.0) * self.delta_e() * inv_det.abs(),
+            det: self.det.clone(),
+            edge: self.e.clone(),
+        })
     }
+}
+
+/// The triangle and ray exactly widened to [`Real::Wide`].
+fn widen<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> ([Vec3<R::Wide>; 3], Ray<R::Wide>) {
+    let w = |p: &Vec3<R>| p.map(R::to_wide);
+    (
+        [w(&vs[0]), w(&vs[1]), w(&vs[2])],
+        Ray::new(w(&ray.o), w(&ray.d)),
+    )
+}
+
+/// `t` computed in [`Real::Wide`] and rounded to `R`, when the wide bound proves it positive
+/// (`t_wide > δt_wide`); `None` otherwise.
+fn certified_wide_t<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> Option<R> {
+    let (v, ray) = widen(vs, ray);
+    let b = Sheared::new(&v, &ray).bounds()?;
+    (b.t > b.delta_t).then(|| R::from_wide(&b.t))
 }

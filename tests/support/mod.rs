@@ -102,29 +102,25 @@ pub fn markdown(header: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
-/// The watertight triangle test's error bounds for `ray`, mirrored step by step from
-/// `shapes::triangle` (pbrt-v4's bounds after Woop et al.).
-pub struct WatertightBounds<R> {
-    /// `t` as the test computes it.
-    pub t: R,
-    /// The conservative bound: the test rejects a hit with `t ≤ δt`.
-    pub delta_t: R,
-    /// `4·δE/|det|`: a bound on the error of each barycentric weight `eᵢ/det` (each edge
-    /// function is off by at most `δE`, their sum `det` by `3δE`, and `bᵢ ≤ 1` inside).
-    pub bary_error: R,
-}
+pub use raycheck::shapes::WatertightBounds;
 
-/// The watertight triangle test's conservative bound `δt` on its computed `t` for `ray`, mirrored
-/// step by step from `shapes::triangle` (pbrt-v4's bound after Woop et al.): the test rejects a
-/// hit with `t ≤ δt`. Returns `(t, δt)` as computed in `R`, or `None` when `det` is zero.
-/// The suites use it to tell a leak of the edge logic (a bug) from a rejection by the conservative
-/// `t` test (a documented trade-off), and `tests/bounds.rs` checks the test never rejects a hit
-/// whose exact `t` clearly exceeds this bound.
+/// The watertight triangle test's bound `δt` on its computed `t` for `ray`, as the library
+/// computes it (`Triangle::watertight_bounds`, pbrt-v4's bound after Woop et al.): a hit with
+/// `t ≤ δt` is not certified in `R` and is certified again in `R::Wide`. Returns `(t, δt)`, or
+/// `None` when `det` is zero. `tests/bounds.rs` checks that the bound holds against the oracle.
 pub fn watertight_delta_t<R: Real>(
     tri: &raycheck::shapes::Triangle<R>,
     ray: &Ray<R>,
 ) -> Option<(R, R)> {
-    watertight_bounds(tri, ray).map(|b| (b.t, b.delta_t))
+    tri.watertight_bounds(ray).map(|b| (b.t, b.delta_t))
+}
+
+/// The same bound from the second certification, in `R::Wide` on the exactly widened inputs.
+pub fn watertight_delta_t_wide<R: Real>(
+    tri: &raycheck::shapes::Triangle<R>,
+    ray: &Ray<R>,
+) -> Option<(R::Wide, R::Wide)> {
+    tri.watertight_bounds_wide(ray).map(|b| (b.t, b.delta_t))
 }
 
 /// All of [`WatertightBounds`] for `ray` (see [`watertight_delta_t`]).
@@ -132,72 +128,5 @@ pub fn watertight_bounds<R: Real>(
     tri: &raycheck::shapes::Triangle<R>,
     ray: &Ray<R>,
 ) -> Option<WatertightBounds<R>> {
-    use raycheck::geometry::Vec3;
-    // Permute so that the dominant direction axis is z (winding kept for d_z < 0).
-    let kz = ray.d.max_abs_axis();
-    let mut kx = (kz + 1) % 3;
-    let mut ky = (kx + 1) % 3;
-    if ray.d[kz] < R::zero() {
-        std::mem::swap(&mut kx, &mut ky);
-    }
-    let d = ray.d.permute(kx, ky, kz);
-    // Shear constants.
-    let sz = R::one() / &d.z;
-    let sx = d.x.clone() * &sz;
-    let sy = d.y.clone() * &sz;
-    // Translate, permute, shear.
-    let a = (&tri.v[0] - &ray.o).permute(kx, ky, kz);
-    let b = (&tri.v[1] - &ray.o).permute(kx, ky, kz);
-    let c = (&tri.v[2] - &ray.o).permute(kx, ky, kz);
-    let shear = |p: &Vec3<R>| {
-        (
-            p.x.clone() - sx.clone() * &p.z,
-            p.y.clone() - sy.clone() * &p.z,
-        )
-    };
-    let (ax, ay) = shear(&a);
-    let (bx, by) = shear(&b);
-    let (cx, cy) = shear(&c);
-    // Edge functions, with the wide fallback at exact zeros.
-    let mut u = cx.clone() * &by - cy.clone() * &bx;
-    let mut v = ax.clone() * &cy - ay.clone() * &cx;
-    let mut w = bx.clone() * &ay - by.clone() * &ax;
-    if u.is_zero() || v.is_zero() || w.is_zero() {
-        let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
-            R::from_wide(&(x1.to_wide() * &y1.to_wide() - x2.to_wide() * &y2.to_wide()))
-        };
-        u = ew(&cx, &by, &cy, &bx);
-        v = ew(&ax, &cy, &ay, &cx);
-        w = ew(&bx, &ay, &by, &ax);
-    }
-    let det = u.clone() + &v + &w;
-    if det.is_zero() {
-        return None;
-    }
-    let az = sz.clone() * &a.z;
-    let bz = sz.clone() * &b.z;
-    let cz = sz * &c.z;
-    let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
-    let inv_det = R::one() / &det;
-    let t = tt * &inv_det;
-    // The bound, term by term as in the library.
-    let max_abs3 = |x: &R, y: &R, z: &R| x.abs().max_of(y.abs()).max_of(z.abs());
-    let max_zt = max_abs3(&az, &bz, &cz);
-    let max_xt = max_abs3(&ax, &bx, &cx);
-    let max_yt = max_abs3(&ay, &by, &cy);
-    let delta_z = R::gamma(3) * &max_zt;
-    let delta_x = R::gamma(5) * (max_xt.clone() + &max_zt);
-    let delta_y = R::gamma(5) * (max_yt.clone() + &max_zt);
-    let delta_e =
-        R::lit(2.0) * (R::gamma(2) * &max_xt * &max_yt + delta_y * &max_xt + delta_x * &max_yt);
-    let max_e = max_abs3(&u, &v, &w);
-    let delta_t = R::lit(3.0)
-        * (R::gamma(3) * &max_e * &max_zt + delta_e.clone() * &max_zt + delta_z * &max_e)
-        * inv_det.abs();
-    let bary_error = R::lit(4.0) * delta_e * inv_det.abs();
-    Some(WatertightBounds {
-        t,
-        delta_t,
-        bary_error,
-    })
+    tri.watertight_bounds(ray)
 }
