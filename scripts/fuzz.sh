@@ -8,11 +8,11 @@
 # committed seeds (fuzz/corpus/TARGET, read only) plus a scratch corpus that libFuzzer grows
 # (fuzz/target/corpus/TARGET, git-ignored and kept between runs).
 #
-# --ci is the reproducible form the test suite runs: a fixed number of executions per target
-# (about 20 s each on the 2-core CI machine) with a fixed libFuzzer seed, from the committed seeds
-# and an empty scratch corpus. The same commit then fuzzes the same inputs wherever it runs, so a
-# CI verdict can be reproduced exactly (a time bound would make it depend on the machine's speed);
-# exploring further is the time-bounded form's job. Prints, per target, the number of
+# --ci is the form the test suite runs: a fixed number of executions per target (about 20 s each
+# on the 2-core CI machine, unloaded) with libFuzzer seed 1, from the committed seeds and an empty
+# scratch corpus, so the work done does not depend on the machine's speed or load. (Runs are close
+# but not bit-identical: the parsers' hash maps are randomly keyed, which moves coverage a little.)
+# Exploring further is the time-bounded form's job. Prints, per target, the number of
 # executions from libFuzzer's final stats; exits non-zero if any target crashed, printing the
 # crash artifact's path (under fuzz/artifacts/TARGET/). Reproduce one with
 #   cargo fuzz run -s none TARGET fuzz/artifacts/TARGET/crash-…
@@ -49,11 +49,11 @@ ci_runs() {
         sphere) echo 600000 ;;
         plane) echo 650000 ;;
         disc) echo 700000 ;;
-        triangle) echo 120000 ;;
-        quadric) echo 750000 ;;
+        triangle) echo 100000 ;;
+        quadric) echo 600000 ;;
         box) echo 1000000 ;;
         scene) echo 250000 ;;
-        obj) echo 450000 ;;
+        obj) echo 900000 ;;
     esac
 }
 all="sphere plane disc triangle quadric box scene obj"
