@@ -644,7 +644,23 @@ fn watertight_f32_hits_a_grazed_edge_through_the_wide_certification() {
         tw > dtw * 2.0,
         "f64 no longer certifies t = {tw:e}, δt = {dtw:e}"
     );
-    // Mp<24> takes the same path to Mp<53>; every precision hits.
+    // Mp<24> takes the same path to Mp<53> and gets the same t, bit for bit (and Mp<53> that of
+    // f64, through Mp<113>); every precision hits.
+    fn t_of<R: Real>() -> f64 {
+        let (ta, _, ray) = case::<R>();
+        ta.intersect(TriangleMethod::Watertight, &ray, &R::zero(), &R::infinity())
+            .expect("the grazed triangle is hit")
+            .t
+            .to_f64()
+    }
+    assert_eq!(
+        t_of::<f32>().to_bits(),
+        t_of::<raycheck::real::Mp<24>>().to_bits()
+    );
+    assert_eq!(
+        t_of::<f64>().to_bits(),
+        t_of::<raycheck::real::Mp<53>>().to_bits()
+    );
     check::<f32>();
     check::<raycheck::real::Mp<24>>();
     check::<f64>();

@@ -227,9 +227,9 @@ impl<R: Real> Triangle<R> {
         if !in_range(&t, t_min, t_max) {
             return None;
         }
-        // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): reject hits
-        // whose t is not provably positive, so a ray spawned from this triangle cannot hit it again
-        // at a rounded-positive t.
+        // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): a hit counts
+        // only when its t is provably positive, so that rounding alone never makes a ray hit a
+        // triangle behind (or through) its origin — a ray spawned from this triangle included.
         if t <= s.delta_t(&inv_det) {
             // The bound grows like u/θ for a ray at angle θ to the plane, and a grazed face that
             // won an edge tie would then be rejected although the edge logic accepted it: a leak.
@@ -281,17 +281,24 @@ pub struct WatertightBounds<R> {
     pub edge: [R; 3],
 }
 
-/// The triangle in the ray's sheared space: 2D edge functions, their sum, the scaled hit
-/// distance, and the magnitudes the error bounds need.
+/// The triangle in the ray's sheared space: the sheared vertex coordinates, the 2D edge
+/// functions, their sum and the scaled hit distance. (The magnitudes the error bounds need are
+/// taken only when a bound is asked for: most tests end at the edge functions.)
 struct Sheared<R> {
+    /// Sheared x, y and scaled z of v0, v1, v2.
+    x: [R; 3],
+    y: [R; 3],
+    z: [R; 3],
     /// Edge functions (u, v, w) opposite v0, v1, v2.
     e: [R; 3],
     det: R,
     /// T = Σ eᵢ·zᵢ; t = T/det.
     tt: R,
-    max_xt: R,
-    max_yt: R,
-    max_zt: R,
+}
+
+/// max(|a|, |b|, |c|).
+fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
+    a.abs().max_of(b.abs()).max_of(c.abs())
 }
 
 impl<R: Real> Sheared<R> {
@@ -349,11 +356,10 @@ impl<R: Real> Sheared<R> {
         let bz = sz.clone() * &b.z;
         let cz = sz * &c.z;
         let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
-        let max_abs3 = |x: &R, y: &R, z: &R| x.abs().max_of(y.abs()).max_of(z.abs());
         Sheared {
-            max_xt: max_abs3(&ax, &bx, &cx),
-            max_yt: max_abs3(&ay, &by, &cy),
-            max_zt: max_abs3(&az, &bz, &cz),
+            x: [ax, bx, cx],
+            y: [ay, by, cy],
+            z: [az, bz, cz],
             e: [u, v, w],
             det,
             tt,
@@ -362,25 +368,21 @@ impl<R: Real> Sheared<R> {
 
     /// Bound on the error of each edge function.
     fn delta_e(&self) -> R {
+        let (max_x, max_y, max_z) = (max_abs3(&self.x), max_abs3(&self.y), max_abs3(&self.z));
         // Error of the sheared x and y coordinates.
-        let delta_x = R::gamma(5) * (self.max_xt.clone() + &self.max_zt);
-        let delta_y = R::gamma(5) * (self.max_yt.clone() + &self.max_zt);
-        R::lit(2.0)
-            * (R::gamma(2) * &self.max_xt * &self.max_yt
-                + delta_y * &self.max_xt
-                + delta_x * &self.max_yt)
+        let delta_x = R::gamma(5) * (max_x.clone() + &max_z);
+        let delta_y = R::gamma(5) * (max_y.clone() + &max_z);
+        R::lit(2.0) * (R::gamma(2) * &max_x * &max_y + delta_y * &max_x + delta_x * &max_y)
     }
 
     /// Bound on the error of t = T/det (`inv_det` = 1/det as computed).
     fn delta_t(&self, inv_det: &R) -> R {
+        let max_z = max_abs3(&self.z);
         // Error of the sheared z.
-        let delta_z = R::gamma(3) * &self.max_zt;
-        let [u, v, w] = &self.e;
-        let max_e = u.abs().max_of(v.abs()).max_of(w.abs());
+        let delta_z = R::gamma(3) * &max_z;
+        let max_e = max_abs3(&self.e);
         R::lit(3.0)
-            * (R::gamma(3) * &max_e * &self.max_zt
-                + self.delta_e() * &self.max_zt
-                + delta_z * &max_e)
+            * (R::gamma(3) * &max_e * &max_z + self.delta_e() * &max_z + delta_z * &max_e)
             * inv_det.abs()
     }
 
