@@ -782,3 +782,46 @@ fn quadric_gradient_overflow_gives_nan_bound() {
         ),
     });
 }
+
+/// Found by the `quadric` target (f32) in a 150 s run (`crash-9c675e95…`, kept as
+/// `fuzz/corpus/quadric/regression-normal-underflow`): coefficients near 1.6·10⁻²³ hit at
+/// x ≈ −8·10¹⁸, where the gradient's terms cancel to ≈ 3·10⁻²¹, whose squared length underflows
+/// in `f32`: `∇Q/|∇Q|` came out as (0, −1.000032, 0). Fixed in `src/shapes/quadric.rs` (and the
+/// same pattern in `sphere.rs` and `triangle.rs`): normals go through `shapes::unit_normal`, which
+/// pre-scales a vector whose squared length leaves the normal range.
+#[test]
+fn quadric_normal_with_underflowing_gradient_is_unit() {
+    use raycheck::geometry::{Ray, Vec3};
+    use raycheck::shapes::{Aabb, Quadric};
+    let q = Quadric::<f32> {
+        coef: [
+            -1.588_186_7e-23,
+            -1.588_186_7e-23,
+            -1.588_186_7e-23,
+            -0.0,
+            -1.588_186_7e-23,
+            -1.588_186_7e-23,
+            -0.000_254_745_45,
+            -2.941_695_4e-21,
+            -0.000_127_372_72,
+            -1.021_530_5e15,
+        ],
+        bounds: Aabb {
+            min: Vec3::new(-8.020_01e18, -123.482_35, -123.482_35),
+            max: Vec3::new(-8.020_01e18, 0.0, 0.0),
+        },
+    };
+    let ray = Ray::new(
+        Vec3::new(-26_491.482, -1.588_186_7e-23, -1.588_196_8e-23),
+        Vec3::new(-1.0, 0.0, 0.0),
+    );
+    let h = q
+        .intersect(&ray, &0.0, &f32::INFINITY)
+        .expect("the fuzzer's hit");
+    let n = h.n.to_f64();
+    let len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    assert!((len2 - 1.0).abs() < 1e-6, "|n|² = {len2}: {h:?}");
+    let raw =
+        std::fs::read(repo().join("fuzz/corpus/quadric/regression-normal-underflow")).unwrap();
+    check_bytes("quadric", &raw, &scratch());
+}

@@ -134,7 +134,7 @@ impl<R: Real> Quadric<R> {
                 continue;
             }
             let grad = self.gradient(&p);
-            let n = grad.normalize();
+            let n = super::unit_normal(&grad);
             if !n.is_finite() {
                 // A singular point of the surface (the apex of a cone): no normal; skip it.
                 continue;

@@ -152,7 +152,7 @@ impl<R: Real> Sphere<R> {
             g5.clone() * local.y.abs() + g1.clone() * p.y.abs(),
             g5 * local.z.abs() + g1 * p.z.abs(),
         );
-        let n = local.normalize();
+        let n = super::unit_normal(&local);
         Some(Hit {
             t,
             p,
@@ -171,9 +171,9 @@ impl<R: Real> Sphere<R> {
         let local = &p - &self.center;
         // At the centre itself the normal is undefined; face the incoming ray.
         let n = if local.is_zero() {
-            (-&ray.d).normalize()
+            super::unit_normal(&-&ray.d)
         } else {
-            local.normalize()
+            super::unit_normal(&local)
         };
         let pi = interval_vec(&p);
         let ci = interval_vec(&self.center);

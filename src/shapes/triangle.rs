@@ -89,7 +89,7 @@ impl<R: Real> Triangle<R> {
         let g7 = R::gamma(7);
         let mag = &(&v0.scale(&b[0]).abs() + &v1.scale(&b[1]).abs()) + &v2.scale(&b[2]).abs();
         let p_error = mag.scale(&g7);
-        let n = self.unnormalised_normal().normalize();
+        let n = super::unit_normal(&self.unnormalised_normal());
         Hit {
             t,
             p,
