@@ -12,7 +12,9 @@
 //!   representable points of shared edges, and at edge points at grazing angles.
 //! - **a triangle pair**: a ray through a representable point of the shared edge that crosses from
 //!   one side of the pair to the other (both triangles' exact normals on the same side of the
-//!   ray direction) meets the closed union of the two triangles; the oracle confirms it.
+//!   ray direction) meets the closed union of the two triangles; the oracle confirms it. In scope
+//!   when both triangles are resolved by the test's rounded projection (`pair_certified`): a lone
+//!   pair has no neighbour to catch a ray that rounding moves past an outer edge.
 //!
 //! **The conservative `t` test.** The watertight formulation follows pbrt-v4 in rejecting a hit
 //! whose `t` it cannot prove positive (`t ≤ δt`, the bound of Woop et al.'s error analysis). For a
