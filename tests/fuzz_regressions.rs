@@ -825,3 +825,59 @@ fn quadric_normal_with_underflowing_gradient_is_unit() {
         std::fs::read(repo().join("fuzz/corpus/quadric/regression-normal-underflow")).unwrap();
     check_bytes("quadric", &raw, &scratch());
 }
+
+/// Found by the `triangle` target (Mp<64>) in a CI run (`crash-c7d01444…`, kept as
+/// `fuzz/corpus/triangle/regression-mp-magnitude-overflow`): a ray from `o` ≈ 8·10³⁴ aimed at a
+/// vertex ≈ 3.9·10²⁰² with another vertex at 1.4·10²⁷⁷. `v₀ − o` rounds `o` away, so the
+/// watertight test sees the ray through the vertex exactly and reports a vertex hit; exactly it
+/// misses. The check's claim that the miss had a margin was the bug: its f64 magnitude estimates
+/// overflowed (|det| ≈ 10³¹², |a|² ≈ 10⁵⁵⁴), which made the condition estimate 0, and Mp's
+/// overflow limit let that through. Fixed in `fuzz_targets/common.rs`: a non-finite estimate
+/// makes no claim. The library's answer is the algorithm's, rounding included.
+#[test]
+fn watertight_claim_skips_magnitudes_beyond_f64() {
+    use common::watertight_claim;
+    use raycheck::geometry::{Ray, Vec3};
+    use raycheck::real::{Mp, Real};
+    use raycheck::shapes::{Triangle, TriangleMethod};
+    let raw = std::fs::read(repo().join("fuzz/corpus/triangle/regression-mp-magnitude-overflow"))
+        .unwrap();
+    check_bytes("triangle", &raw, &scratch());
+    // The same query in Mp<64>, by hand: hit at the vertex in the algorithm, miss exactly.
+    let v = |a: [f64; 3]| Vec3::<Mp<64>>::from_f64(a);
+    let tri = Triangle::new(
+        v([
+            3.919_106_648_525_875e202,
+            3.919_106_648_525_93e202,
+            3.919_106_677_725_55e202,
+        ]),
+        v([
+            1.395_799_261_506_68e-309,
+            1.411_178_216_845_310_7e277,
+            8.095_910_474_655_488_5e34,
+        ]),
+        v([
+            8.160_814_185_387_174e34,
+            1.592_156_862_745_098,
+            8.095_910_474_655_488_5e34,
+        ]),
+    )
+    .unwrap();
+    let ray = Ray::new(
+        v([
+            8.095_910_474_655_488_5e34,
+            8.095_910_474_655_488_5e34,
+            5.385_423_68e-315,
+        ]),
+        v([
+            3.919_106_648_525_875e202,
+            3.919_106_648_525_93e202,
+            3.919_106_677_725_55e202,
+        ]),
+    );
+    let inf = <Mp<64> as Real>::infinity();
+    assert!(tri
+        .intersect(TriangleMethod::Watertight, &ray, &-inf.clone(), &inf)
+        .is_some());
+    assert!(watertight_claim(&tri, &ray, &-inf.clone(), &inf).is_none());
+}

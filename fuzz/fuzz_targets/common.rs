@@ -1191,7 +1191,14 @@ pub fn watertight_claim<R: Real>(
     let d_mag = max_abs(ray.d.to_f64());
     let limit = overflow_limit::<R>();
     let (lo, hi) = normal_window::<R>();
-    let range_ok = a_mag >= lo
+    // The magnitudes are f64 estimates: for `Mp`, whose exponent range dwarfs f64's, they can
+    // overflow to ∞ (then κ below would read 0 and claim a margin that is not there), so an
+    // estimate that is not finite makes no claim.
+    let finite = [a_mag, z_mag, det_f, a_mag * a_mag * z_mag]
+        .iter()
+        .all(|x| x.is_finite());
+    let range_ok = finite
+        && a_mag >= lo
         && a_mag <= hi
         && d_mag >= lo
         && d_mag <= hi
