@@ -12,9 +12,10 @@
 # on the 2-core CI machine, unloaded) with libFuzzer seed 1, from the committed seeds and an empty
 # scratch corpus, so the work done does not depend on the machine's speed or load. (Runs are close
 # but not bit-identical: the parsers' hash maps are randomly keyed, which moves coverage a little.)
-# Exploring further is the time-bounded form's job. Prints, per target, the number of
-# executions from libFuzzer's final stats; exits non-zero if any target crashed, printing the
-# crash artifact's path (under fuzz/artifacts/TARGET/). Reproduce one with
+# Exploring further is the time-bounded form's job.
+#
+# Prints, per target, the number of executions from libFuzzer's final stats; exits non-zero if any
+# target crashed, printing the crash artifact's path (under fuzz/artifacts/TARGET/). Reproduce one with
 #   cargo fuzz run -s none TARGET fuzz/artifacts/TARGET/crash-…
 # and add its minimal input as a named test in tests/fuzz_regressions.rs.
 #

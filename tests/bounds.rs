@@ -400,8 +400,9 @@ fn exact_plane_hit<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> Option<(Rational
 /// `R::Wide`, reject when that fails too) never rejects a true hit whose exact barycentrics all
 /// exceed twice their error bound and whose exact `t` exceeds `2·δt` in `R`, or — when the `t`
 /// computed in `R` is positive — the smaller `2·δt` of `R::Wide`; and it never accepts a ray whose
-/// exact `t` is ≤ 0 while the exact plane point is clearly inside. Rays start near random triangles (`10^U(−12, 1)` of the triangle's size from a point
-/// of it, on either side), so exact `t` spans both sides of `δt`.
+/// exact `t` is ≤ 0 while the exact plane point is clearly inside. Rays start near random
+/// triangles (`10^U(−12, 1)` of the triangle's size from a point of it, on either side), so exact
+/// `t` spans both sides of `δt`.
 fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
     let mut rng = st::rng(st::name_seed("conservative_t"));
     let (mut in_scope, mut wide_scope, mut near, mut rejected_near, mut negatives) =
@@ -483,7 +484,7 @@ fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
         }
     }
     println!(
-        "conservative t test, {}: {in_scope} clear hits (t > 2δt) and {wide_scope} hits certified only in {} (t > 2δt_wide) all accepted; {negatives} rays with exact t ≤ 0 all rejected; {near} hits with t ≤ 2δt_wide, {} rejected",
+        "conservative t test, {}: {in_scope} clear hits (t > 2δt) and {wide_scope} hits certified only in {} (t > 2δt_wide) all accepted; {negatives} rays with exact t ≤ 0 all rejected; {near} other hits (t ≤ 2δt_wide, or computed t ≤ 0), {} rejected",
         R::NAME,
         <R::Wide as Real>::NAME,
         percent(rejected_near, near)
