@@ -881,3 +881,15 @@ fn watertight_claim_skips_magnitudes_beyond_f64() {
         .is_some());
     assert!(watertight_claim(&tri, &ray, &-inf.clone(), &inf).is_none());
 }
+
+/// Found by the `triangle` target (f32) in a CI run (`crash-5a49335d…`, kept as
+/// `fuzz/corpus/triangle/regression-t-underflow`): a triangle through z ≈ 0 with one vertex at
+/// z = −9·10⁻⁴⁴ (subnormal), a ray from the origin along −z with |d| = 1.8·10¹¹. The exact `t` is
+/// ≈ 10⁻⁵⁵, below anything `f32` represents: `T = Σ eᵢ·zᵢ` underflows and the test reports `t = 0`,
+/// outside `(0, ∞)` — a miss. The check claimed a hit with a margin; it now makes no claim when the
+/// sheared depths or `t` fall below the type's window (`normal_window`).
+#[test]
+fn watertight_claim_skips_t_below_the_window() {
+    let raw = std::fs::read(repo().join("fuzz/corpus/triangle/regression-t-underflow")).unwrap();
+    check_bytes("triangle", &raw, &scratch());
+}

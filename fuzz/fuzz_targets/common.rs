@@ -1197,7 +1197,13 @@ pub fn watertight_claim<R: Real>(
     let finite = [a_mag, z_mag, det_f, a_mag * a_mag * z_mag]
         .iter()
         .all(|x| x.is_finite());
+    // The sheared depths and `t` must stay in the window too: a depth below it makes `T = Σ eᵢ·zᵢ`
+    // underflow in `R` (a triangle 10⁻⁵⁵ in front of the origin has `t` = 0 in f32, a miss that no
+    // margin can be claimed against).
+    let tf_abs = t.to_f64().abs();
+    let depth_ok = (z_mag == 0.0 || z_mag >= lo) && (tf_abs == 0.0 || tf_abs >= lo);
     let range_ok = finite
+        && depth_ok
         && a_mag >= lo
         && a_mag <= hi
         && d_mag >= lo
