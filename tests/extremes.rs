@@ -364,7 +364,7 @@ fn quadratic_verdict<R: Real>(
     // Real roots: each must be clearly non-zero and clearly in or out of the clipping box.
     let root_bound = (C * gamma::<R>(n) * kappa).sqrt() + C * gamma::<R>(n) * kappa;
     let exact = exact_hit(shape, ray, &R::zero(), &R::infinity());
-    let roots = roots(a, b, &disc);
+    let roots = raycheck::oracle::quadratic::roots(a, b, c).expect("Δ ≥ 0 here");
     for r in &roots {
         let tv = r.to_float(64).to_f64();
         let m = tv.abs() * f(dmax) / f(&pmag);
@@ -381,27 +381,6 @@ fn quadratic_verdict<R: Real>(
         margin.min(root_bound * 2.0),
         bound.min(root_bound),
     )
-}
-
-/// The two roots of `a t² + b t + c` with discriminant `disc ≥ 0`, exactly.
-fn roots(a: &Rational, b: &Rational, disc: &Rational) -> Vec<ExactT> {
-    use raycheck::oracle::quadratic::{rational_sqrt, QuadraticRoot};
-    let two_a = Rational::from(2) * a;
-    [-1i8, 1]
-        .into_iter()
-        .map(|sign| match rational_sqrt(disc) {
-            Some(s) => {
-                let num = if sign > 0 { s - b } else { -(s + b) };
-                ExactT::Rational(num / &two_a)
-            }
-            None => ExactT::Quadratic(QuadraticRoot {
-                two_a: two_a.clone(),
-                b: b.clone(),
-                disc: disc.clone(),
-                sign,
-            }),
-        })
-        .collect()
 }
 
 /// `Some(inside)` when the point `o + t·d` of the exact root `t` is clearly inside or outside

@@ -104,7 +104,8 @@ impl QuadraticRoot {
 }
 
 /// The two roots of `a t² + b t + c` (a ≠ 0) in increasing order, exactly; `None` when `Δ < 0`.
-fn roots(a: &Rational, b: &Rational, c: &Rational) -> Option<[ExactT; 2]> {
+#[must_use]
+pub fn roots(a: &Rational, b: &Rational, c: &Rational) -> Option<[ExactT; 2]> {
     let disc = Rational::from(b * b) - Rational::from(4) * a * c;
     if disc < 0 {
         return None;
