@@ -52,18 +52,15 @@ fn committed_set_passes_tiers_1_and_2() {
     }
 }
 
-#[test]
-fn half_pixel_camera_shift_is_caught() {
-    for filter in [
-        "sphere_plane_point_direct",
-        "sphere_plane_point_aov",
-        "mesh_aov",
-    ] {
-        let results = run_filtered(filter, Some(Perturbation::CameraShiftPixels(0.5)), "shift");
+/// Runs each filter of the manifest with `perturbation` and asserts that an external check (one
+/// against Mitsuba or Embree) fails on it; `what` names the breakage in messages.
+fn assert_caught(filters: &[&str], perturbation: Perturbation, tag: &str, what: &str) {
+    for filter in filters {
+        let results = run_filtered(filter, Some(perturbation.clone()), tag);
         let ext = external_failures(&results);
         assert!(
             !ext.is_empty(),
-            "{filter}: a half-pixel shift passed every external check: {results:#?}"
+            "{filter}: {what} passed every external check: {results:#?}"
         );
         println!(
             "{filter}: caught by {} external check(s), e.g. {}: {}",
@@ -75,21 +72,27 @@ fn half_pixel_camera_shift_is_caught() {
 }
 
 #[test]
+fn half_pixel_camera_shift_is_caught() {
+    assert_caught(
+        &[
+            "sphere_plane_point_direct",
+            "sphere_plane_point_aov",
+            "mesh_aov",
+        ],
+        Perturbation::CameraShiftPixels(0.5),
+        "shift",
+        "a half-pixel shift",
+    );
+}
+
+#[test]
 fn five_percent_albedo_change_is_caught() {
-    for filter in ["sphere_plane_point_direct", "cornell_box_path"] {
-        let results = run_filtered(filter, Some(Perturbation::AlbedoScale(1.05)), "albedo");
-        let ext = external_failures(&results);
-        assert!(
-            !ext.is_empty(),
-            "{filter}: +5 % albedo passed every external check: {results:#?}"
-        );
-        println!(
-            "{filter}: caught by {} external check(s), e.g. {}: {}",
-            ext.len(),
-            ext[0].label,
-            ext[0].summary
-        );
-    }
+    assert_caught(
+        &["sphere_plane_point_direct", "cornell_box_path"],
+        Perturbation::AlbedoScale(1.05),
+        "albedo",
+        "+5 % albedo",
+    );
 }
 
 #[test]
