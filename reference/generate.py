@@ -40,6 +40,7 @@ import mitsuba as mi  # noqa: E402
 
 mi.set_variant("scalar_rgb")
 
+import machine  # noqa: E402
 import to_mitsuba as tm  # noqa: E402
 from exrio import write_exr  # noqa: E402
 from scenefmt import Scene, SceneError, load_scene  # noqa: E402
@@ -73,6 +74,18 @@ def versions() -> dict:
         "python": platform.python_version(),
         "mitsuba_embree_backend": bool(getattr(mi, "MI_ENABLE_EMBREE", False)),
     }
+
+
+_MACHINE = None
+
+
+def machine_description() -> dict:
+    """The machine that decides the bits of the Embree-dependent outputs (CPU, ISA flags,
+    Embree's kernel choice, OS, versions; see machine.py). Computed once per run."""
+    global _MACHINE
+    if _MACHINE is None:
+        _MACHINE = machine.describe()
+    return _MACHINE
 
 
 def pixel_stratified() -> dict:
@@ -456,6 +469,7 @@ def generate_scene(scene: Scene, out_root: Path, steps: list, path_spp: int, bat
         "scene_file": f"reference/scenes/{scene.path.name}",
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
+        "machine": machine_description(),
         "variant": VARIANT,
         "camera": {"near_clip": tm.NEAR_CLIP, "far_clip": tm.FAR_CLIP, "fov_axis": "x",
                    "pixel_filter": "box"},
