@@ -517,8 +517,16 @@ def generate_scene(scene: Scene, out_root: Path, steps: list, path_spp: int, bat
             render_path(scene, plain, out, meta, path_spp, batches)
 
         # Step 2: the exact dict of each render, as text (the PLY folder shown as <ply_dir>).
+        m = machine_description()
         for r in meta["renders"].values():
             r.setdefault("date", meta["date"])
+            # The CPU and Embree kernels of this render (renders kept from an earlier --only
+            # run keep their own): what the bits of mesh hits depend on.
+            r.setdefault("machine", {
+                "cpu": m["cpu"].get("model_name"),
+                "cpuid": m["cpuid"],
+                "embree_kernels": {k: v.get("kernels") for k, v in m["embree"].items()},
+            })
             if isinstance(r.get("mitsuba_dict"), (dict, list)):
                 r["mitsuba_dict"] = printable(r["mitsuba_dict"], ply_dir)
 
