@@ -1,4 +1,7 @@
-//! Vectors and rays over any [`Real`], with glam conversions at the edges.
+//! Vectors and rays over any [`Real`], with glam conversions at the edges; specular directions
+//! ([`optics`]).
+
+pub mod optics;
 
 use std::fmt;
 use std::ops::{Add, Index, Mul, Neg, Sub};
@@ -6,6 +9,8 @@ use std::ops::{Add, Index, Mul, Neg, Sub};
 use rug::Rational;
 
 use crate::real::{difference_of_products, Real};
+
+pub use optics::{reflect, refract, Refraction};
 
 /// A 3-vector of `R`.
 #[derive(Clone, PartialEq, Default)]

@@ -1,4 +1,5 @@
-//! BSDFs with Mitsuba 3's semantics, for the `direct` and `path` integrators (in `f64`).
+//! BSDFs with Mitsuba 3's semantics, for the `direct` and `path` integrators: BSDF values and
+//! weights in `f64`, sampled directions in the render's precision.
 //!
 //! Directions are unit vectors pointing *away* from the surface: `wo` towards the viewer, `wi`
 //! towards the light. `n` is the primitive's geometric normal as stored (outward for closed
@@ -12,14 +13,17 @@ use glam::DVec3;
 use rand::Rng;
 
 use super::sampling::basis;
-use super::whitted::fresnel_dielectric;
+use super::whitted::fresnel_weight;
+use crate::geometry::{reflect, refract, Refraction, Vec3};
+use crate::real::Real;
 use crate::scene::Material;
 
-/// A sampled scattering direction.
-#[derive(Clone, Copy, Debug)]
-pub struct BsdfSample {
-    /// Incident direction (away from the surface).
-    pub wi: DVec3,
+/// A sampled scattering direction: the direction in the render's precision `R`, the weights in
+/// `f64` (radiometry).
+#[derive(Clone, Debug)]
+pub struct BsdfSample<R> {
+    /// Unit incident direction (away from the surface), computed in `R`.
+    pub wi: Vec3<R>,
     /// `f·|cos θi| / pdf` (Mitsuba's sample weight).
     pub weight: DVec3,
     /// Solid-angle density (for delta lobes the discrete lobe probability).
@@ -62,26 +66,41 @@ pub fn eval(m: &Material, n: DVec3, wo: DVec3, wi: DVec3) -> (DVec3, f64) {
     }
 }
 
-/// Samples `wi` for `wo`: cosine-weighted for diffuse and Phong, the mirror direction, or the
-/// Fresnel-chosen reflection/refraction of glass (Mitsuba's `dielectric`: the lobe is picked with
-/// probability F, weight 1; refraction in radiance mode scales by `η_ti²`). `None` when nothing
-/// scatters (back side of a one-sided material).
+/// Samples `wi` for `wo` at a surface with normal `n` (both unit, in `R`): cosine-weighted for
+/// diffuse and Phong, the mirror direction, or the Fresnel-chosen reflection/refraction of glass
+/// (Mitsuba's `dielectric`: the lobe is picked with probability F, weight 1; refraction in radiance
+/// mode scales by `η_ti²`). `None` when nothing scatters (back side of a one-sided material).
+///
+/// The side tests, the reflected and refracted directions (Snell, total internal reflection) and
+/// the cosine-weighted direction's frame are computed in `R`; the random numbers, the local
+/// coordinates of the cosine-weighted sample drawn from them, the Fresnel weight and the BSDF
+/// values are `f64`.
 #[must_use]
-pub fn sample(m: &Material, n: DVec3, wo: DVec3, rng: &mut impl Rng) -> Option<BsdfSample> {
+pub fn sample<R: Real>(
+    m: &Material,
+    n: &Vec3<R>,
+    wo: &Vec3<R>,
+    rng: &mut impl Rng,
+) -> Option<BsdfSample<R>> {
     let co = n.dot(wo);
     match m {
         Material::Diffuse { .. } | Material::Phong { .. } => {
-            if co <= 0.0 {
+            if co <= R::zero() {
                 return None;
             }
-            // Cosine-weighted hemisphere around n (Malley: uniform disc, lifted).
+            // Cosine-weighted hemisphere around n (Malley: uniform disc, lifted). The local
+            // coordinates are random numbers; the frame and the world direction are in R.
             let (u1, u2): (f64, f64) = (rng.random(), rng.random());
             let r = u1.sqrt();
             let phi = TAU * u2;
             let (t, b) = basis(n);
             let z = (1.0 - u1).max(0.0).sqrt();
-            let wi = (t * (r * phi.cos()) + b * (r * phi.sin()) + n * z).normalize();
-            let (f, pdf) = eval(m, n, wo, wi);
+            let wi = t
+                .scale(&R::lit(r * phi.cos()))
+                .add_scaled(&b, &R::lit(r * phi.sin()))
+                .add_scaled(n, &R::lit(z))
+                .normalize();
+            let (f, pdf) = eval(m, n.to_dvec3(), wo.to_dvec3(), wi.to_dvec3());
             if pdf <= 0.0 {
                 return None;
             }
@@ -94,11 +113,12 @@ pub fn sample(m: &Material, n: DVec3, wo: DVec3, rng: &mut impl Rng) -> Option<B
             })
         }
         Material::Mirror { reflectance } => {
-            if co <= 0.0 {
+            if co <= R::zero() {
                 return None;
             }
+            // The mirror direction of the incoming d = −wo: d − 2(d·n)n = 2(wo·n)n − wo.
             Some(BsdfSample {
-                wi: (2.0 * co * n - wo).normalize(),
+                wi: reflect(&-wo, n).normalize(),
                 weight: DVec3::from_array(*reflectance),
                 pdf: 1.0,
                 delta: true,
@@ -106,27 +126,35 @@ pub fn sample(m: &Material, n: DVec3, wo: DVec3, rng: &mut impl Rng) -> Option<B
             })
         }
         Material::Glass { ior } => {
-            // Entering when wo is on the normal's side: η_it = ior; leaving: 1/ior.
-            let (eta_it, nn, ci) = if co >= 0.0 {
-                (*ior, n, co)
+            // Entering when wo is on the normal's side: η_it = ior; leaving: 1/ior. `nn` faces
+            // the side wo is on, so the incoming direction d = −wo meets it from the front.
+            let entering = co >= R::zero();
+            let (eta_it, nn) = if entering {
+                (*ior, n.clone())
             } else {
-                (1.0 / ior, -n, -co)
+                (1.0 / ior, -n)
             };
-            let (f, cos_t) = fresnel_dielectric(ci, 1.0, eta_it);
+            // η = η_i/η_t of the incoming side over the far side, in R.
+            let ior_r = R::lit(*ior);
+            let eta = if entering { R::one() / ior_r } else { ior_r };
+            let d = -wo;
+            let refr = refract(&d, &nn, &eta);
+            let f = fresnel_weight(&refr, 1.0, eta_it);
             if rng.random::<f64>() <= f {
                 Some(BsdfSample {
-                    wi: (2.0 * ci * nn - wo).normalize(),
+                    wi: reflect(&d, &nn).normalize(),
                     weight: DVec3::ONE,
                     pdf: f,
                     delta: true,
                     eta: 1.0,
                 })
             } else {
+                let Refraction::Transmitted { dir, .. } = refr else {
+                    unreachable!("F = 1 under total internal reflection, so reflection was chosen")
+                };
                 let eta_ti = 1.0 / eta_it;
-                // Snell: wi = −η_ti·wo + (η_ti·cos_i − cos_t)·n.
-                let wi = (-eta_ti * wo + (eta_ti * ci - cos_t) * nn).normalize();
                 Some(BsdfSample {
-                    wi,
+                    wi: dir,
                     weight: DVec3::splat(eta_ti * eta_ti),
                     pdf: 1.0 - f,
                     delta: true,

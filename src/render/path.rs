@@ -13,6 +13,11 @@
 //! - one-sided emitters and one-sided diffuse/mirror BSDFs, the dielectric's `η_ti²` radiance
 //!   scaling — see [`super::bsdf`].
 //!
+//! Geometry in the render's precision `R`: the sampled directions (mirror, Snell refraction and
+//! total internal reflection, the cosine-weighted frame), spawn points, shadow targets and emitter
+//! sample points, and the side tests that decide whether a ray is cast. Random numbers, BSDF
+//! values, densities, MIS weights and radiance sums are `f64`.
+//!
 //! Pixel sampling: with one sample per pixel the ray goes through the exact pixel centre (so scenes
 //! lit only by delta lights render deterministically); with more, positions are uniform in the
 //! pixel (Mitsuba's `independent` sampler with a `box` filter). The integrator also returns the
@@ -28,7 +33,7 @@ use crate::scene::{Geometry, LightSpec, Scene, SceneHit};
 
 use super::bsdf::{eval, is_smooth, sample};
 use super::sampling::{pixel_rng, sample_emitter};
-use super::whitted::{emitted, visible};
+use super::whitted::{emitted, light_direction, unit_and_r2, visible};
 use super::{Counters, Integrator, RenderOptions};
 
 /// Mitsuba's default `rr_depth`.
@@ -164,14 +169,15 @@ impl PathTracer {
         while depth < self.max_depth {
             let shape = scene.origin_of(sh.prim).0 as usize;
             let material = &scene.spec.materials[scene.spec.shapes[shape].material].1;
+            // The vertex's geometry in R; f64 copies for the radiometry.
+            let wo_r = -sp.ray.d.normalize();
             let n = dv(&sh.hit.n);
-            let wo = -dv(&sp.ray.d).normalize();
+            let wo = dv(&wo_r);
             let p = dv(&sh.hit.p);
             if is_smooth(material) {
-                result +=
-                    throughput * self.next_event(scene, &sh, material, n, wo, p, &areas, rng, c);
+                result += throughput * self.next_event(scene, &sh, material, n, wo, &areas, rng, c);
             }
-            let Some(bs) = sample(material, n, wo, rng) else {
+            let Some(bs) = sample(material, &sh.hit.n, &wo_r, rng) else {
                 break;
             };
             throughput *= bs.weight;
@@ -179,8 +185,7 @@ impl PathTracer {
                 break;
             }
             eta *= bs.eta;
-            let w = Vec3::<R>::from_f64(bs.wi.to_array()).normalize();
-            sp = self.offset.spawn(&sh.hit, sh.prim, &w);
+            sp = self.offset.spawn(&sh.hit, sh.prim, &bs.wi);
             c.secondary();
             let Some(next) = scene.closest(&sp.ray, &sp.t_min, &sp.t_max, sp.skip) else {
                 break;
@@ -232,7 +237,6 @@ impl PathTracer {
         material: &crate::scene::Material,
         n: DVec3,
         wo: DVec3,
-        p: DVec3,
         areas: &[(usize, DVec3)],
         rng: &mut impl Rng,
         c: &Counters,
@@ -244,16 +248,14 @@ impl PathTracer {
                     position,
                     intensity,
                 } => {
-                    let to = DVec3::from_array(*position) - p;
-                    let r2 = to.length_squared();
-                    let wi = to / r2.sqrt();
+                    // Segment to the light in R; its direction and length in f64 for the BSDF.
+                    let target = Vec3::<R>::from_f64(*position);
+                    let (wi, r2) = unit_and_r2(&(&target - &sh.hit.p));
                     let (f, _) = eval(material, n, wo, wi);
                     if f.max_element() <= 0.0 {
                         continue;
                     }
-                    let sp = self
-                        .offset
-                        .spawn_to(&sh.hit, sh.prim, &Vec3::from_f64(*position));
+                    let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
                     if visible(scene, &sp, sh, c) {
                         l += f * DVec3::from_array(*intensity) / r2;
                     }
@@ -262,14 +264,12 @@ impl PathTracer {
                     direction,
                     irradiance,
                 } => {
-                    let wi = -DVec3::from_array(*direction);
-                    let (f, _) = eval(material, n, wo, wi);
+                    let w = light_direction::<R>(direction);
+                    let (f, _) = eval(material, n, wo, dv(&w));
                     if f.max_element() <= 0.0 {
                         continue;
                     }
-                    let sp = self
-                        .offset
-                        .spawn(&sh.hit, sh.prim, &Vec3::from_f64(wi.to_array()));
+                    let sp = self.offset.spawn(&sh.hit, sh.prim, &w);
                     if visible(scene, &sp, sh, c) {
                         l += f * DVec3::from_array(*irradiance);
                     }
@@ -282,11 +282,14 @@ impl PathTracer {
         }
         let k = rng.random_range(0..areas.len());
         let (shape, le) = areas[k];
+        // The sample point and the emitter-side test in R; densities and BSDF in f64.
         let s = sample_emitter(scene, shape, rng);
-        let to = s.p - p;
-        let r2 = to.length_squared();
-        let wi = to / r2.sqrt();
-        let cos_l = -s.n.dot(wi);
+        let to = &s.p - &sh.hit.p;
+        if s.n.dot(&to) >= R::zero() {
+            return l;
+        }
+        let (wi, r2) = unit_and_r2(&to);
+        let cos_l = -dv(&s.n).dot(wi);
         if cos_l <= 0.0 {
             return l;
         }
@@ -295,9 +298,7 @@ impl PathTracer {
             return l;
         }
         let pdf_l = r2 / (cos_l * areas.len() as f64) * s.pdf_area;
-        let sp = self
-            .offset
-            .spawn_to(&sh.hit, sh.prim, &Vec3::from_f64(s.p.to_array()));
+        let sp = self.offset.spawn_to(&sh.hit, sh.prim, &s.p);
         if visible(scene, &sp, sh, c) {
             l += f * le / pdf_l * mis(pdf_l, pdf_b);
         }

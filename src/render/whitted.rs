@@ -6,11 +6,16 @@
 //! emitter — + mirror reflection, + Fresnel-weighted reflection and Snell refraction for glass, to
 //! `max_depth` bounces. BRDFs follow Mitsuba 3's radiometry: diffuse `albedo/π`; Phong adds a
 //! normalised lobe `specular·(n+2)/(2π)·cosⁿα` around the mirror direction.
+//!
+//! Every ray it casts is made in the render's precision `R`: reflected and refracted directions
+//! (Snell and total internal reflection in `R`, [`crate::geometry::optics`]), spawn points, shadow
+//! targets and emitter sample points; the side tests that decide whether a ray is cast are `R`
+//! comparisons. Only the random numbers, the Fresnel weight and the radiance sums are `f64`.
 
 use glam::DVec3;
 use rand::Rng;
 
-use crate::geometry::{Ray, Vec3};
+use crate::geometry::{reflect, refract, Ray, Refraction, Vec3};
 use crate::offset::{OffsetStrategy, Spawn};
 use crate::real::Real;
 use crate::scene::{LightSpec, Material, Scene, SceneHit};
@@ -44,6 +49,18 @@ fn dv<R: Real>(v: &Vec3<R>) -> DVec3 {
     DVec3::new(v.x.to_f64(), v.y.to_f64(), v.z.to_f64())
 }
 
+/// The unit direction and squared length of a segment made in `R`, for radiometry (`f64`).
+pub(crate) fn unit_and_r2<R: Real>(to: &Vec3<R>) -> (DVec3, f64) {
+    let to = dv(to);
+    let r2 = to.length_squared();
+    (to / r2.sqrt(), r2)
+}
+
+/// The unit direction towards a directional light (against its direction of travel), in `R`.
+pub(crate) fn light_direction<R: Real>(direction: &[f64; 3]) -> Vec3<R> {
+    (-Vec3::<R>::from_f64(*direction)).normalize()
+}
+
 /// The radiance an area light on `shape` emits, if it is one.
 pub(crate) fn emitted<R: Real>(scene: &Scene<R>, shape: u32) -> Option<DVec3> {
     scene.spec.lights.iter().find_map(|l| match l {
@@ -52,12 +69,6 @@ pub(crate) fn emitted<R: Real>(scene: &Scene<R>, shape: u32) -> Option<DVec3> {
         } if *s == shape as usize => Some(DVec3::from_array(*radiance)),
         _ => None,
     })
-}
-
-/// Reflection of `d` about the unit normal `n`: `d − 2(d·n)n`.
-pub(crate) fn reflect<R: Real>(d: &Vec3<R>, n: &Vec3<R>) -> Vec3<R> {
-    let k = R::lit(2.0) * d.dot(n);
-    d - &n.scale(&k)
 }
 
 /// Casts a shadow ray from the hit `from`, counting it and whether it hit its own primitive
@@ -89,18 +100,26 @@ pub(crate) fn visible<R: Real>(
     !scene.occluded(&sp.ray, &sp.t_min, &sp.t_max, sp.skip)
 }
 
-/// Unpolarised Fresnel reflectance of a smooth dielectric for incidence cosine `cos_i` from a
-/// medium of index `eta_i` into `eta_t`; 1 under total internal reflection. Returns `(F, cos_t)`.
-pub(crate) fn fresnel_dielectric(cos_i: f64, eta_i: f64, eta_t: f64) -> (f64, f64) {
-    let eta = eta_i / eta_t;
-    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
-    if sin2_t >= 1.0 {
-        return (1.0, 0.0);
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
+/// Unpolarised Fresnel reflectance of a smooth dielectric, from the cosines of the incidence and
+/// transmission angles (`cos_i` from the medium of index `eta_i`, `cos_t` into `eta_t`):
+/// `½(r_s² + r_p²)`. A weight (radiometry), so `f64`; the cosines come from the geometry in `R`.
+#[must_use]
+pub(crate) fn fresnel_reflectance(cos_i: f64, cos_t: f64, eta_i: f64, eta_t: f64) -> f64 {
     let rs = (eta_i * cos_i - eta_t * cos_t) / (eta_i * cos_i + eta_t * cos_t);
     let rp = (eta_t * cos_i - eta_i * cos_t) / (eta_t * cos_i + eta_i * cos_t);
-    (0.5 * (rs * rs + rp * rp), cos_t)
+    0.5 * (rs * rs + rp * rp)
+}
+
+/// The Fresnel weight of a refraction computed in `R`: 1 under total internal reflection (decided
+/// in `R` by [`refract`]), else [`fresnel_reflectance`] of its cosines.
+#[must_use]
+pub(crate) fn fresnel_weight<R: Real>(r: &Refraction<R>, eta_i: f64, eta_t: f64) -> f64 {
+    match r {
+        Refraction::TotalInternal { .. } => 1.0,
+        Refraction::Transmitted { cos_i, cos_t, .. } => {
+            fresnel_reflectance(cos_i.to_f64(), cos_t.to_f64(), eta_i, eta_t)
+        }
+    }
 }
 
 impl Whitted {
@@ -158,20 +177,18 @@ impl Whitted {
             }
             Material::Glass { ior } => {
                 if depth < self.max_depth {
-                    // Entering when the ray meets the outward normal's front side.
+                    // Entering when the ray meets the outward normal's front side. Snell (and
+                    // whether the ray is totally reflected) in R; only the Fresnel weight is f64.
                     let (eta_i, eta_t) = if front { (1.0, *ior) } else { (*ior, 1.0) };
-                    let cos_i = -d.dot(&n).to_f64();
-                    let (f, cos_t) = fresnel_dielectric(cos_i, eta_i, eta_t);
+                    let eta = R::lit(eta_i) / R::lit(eta_t);
+                    let refr = refract(d, &n, &eta);
+                    let f = fresnel_weight(&refr, eta_i, eta_t);
                     let r = reflect(d, &n).normalize();
                     let next = self.offset.spawn(&sh.hit, sh.prim, &r);
                     counters.secondary();
                     l += f * self.trace(scene, &next, depth + 1, rng, counters);
-                    if f < 1.0 {
-                        // Snell: t = η·d + (η·cos_i − cos_t)·n with η = η_i/η_t.
-                        let eta = R::lit(eta_i / eta_t);
-                        let k = eta.clone() * R::lit(cos_i) - R::lit(cos_t);
-                        let t = (&d.scale(&eta) + &n.scale(&k)).normalize();
-                        let next = self.offset.spawn(&sh.hit, sh.prim, &t);
+                    if let Refraction::Transmitted { dir, .. } = refr {
+                        let next = self.offset.spawn(&sh.hit, sh.prim, &dir);
                         counters.secondary();
                         l += (1.0 - f) * self.trace(scene, &next, depth + 1, rng, counters);
                     }
@@ -206,7 +223,6 @@ impl Whitted {
             }
             f
         };
-        let p = dv(&sh.hit.p);
         let mut l = DVec3::ZERO;
         for light in &scene.spec.lights {
             match light {
@@ -214,14 +230,15 @@ impl Whitted {
                     position,
                     intensity,
                 } => {
-                    let to = DVec3::from_array(*position) - p;
-                    let r2 = to.length_squared();
-                    let wi = to / r2.sqrt();
-                    let cos = nd.dot(wi);
-                    if cos <= 0.0 {
+                    // The segment to the light and whether the light is above the surface are
+                    // geometry (R); its length and cosine are radiometry (f64).
+                    let target = Vec3::<R>::from_f64(*position);
+                    let to = &target - &sh.hit.p;
+                    if n.dot(&to) <= R::zero() {
                         continue;
                     }
-                    let target = Vec3::<R>::from_f64(*position);
+                    let (wi, r2) = unit_and_r2(&to);
+                    let cos = nd.dot(wi).max(0.0);
                     let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
                     if visible(scene, &sp, sh, counters) {
                         l += brdf(wi) * DVec3::from_array(*intensity) * cos / r2;
@@ -231,12 +248,12 @@ impl Whitted {
                     direction,
                     irradiance,
                 } => {
-                    let wi = -DVec3::from_array(*direction);
-                    let cos = nd.dot(wi);
-                    if cos <= 0.0 {
+                    let w = light_direction::<R>(direction);
+                    if n.dot(&w) <= R::zero() {
                         continue;
                     }
-                    let w = Vec3::<R>::from_f64(wi.to_array());
+                    let wi = dv(&w);
+                    let cos = nd.dot(wi).max(0.0);
                     let sp = self.offset.spawn(&sh.hit, sh.prim, &w);
                     if visible(scene, &sp, sh, counters) {
                         l += brdf(wi) * DVec3::from_array(*irradiance) * cos;
@@ -252,17 +269,16 @@ impl Whitted {
                     }
                     let mut sum = DVec3::ZERO;
                     for _ in 0..*samples {
+                        // Sample point, segment and both side tests in R.
                         let s = sample_emitter(scene, *shape, rng);
-                        let to = s.p - p;
-                        let r2 = to.length_squared();
-                        let wi = to / r2.sqrt();
-                        let cos_s = nd.dot(wi);
-                        let cos_l = -s.n.dot(wi);
-                        if cos_s <= 0.0 || cos_l <= 0.0 {
+                        let to = &s.p - &sh.hit.p;
+                        if n.dot(&to) <= R::zero() || s.n.dot(&to) >= R::zero() {
                             continue;
                         }
-                        let target = Vec3::<R>::from_f64(s.p.to_array());
-                        let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
+                        let (wi, r2) = unit_and_r2(&to);
+                        let cos_s = nd.dot(wi).max(0.0);
+                        let cos_l = (-dv(&s.n).dot(wi)).max(0.0);
+                        let sp = self.offset.spawn_to(&sh.hit, sh.prim, &s.p);
                         if visible(scene, &sp, sh, counters) {
                             sum += brdf(wi) * cos_s * cos_l / (r2 * s.pdf_area);
                         }
