@@ -77,7 +77,7 @@ struct RenderArgs {
     /// Precision: f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024).
     #[arg(long)]
     precision: Option<Precision>,
-    /// Integrator: whitted or aov.
+    /// Integrator: whitted, aov, direct or path.
     #[arg(long)]
     integrator: Option<IntegratorKind>,
     /// Offset strategy for secondary rays: none, epsilon[:E], scaled, error-bound, int-offset,
@@ -91,6 +91,11 @@ struct RenderArgs {
     /// (default −1 = unlimited; 2 = direct light only).
     #[arg(long, allow_negative_numbers = true)]
     max_depth: Option<i64>,
+    /// aov only: the AOVs of the hit after exactly K specular interactions (mirror reflection,
+    /// glass refraction, reflection under total internal reflection); mask 0 where the chain
+    /// escapes or meets a non-specular surface first. Default 0 (the camera ray's hit).
+    #[arg(long, value_name = "K")]
+    bounces: Option<u32>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -258,6 +263,14 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
             _ => 8,
         }),
     };
+    if let Some(k) = args.bounces {
+        raycheck::scene::check_bounces(k).map_err(|m| format!("--bounces: {m}"))?;
+        if integrator != IntegratorKind::Aov {
+            return Err(format!(
+                "--bounces: only the aov integrator follows specular chains, got --integrator {integrator}"
+            ));
+        }
+    }
     let options = RenderOptions {
         integrator,
         spp: args.spp.or(d.spp).unwrap_or(1),
@@ -267,6 +280,9 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
             .or(d.offset)
             .unwrap_or(OffsetStrategy::ErrorBound),
         seed: args.seed,
+        // The scene's `[render] bounces` applies to aov renders only (validated against its own
+        // `integrator`); other integrators ignore it.
+        bounces: args.bounces.or(d.bounces).unwrap_or(0),
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
     if options.spp == 0 || options.spp > 1 << 20 {

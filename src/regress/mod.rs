@@ -396,6 +396,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                 o.parse().expect("validated")
             }),
             seed: t.seed,
+            bounces: scene.render.bounces.unwrap_or(0),
             progress: false,
         };
         for p in &t.precisions {

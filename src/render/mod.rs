@@ -87,6 +87,9 @@ pub struct RenderOptions {
     pub offset: OffsetStrategy,
     /// Seed of the per-pixel random numbers.
     pub seed: u64,
+    /// `aov` only: report the hit after exactly this many specular interactions (mirror
+    /// reflections, glass refractions or total internal reflections; 0 = the camera ray's hit).
+    pub bounces: u32,
     /// Draw a progress bar (on a terminal).
     pub progress: bool,
 }
@@ -99,6 +102,7 @@ impl Default for RenderOptions {
             max_depth: 8,
             offset: OffsetStrategy::ErrorBound,
             seed: 0,
+            bounces: 0,
             progress: false,
         }
     }
@@ -198,7 +202,7 @@ type TileResult = ((u32, u32), Vec<Vec<f64>>);
 pub fn render<R: Real>(scene: &Scene<R>, options: &RenderOptions) -> RenderOutput {
     match options.integrator {
         IntegratorKind::Whitted => run(scene, &whitted::Whitted::new(options), options),
-        IntegratorKind::Aov => run(scene, &aov::Aov, options),
+        IntegratorKind::Aov => run(scene, &aov::Aov::new(options), options),
         IntegratorKind::Direct => run(scene, &path::PathTracer::direct(options), options),
         IntegratorKind::Path => run(scene, &path::PathTracer::path(options), options),
     }

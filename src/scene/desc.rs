@@ -261,4 +261,9 @@ pub struct RenderDesc {
     /// Offset strategy name.
     #[serde(default)]
     pub offset: Option<String>,
+    /// `aov`: specular interactions before the reported hit. Any TOML value, so that a wrong
+    /// type or a negative number is reported by the loader naming the field (serde's own message
+    /// would not name it).
+    #[serde(default)]
+    pub bounces: Option<toml::Value>,
 }

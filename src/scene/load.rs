@@ -524,13 +524,53 @@ impl Validator<'_> {
                 return Err(self.err(at, "max_depth", format!("must be at most 1000, got {d}")));
             }
         }
+        let bounces = match &r.bounces {
+            None => None,
+            Some(v) => {
+                let k = match v {
+                    toml::Value::Integer(i) => u32::try_from(*i)
+                        .map_err(|_| format!("must be an integer in 0..={MAX_BOUNCES}, got {i}"))
+                        .and_then(check_bounces),
+                    other => Err(format!(
+                        "must be an integer in 0..={MAX_BOUNCES}, got {} `{other}`",
+                        other.type_str()
+                    )),
+                }
+                .map_err(|m| self.err(at, "bounces", m))?;
+                if let Some(i) = integrator.filter(|i| *i != IntegratorKind::Aov) {
+                    return Err(self.err(
+                        at,
+                        "bounces",
+                        format!("only the aov integrator follows specular chains, but integrator = \"{i}\""),
+                    ));
+                }
+                Some(k)
+            }
+        };
         Ok(RenderDefaults {
             integrator,
             precision,
             spp: r.spp,
             max_depth: r.max_depth,
             offset,
+            bounces,
         })
+    }
+}
+
+/// The largest `bounces` accepted (as `max_depth`): a chain that long is already far beyond any
+/// precision's reach, and the bound keeps a typo from tracing for hours.
+pub const MAX_BOUNCES: u32 = 1000;
+
+/// Checks a specular-chain length for the `aov` integrator: `0..=`[`MAX_BOUNCES`].
+///
+/// # Errors
+/// A message saying what is wrong.
+pub fn check_bounces(k: u32) -> Result<u32, String> {
+    if k > MAX_BOUNCES {
+        Err(format!("must be at most {MAX_BOUNCES}, got {k}"))
+    } else {
+        Ok(k)
     }
 }
 

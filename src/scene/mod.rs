@@ -11,7 +11,10 @@ mod runtime;
 use std::path::PathBuf;
 
 pub use camera::Camera;
-pub use load::{check_resolution, load_scene, parse_scene, MAX_COORDINATE, MAX_RESOLUTION};
+pub use load::{
+    check_bounces, check_resolution, load_scene, parse_scene, MAX_BOUNCES, MAX_COORDINATE,
+    MAX_RESOLUTION,
+};
 pub use runtime::{IntersectConfig, Prim, PrimId, Scene, SceneHit};
 
 use crate::offset::OffsetStrategy;
@@ -162,6 +165,8 @@ pub struct RenderDefaults {
     pub max_depth: Option<u32>,
     /// Offset strategy.
     pub offset: Option<OffsetStrategy>,
+    /// Specular interactions before the hit the `aov` integrator reports.
+    pub bounces: Option<u32>,
 }
 
 /// A scene file, parsed and validated, independent of precision.
