@@ -388,11 +388,16 @@ fn summary(
     let s = &job.output.stats;
     let secs = s.wall.as_secs_f64();
     format!(
-        "{}×{} {} {} spp={} offset={}: {} prims (build {:.1} ms); {} rays ({} primary, {} secondary, {} shadow; shadow self-hits {:.4}%), {:.3} Mrays/s, {:.3} s",
+        "{}×{} {} {}{} spp={} offset={}: {} prims (build {:.1} ms); {} rays ({} primary, {} secondary, {} shadow; shadow self-hits {:.4}%), {:.3} Mrays/s, {:.3} s",
         loaded.camera.width,
         loaded.camera.height,
         precision,
         o.integrator,
+        if o.integrator == IntegratorKind::Aov && o.bounces > 0 {
+            format!(" bounces={}", o.bounces)
+        } else {
+            String::new()
+        },
         o.spp,
         o.offset,
         job.primitives,

@@ -65,19 +65,10 @@ fn exact_step<R: Real>(d: &Vec3<R>, n: &Vec3<R>, eta: &R) -> Refraction<R> {
     raycheck::geometry::refract(d, n, eta)
 }
 
-/// A deliberately weak Snell step: the renderer's, except that `cos_t = √(1 − sin²θt)` is taken
+/// The deliberately weak Snell step: the renderer's, except that `cos_t = √(1 − sin²θt)` is taken
 /// in `f64` and rounded back to `R` — what Whitted did before this check existed.
 fn weak_step<R: Real>(d: &Vec3<R>, n: &Vec3<R>, eta: &R) -> Refraction<R> {
-    match raycheck::geometry::refract(d, n, eta) {
-        Refraction::Transmitted { cos_i, .. } => {
-            let (ci, e) = (cos_i.to_f64(), eta.to_f64());
-            let cos_t = R::lit((1.0 - e * e * (1.0 - ci * ci)).sqrt());
-            let k = eta.clone() * &cos_i - &cos_t;
-            let dir = (&d.scale(eta) + &n.scale(&k)).normalize();
-            Refraction::Transmitted { dir, cos_i, cos_t }
-        }
-        tir => tir,
-    }
+    raycheck::geometry::optics::refract_cos_t_f64(d, n, eta)
 }
 
 /// The comparison of all chains of a scene with the reference chains at one `k`.

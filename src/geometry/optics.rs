@@ -65,3 +65,21 @@ pub fn refract<R: Real>(d: &Vec3<R>, n: &Vec3<R>, eta: &R) -> Refraction<R> {
     let dir = (&d.scale(eta) + &n.scale(&k)).normalize();
     Refraction::Transmitted { dir, cos_i, cos_t }
 }
+
+/// A deliberately weak [`refract`]: the same steps, except that `cos_t` is computed in `f64` and
+/// rounded back to `R` — what raycheck's Whitted integrator did before secondary geometry was
+/// computed in `R`. Not used for rendering: it exists so that the precision checks of specular
+/// chains (`tests/chain.rs`, `examples/chain_table.rs`) can show that they catch such a leak.
+#[must_use]
+pub fn refract_cos_t_f64<R: Real>(d: &Vec3<R>, n: &Vec3<R>, eta: &R) -> Refraction<R> {
+    match refract(d, n, eta) {
+        Refraction::Transmitted { cos_i, .. } => {
+            let (ci, e) = (cos_i.to_f64(), eta.to_f64());
+            let cos_t = R::lit((1.0 - e * e * (1.0 - ci * ci)).sqrt());
+            let k = eta.clone() * &cos_i - &cos_t;
+            let dir = (&d.scale(eta) + &n.scale(&k)).normalize();
+            Refraction::Transmitted { dir, cos_i, cos_t }
+        }
+        tir => tir,
+    }
+}
