@@ -592,3 +592,127 @@ fn bad_bounces_on_the_command_line_are_errors() {
         assert!(err.contains(needle), "{args:?}: `{err}`");
     }
 }
+
+// ------------------------------------------- the path tracer's directions and emitter samples
+
+/// `|a − b| / |b|` of two vectors, in the reference type (`a` converted exactly).
+fn rel_err<R: Real>(a: &Vec3<R>, b: &Vec3<Ref>) -> Ref {
+    (&a.cast::<Ref>() - b).length() / b.length()
+}
+
+/// The directions `bsdf::sample` returns (diffuse lobe, mirror, glass refraction and reflection)
+/// and the points `sample_emitter` returns (sphere, disc, triangle emitters) are computed in the
+/// render's precision: from the same `f64` random numbers, `Mp<256>` and `Mp<1024>` agree to
+/// `2⁻²⁴⁰` relative. An `f64` detour (a direction or point rounded through `f64`, as
+/// `Vec3::from_f64(bs.wi)` did) fails the same bound, checked here too.
+#[test]
+fn sampled_directions_and_emitter_points_are_computed_in_r() {
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+    use raycheck::render::bsdf::sample;
+    use raycheck::render::sampling::sample_emitter;
+    use raycheck::scene::Material;
+
+    let bound = pow2(-240);
+    let detour = |v: &Vec3<Mp<256>>| Vec3::<Mp<256>>::from_f64(v.to_f64());
+    let mut worst_detour = Ref::zero();
+    let materials = [
+        Material::Diffuse {
+            albedo: [0.5, 0.5, 0.5],
+        },
+        Material::Mirror {
+            reflectance: [0.9, 0.9, 0.9],
+        },
+        Material::Glass { ior: 1.5 },
+    ];
+    let mut rng = SmallRng::seed_from_u64(7);
+    let (mut refracted, mut reflected) = (0, 0);
+    for i in 0..600 {
+        // A random unit normal and a random unit wo, on either side (glass) or the front side.
+        let mut unit = || {
+            let v = [
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            ];
+            Vec3::<Ref>::from_f64(v).normalize()
+        };
+        let n_ref = unit();
+        let mut wo_ref = unit();
+        let m = &materials[i % 3];
+        if !matches!(m, Material::Glass { .. }) && n_ref.dot(&wo_ref) < Ref::zero() {
+            wo_ref = -wo_ref;
+        }
+        // The same inputs in both precisions: the Mp<256> rounding of the reference's vectors,
+        // widened back exactly.
+        let n: Vec3<Mp<256>> = n_ref.cast();
+        let wo: Vec3<Mp<256>> = wo_ref.cast();
+        let (n_ref, wo_ref) = (n.cast::<Ref>(), wo.cast::<Ref>());
+        let seed = 1000 + i as u64;
+        let a = sample(m, &n, &wo, &mut SmallRng::seed_from_u64(seed));
+        let b = sample(m, &n_ref, &wo_ref, &mut SmallRng::seed_from_u64(seed));
+        let (Some(a), Some(b)) = (a, b) else {
+            panic!("sample {i} ({m:?}): both or neither must scatter");
+        };
+        assert_eq!(a.delta, b.delta);
+        // The same lobe chosen (the f64 Fresnel weights may differ in their last bit).
+        assert!(
+            (a.pdf - b.pdf).abs() <= 1e-15 * b.pdf,
+            "{} vs {}",
+            a.pdf,
+            b.pdf
+        );
+        let e = rel_err(&a.wi, &b.wi);
+        assert!(e <= bound, "{m:?} sample {i}: 2^{:.1}", e.to_f64().log2());
+        worst_detour = worst_detour.max_of(rel_err(&detour(&a.wi), &b.wi));
+        if let Material::Glass { .. } = m {
+            if a.wi.dot(&n) * wo.dot(&n) < Mp::<256>::zero() {
+                refracted += 1;
+            } else {
+                reflected += 1;
+            }
+        }
+    }
+    assert!(
+        refracted > 50 && reflected > 5,
+        "{refracted} refracted, {reflected} reflected"
+    );
+    // Emitter points: a sphere, a disc and a triangle light far from the origin.
+    let text = format!(
+        "{}\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+         [[shapes]]\ntype = \"sphere\"\ncenter = {}\nradius = 0.7\nmaterial = \"white\"\n\
+         [[shapes]]\ntype = \"disc\"\ncenter = {}\nnormal = [0.3, -1.0, 0.2]\nradius = 0.9\nmaterial = \"white\"\n\
+         [[shapes]]\ntype = \"triangle\"\nvertices = [{}, {}, {}]\nmaterial = \"white\"\n\
+         [[lights]]\ntype = \"area\"\nshape = 0\nradiance = [1.0, 1.0, 1.0]\n\
+         [[lights]]\ntype = \"area\"\nshape = 1\nradiance = [1.0, 1.0, 1.0]\n\
+         [[lights]]\ntype = \"area\"\nshape = 2\nradiance = [1.0, 1.0, 1.0]\n",
+        "[camera]\norigin = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 40\nwidth = 4\nheight = 4\n",
+        vec3([1024.3, -2047.9, 3071.1]),
+        vec3([1020.1, -2040.7, 3070.3]),
+        vec3([1010.2, -2050.1, 3060.7]),
+        vec3([1011.9, -2049.3, 3061.1]),
+        vec3([1010.7, -2048.2, 3062.9]),
+    );
+    let loaded = parse_scene(&text, Path::new("emitters.toml")).unwrap();
+    let s256 = Scene::<Mp<256>>::build(&loaded, IntersectConfig::default());
+    let s1024 = Scene::<Ref>::build(&loaded, IntersectConfig::default());
+    for shape in 0..3 {
+        for i in 0..100u64 {
+            let a = sample_emitter(&s256, shape, &mut SmallRng::seed_from_u64(i));
+            let b = sample_emitter(&s1024, shape, &mut SmallRng::seed_from_u64(i));
+            let e = rel_err(&a.p, &b.p);
+            assert!(
+                e <= bound,
+                "emitter {shape} sample {i}: 2^{:.1}",
+                e.to_f64().log2()
+            );
+            assert!(rel_err(&a.n, &b.n) <= bound);
+            worst_detour = worst_detour.max_of(rel_err(&detour(&a.p), &b.p));
+        }
+    }
+    assert!(
+        worst_detour > pow2(-60),
+        "an f64 round trip must fail the bound: 2^{:.1}",
+        worst_detour.to_f64().log2()
+    );
+}
