@@ -248,9 +248,14 @@ impl PathTracer {
                     position,
                     intensity,
                 } => {
-                    // Segment to the light in R; its direction and length in f64 for the BSDF.
+                    // Segment to the light and the side test in R (the one-sided BSDF is zero
+                    // below the surface); its direction and length in f64 for the BSDF.
                     let target = Vec3::<R>::from_f64(*position);
-                    let (wi, r2) = unit_and_r2(&(&target - &sh.hit.p));
+                    let to = &target - &sh.hit.p;
+                    if sh.hit.n.dot(&to) <= R::zero() {
+                        continue;
+                    }
+                    let (wi, r2) = unit_and_r2(&to);
                     let (f, _) = eval(material, n, wo, wi);
                     if f.max_element() <= 0.0 {
                         continue;
@@ -265,6 +270,9 @@ impl PathTracer {
                     irradiance,
                 } => {
                     let w = light_direction::<R>(direction);
+                    if sh.hit.n.dot(&w) <= R::zero() {
+                        continue;
+                    }
                     let (f, _) = eval(material, n, wo, dv(&w));
                     if f.max_element() <= 0.0 {
                         continue;
@@ -285,7 +293,7 @@ impl PathTracer {
         // The sample point and the emitter-side test in R; densities and BSDF in f64.
         let s = sample_emitter(scene, shape, rng);
         let to = &s.p - &sh.hit.p;
-        if s.n.dot(&to) >= R::zero() {
+        if s.n.dot(&to) >= R::zero() || sh.hit.n.dot(&to) <= R::zero() {
             return l;
         }
         let (wi, r2) = unit_and_r2(&to);
