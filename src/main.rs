@@ -70,8 +70,9 @@ enum Command {
 struct RenderArgs {
     /// Scene file (TOML); omitted: the embedded default scene.
     scene: Option<PathBuf>,
-    /// Output image: `.exr` (linear, all channels) or `.png` (sRGB colour); default
-    /// `<scene>_<integrator>_<precision>.exr`, with a PNG preview beside colour renders.
+    /// Output image: `.exr` (linear f32, all channels), `.npz` (NumPy, one float64 array per
+    /// channel: the render's full precision) or `.png` (sRGB colour); default
+    /// `<scene>_<integrator>_<precision>.exr`; a PNG preview goes beside colour EXR/NPZ renders.
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Precision: f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024).
@@ -323,7 +324,7 @@ fn run_with_threads<T: Send>(
     }
 }
 
-/// Writes the image (EXR or PNG by extension; a PNG preview beside a colour EXR).
+/// Writes the image (EXR, NPZ or PNG by extension; a PNG preview beside a colour EXR/NPZ).
 fn write_image(
     out: &Path,
     job: &JobResult,
@@ -336,15 +337,15 @@ fn write_image(
         "png" => {
             if img.rgb().is_none() {
                 return Err(format!(
-                    "{}: PNG needs a colour render; write the AOVs as .exr",
+                    "{}: PNG needs a colour render; write the AOVs as .exr or .npz",
                     out.display()
                 ));
             }
             raycheck::image::write_png(out, img, 0.0).map_err(|e| e.to_string())?;
             written.push(out.to_path_buf());
         }
-        "exr" => {
-            raycheck::image::write_exr(out, img).map_err(|e| e.to_string())?;
+        "exr" | "npz" => {
+            raycheck::image::write_image(out, img).map_err(|e| e.to_string())?;
             written.push(out.to_path_buf());
             if integrator != IntegratorKind::Aov {
                 let png = out.with_extension("png");
@@ -354,7 +355,7 @@ fn write_image(
         }
         _ => {
             return Err(format!(
-                "{}: output must end in .exr or .png",
+                "{}: output must end in .exr, .npz or .png",
                 out.display()
             ))
         }
@@ -486,7 +487,7 @@ fn aov_diff(a: &JobResult, b: &JobResult) -> (usize, f64) {
         if ma[i] != mb[i] || sa[i] != sb[i] {
             mism += 1;
         } else if mb[i] > 0.0 {
-            max_rel = max_rel.max(f64::from((ta[i] - tb[i]).abs() / tb[i]));
+            max_rel = max_rel.max((ta[i] - tb[i]).abs() / tb[i]);
         }
     }
     (mism, max_rel)

@@ -8,8 +8,12 @@ use clap::Parser;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use raycheck::image::tonemap::tonemap_rgb8;
-use raycheck::image::{read_png, srgb_decode, srgb_encode, write_exr, write_png_bytes, Image};
-use raycheck::metrics::aov::{angle_degrees, aov_metrics, silhouette_mask, ulp_distance_f32};
+use raycheck::image::{
+    read_png, srgb_decode, srgb_encode, write_exr, write_png_bytes, Image, Storage,
+};
+use raycheck::metrics::aov::{
+    angle_degrees, aov_metrics, silhouette_mask, ulp_distance, ulp_distance_f32, ulp_distance_f64,
+};
 use raycheck::metrics::cli::{compare, run_compare_code, CompareArgs};
 use raycheck::metrics::flip::{flip_ldr, flip_srgb8, DEFAULT_PPD};
 use raycheck::metrics::heatmap::{
@@ -43,6 +47,11 @@ fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/metrics")
 }
 
+/// f32 values widened (exactly) to the f64 planes of an [`Image`].
+fn wide(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&x| f64::from(x)).collect()
+}
+
 fn names(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| (*s).to_string()).collect()
 }
@@ -58,11 +67,12 @@ fn rgb_image(w: usize, h: usize, f: impl Fn(usize, usize) -> [f32; 3]) -> Image 
             }
         }
     }
-    let mut img = Image::new(w, h);
+    // The test images hold f32 values, as images read from EXR do.
+    let mut img = Image::with_storage(w, h, Storage::F32);
     let [r, g, b] = planes;
-    img.set_channel("R", r);
-    img.set_channel("G", g);
-    img.set_channel("B", b);
+    img.set_channel("R", wide(&r));
+    img.set_channel("G", wide(&g));
+    img.set_channel("B", wide(&b));
     img
 }
 
@@ -71,7 +81,8 @@ fn map_values(img: &Image, mut f: impl FnMut(f32) -> f32) -> Image {
     let mut out = img.clone();
     for c in &mut out.channels {
         for v in &mut c.data {
-            *v = f(*v);
+            // The images hold f32 values (exact in f64): the cast is exact.
+            *v = f64::from(f(*v as f32));
         }
     }
     out
@@ -136,13 +147,13 @@ fn constant_offset_has_known_mse_and_psnr() {
 
 #[test]
 fn slice_metrics_hand_values() {
-    let a = [1.0f32, 2.0, 4.0];
-    let b = [1.0f32, 1.0, 2.0];
+    let a = [1.0f64, 2.0, 4.0];
+    let b = [1.0f64, 1.0, 2.0];
     assert_eq!(mse(&a, &b), 5.0 / 3.0); // (0 + 1 + 4)/3
     assert_eq!(rmse(&a, &b), (5.0f64 / 3.0).sqrt());
     // relMSE with ε = 0: (0/1 + 1/1 + 4/4)/3 = 2/3.
     assert!((relmse(&a, &b, 0.0) - 2.0 / 3.0).abs() < 1e-15);
-    assert!(mse(&[f32::NAN], &[0.0]).is_nan());
+    assert!(mse(&[f64::NAN], &[0.0]).is_nan());
 }
 
 #[test]
@@ -290,8 +301,8 @@ impl McSetting {
             for i in 0..n {
                 let k = c * n + i;
                 let sd = self.sigma(k) / spp.sqrt();
-                mean.push((bias * f64::from(self.mu[k]) + sd * normal(rng)) as f32);
-                v.push((sd * sd) as f32);
+                mean.push(bias * f64::from(self.mu[k]) + sd * normal(rng));
+                v.push(sd * sd);
             }
             img.set_channel(name, mean);
             var.set_channel(name, v);
@@ -464,7 +475,8 @@ fn aov_image() -> Image {
             prim[i] = x as f32;
         }
     }
-    let mut img = Image::new(w, h);
+    // f32 values, as an AOV EXR holds: `t` is compared in f32 ULPs.
+    let mut img = Image::with_storage(w, h, Storage::F32);
     for (name, data) in [
         ("mask", mask),
         ("t", t),
@@ -474,14 +486,14 @@ fn aov_image() -> Image {
         ("shape", shape),
         ("prim", prim),
     ] {
-        img.set_channel(name, data);
+        img.set_channel(name, wide(&data));
     }
     img
 }
 
 fn set(img: &mut Image, channel: &str, i: usize, v: f32) {
     let c = img.channels.iter_mut().find(|c| c.name == channel).unwrap();
-    c.data[i] = v;
+    c.data[i] = f64::from(v);
 }
 
 #[test]
@@ -502,7 +514,8 @@ fn aov_crafted_errors_are_measured() {
     let mut test = reference.clone();
     // Pixel (3, 3): t off by 2 ulp.
     let i_t = 3 * 8 + 3;
-    let t0 = reference.channel("t").unwrap()[i_t];
+    // The image holds f32 values: the cast is exact.
+    let t0 = reference.channel("t").unwrap()[i_t] as f32;
     set(&mut test, "t", i_t, f32::from_bits(t0.to_bits() + 2));
     // Pixel (4, 4): the normal rotated by 1° about x.
     let i_n = 4 * 8 + 4;
@@ -544,9 +557,9 @@ fn silhouette_exclusion_skips_boundary_pixels_only() {
     // diagonals; a hit in the corner marks the corner and its 2 neighbours.
     let grid = |w: usize, h: usize, mask: &[f32], shape: Option<&[f32]>| {
         let mut img = Image::new(w, h);
-        img.set_channel("mask", mask.to_vec());
+        img.set_channel("mask", wide(mask));
         if let Some(s) = shape {
-            img.set_channel("shape", s.to_vec());
+            img.set_channel("shape", wide(s));
         }
         silhouette_mask(&img).unwrap()
     };
@@ -590,11 +603,19 @@ fn ulp_and_angle_helpers() {
     // Across zero: the smallest subnormals on either side are 2 apart.
     assert_eq!(ulp_distance_f32(f32::from_bits(1), -f32::from_bits(1)), 2.0);
     assert_eq!(ulp_distance_f32(f32::NAN, 1.0), f64::INFINITY);
+    // f64 distances, and the storage-driven one: f32 rounds first (1 + 2^-40 is 1 in f32).
+    assert_eq!(ulp_distance_f64(1.0, 1.0 + 4.0 * f64::EPSILON), 4.0);
+    assert_eq!(ulp_distance_f64(f64::from_bits(1), -f64::from_bits(1)), 2.0);
+    assert_eq!(ulp_distance_f64(-0.0, 0.0), 0.0);
+    assert_eq!(ulp_distance_f64(f64::NAN, 1.0), f64::INFINITY);
+    let x = 1.0 + 2f64.powi(-40);
+    assert_eq!(ulp_distance(1.0, x, Storage::F32), 0.0);
+    assert_eq!(ulp_distance(1.0, x, Storage::F64), 2f64.powi(12));
     assert!((angle_degrees([1.0, 0.0, 0.0], [0.0, 2.0, 0.0]) - 90.0).abs() < 1e-12);
     assert!((angle_degrees([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]) - 180.0).abs() < 1e-12);
     // Tiny angles stay accurate (acos of the dot product would give 0): atan(1e-6).
     let a = angle_degrees([1.0, 0.0, 0.0], [1.0, 1e-6, 0.0]);
-    let want = f64::from(1e-6f32).atan().to_degrees();
+    let want = 1e-6f64.atan().to_degrees();
     assert!((a - want).abs() < 1e-15 * want.max(1.0), "{a} vs {want}");
     assert!(angle_degrees([0.0; 3], [1.0, 0.0, 0.0]).is_nan());
     let sorted = [1.0, 2.0, 3.0, 4.0];
@@ -679,8 +700,8 @@ fn idiff_non_finite_values() {
     let ch = names(&["R", "G", "B"]);
     // NaN vs NaN and ∞ vs ∞ match.
     for img in [&mut a, &mut b] {
-        img.channels[0].data[0] = f32::NAN;
-        img.channels[1].data[0] = f32::INFINITY;
+        img.channels[0].data[0] = f64::NAN;
+        img.channels[1].data[0] = f64::INFINITY;
     }
     assert_eq!(
         idiff(&a, &b, &ch, IdiffThresholds::default())
@@ -689,7 +710,7 @@ fn idiff_non_finite_values() {
         Verdict::Pass
     );
     // A NaN against a number fails even with generous thresholds.
-    a.channels[2].data[1] = f32::NAN;
+    a.channels[2].data[1] = f64::NAN;
     let lax = IdiffThresholds {
         fail: 1e9,
         warn: 1e9,

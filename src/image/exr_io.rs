@@ -9,14 +9,16 @@ use exr::prelude::{
 };
 
 use super::atomic::write_atomic;
-use super::{Image, ImageError};
+use super::{Image, ImageError, Storage};
 
 /// Name of the custom header attribute in which [`write_exr`] records the channel order (EXR
 /// itself stores channels sorted by name).
 const ORDER_ATTRIBUTE: &str = "raycheck.channelOrder";
 
 /// Writes `image` as a single-part scan-line OpenEXR file, every channel as linear 32-bit float
-/// under its own name, ZIP-compressed (lossless: the read-back is bit-exact).
+/// under its own name, ZIP-compressed (lossless for f32 values: the read-back is bit-exact).
+/// Each `f64` value is rounded to the nearest `f32` (ties to even) on the way out; use
+/// [`super::write_npz`] to keep full precision.
 ///
 /// The write is atomic: a temporary file in the same folder is renamed onto `path` only once it
 /// is complete, so an interrupted or failed write never leaves a broken file.
@@ -34,7 +36,10 @@ pub fn write_exr(path: impl AsRef<Path>, image: &Image) -> Result<(), ImageError
             path: path.to_path_buf(),
             reason: format!("channel name `{}` is not Latin-1 text", c.name),
         })?;
-        list.push(AnyChannel::new(name, FlatSamples::F32(c.data.clone())));
+        // Step: round each value to nearest f32 (ties to even; ±∞ beyond the f32 range).
+        #[allow(clippy::cast_possible_truncation)]
+        let samples: Vec<f32> = c.data.iter().map(|&v| v as f32).collect();
+        list.push(AnyChannel::new(name, FlatSamples::F32(samples)));
     }
     let mut attributes = LayerAttributes::default();
     let order: Vec<Text> = image
@@ -65,7 +70,7 @@ pub fn write_exr(path: impl AsRef<Path>, image: &Image) -> Result<(), ImageError
 }
 
 /// Reads every channel of an OpenEXR file (any names; half, float and uint samples, all
-/// converted to `f32`), as written by Mitsuba 3's `mi.Bitmap.write` (RGB, RGBA, multi-channel
+/// converted exactly to `f64`; the image's storage is [`Storage::F32`]), as written by Mitsuba 3's `mi.Bitmap.write` (RGB, RGBA, multi-channel
 /// AOV films) or by [`write_exr`].
 ///
 /// Channel order: the order recorded by [`write_exr`] when present; otherwise `R`, `G`, `B`, `A`
@@ -102,7 +107,7 @@ pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, ImageError> {
         reason: "the file has no image part".into(),
     })?;
     let (width, height) = (first.size.0, first.size.1);
-    let mut image = Image::new(width, height);
+    let mut image = Image::with_storage(width, height, Storage::F32);
     let prefix_parts = layers.len() > 1;
     let mut recorded_order: Option<Vec<String>> = None;
     for layer in layers {
@@ -128,12 +133,12 @@ pub fn read_exr(path: impl AsRef<Path>) -> Result<Image, ImageError> {
         }
         for channel in &layer.channel_data.list {
             let name = format!("{prefix}{}", channel.name);
-            let data: Vec<f32> = match &channel.sample_data {
-                FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
-                FlatSamples::F32(v) => v.clone(),
-                // Exact for ids below 2^24 (object and primitive indices in practice).
-                #[allow(clippy::cast_precision_loss)]
-                FlatSamples::U32(v) => v.iter().map(|&x| x as f32).collect(),
+            let data: Vec<f64> = match &channel.sample_data {
+                FlatSamples::F16(v) => v.iter().map(|x| f64::from(x.to_f32())).collect(),
+                FlatSamples::F32(v) => v.iter().map(|&x| f64::from(x)).collect(),
+                // Ids below 2^24 (object and primitive indices in practice) are exact in the
+                // image's f32 storage; larger ones are rounded to f32 by `set_channel`.
+                FlatSamples::U32(v) => v.iter().map(|&x| f64::from(x)).collect(),
             };
             if data.len() != width * height {
                 return Err(ImageError::InvalidImage {

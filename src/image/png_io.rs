@@ -8,8 +8,8 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder, ImageFormat, ImageReader};
 
 use super::atomic::write_atomic;
-use super::tonemap::{exposure_scale, srgb_decode, to_srgb8};
-use super::{Image, ImageError};
+use super::tonemap::{display_value, exposure_scale, srgb_decode, to_srgb8};
+use super::{Image, ImageError, Storage};
 
 /// Writes the display view of `image` as an 8-bit PNG: each linear value is scaled by
 /// `2^exposure_stops`, clamped to `[0, 1]`, sRGB-encoded and rounded
@@ -35,7 +35,7 @@ pub fn write_png(
         let mut bytes = Vec::with_capacity(3 * image.pixel_count());
         for i in 0..image.pixel_count() {
             for plane in rgb {
-                bytes.push(to_srgb8(plane[i], scale));
+                bytes.push(to_srgb8(display_value(plane[i]), scale));
             }
         }
         write_png_bytes(
@@ -46,7 +46,10 @@ pub fn write_png(
             ExtendedColorType::Rgb8,
         )
     } else if let Some(grey) = image.grey() {
-        let bytes: Vec<u8> = grey.iter().map(|&v| to_srgb8(v, scale)).collect();
+        let bytes: Vec<u8> = grey
+            .iter()
+            .map(|&v| to_srgb8(display_value(v), scale))
+            .collect();
         write_png_bytes(
             path,
             image.width,
@@ -143,19 +146,16 @@ pub fn read_png(path: impl AsRef<Path>) -> Result<Image, ImageError> {
         (false, false) => (&["R", "G", "B"], decoded.to_rgb16().into_raw(), 3),
         (false, true) => (&["R", "G", "B", "A"], decoded.to_rgba16().into_raw(), 4),
     };
-    let mut image = Image::new(width, height);
+    // The decoded values are computed in f32 (as they always were): f32 storage.
+    let mut image = Image::with_storage(width, height, Storage::F32);
     for (c, name) in names.iter().enumerate() {
-        let plane: Vec<f32> = samples
+        let plane: Vec<f64> = samples
             .iter()
             .skip(c)
             .step_by(n)
             .map(|&s| {
                 let e = f32::from(s) / 65535.0;
-                if *name == "A" {
-                    e
-                } else {
-                    srgb_decode(e)
-                }
+                f64::from(if *name == "A" { e } else { srgb_decode(e) })
             })
             .collect();
         image.set_channel(name, plane);

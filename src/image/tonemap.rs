@@ -66,6 +66,16 @@ pub fn quantize8(encoded: f32) -> u8 {
     q
 }
 
+/// A linear value as the display pipeline takes it: rounded to the nearest `f32` (8-bit output
+/// cannot see the difference, and it keeps PNGs identical to those of f32 images).
+#[must_use]
+pub fn display_value(linear: f64) -> f32 {
+    // Step: round to nearest f32 (ties to even).
+    #[allow(clippy::cast_possible_truncation)]
+    let v = linear as f32;
+    v
+}
+
 /// The display value of a linear value: `quantize8(srgb_encode(v · scale))`, with
 /// `scale = exposure_scale(stops)`.
 #[must_use]
@@ -79,7 +89,7 @@ pub fn to_srgb8(linear: f32, scale: f32) -> u8 {
 /// # Panics
 /// When the three planes differ in length.
 #[must_use]
-pub fn tonemap_rgb8(planes: [&[f32]; 3], stops: f32) -> Vec<u8> {
+pub fn tonemap_rgb8(planes: [&[f64]; 3], stops: f32) -> Vec<u8> {
     let [r, g, b] = planes;
     assert!(
         r.len() == g.len() && g.len() == b.len(),
@@ -91,9 +101,9 @@ pub fn tonemap_rgb8(planes: [&[f32]; 3], stops: f32) -> Vec<u8> {
     let scale = exposure_scale(stops);
     let mut out = Vec::with_capacity(3 * r.len());
     for i in 0..r.len() {
-        out.push(to_srgb8(r[i], scale));
-        out.push(to_srgb8(g[i], scale));
-        out.push(to_srgb8(b[i], scale));
+        out.push(to_srgb8(display_value(r[i]), scale));
+        out.push(to_srgb8(display_value(g[i]), scale));
+        out.push(to_srgb8(display_value(b[i]), scale));
     }
     out
 }

@@ -1,5 +1,7 @@
-//! Geometric AOV agreement (design.md §6, tier 1): hit mask, hit distance `t` in ULP of `f32`,
-//! normal angle, shape and primitive ids.
+//! Geometric AOV agreement (design.md §6, tier 1): hit mask, hit distance `t` in ULP of the
+//! comparison's precision (the coarser [`Storage`] of the two images: `f32` when either came
+//! from EXR, `f64` for two f64 images such as a render and an `.npz` baseline), normal angle,
+//! shape and primitive ids.
 //!
 //! Channels: `mask` (> 0.5 is a hit), `t`, `N.X N.Y N.Z`, `shape`, `prim` (see
 //! [`crate::image`]). Each group is compared when both images have it. Hits are read from `mask`;
@@ -13,7 +15,7 @@ use serde::Serialize;
 
 use super::stats::Distribution;
 use super::{check_size, MetricError, Side};
-use crate::image::Image;
+use crate::image::{Image, Storage};
 
 /// The hit mask of an AOV image (see the module docs for the channel precedence), or `None`
 /// when it has none of `mask`, `shape`, `t`.
@@ -89,13 +91,44 @@ pub fn ulp_distance_f32(a: f32, b: f32) -> f64 {
     d
 }
 
+/// Distance in units in the last place between two `f64`s, as [`ulp_distance_f32`] (the
+/// count may exceed 2^53 only for values of opposite sign far apart; it is then rounded).
+#[must_use]
+pub fn ulp_distance_f64(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        return f64::INFINITY;
+    }
+    // The same monotone integer line as for f32, in i128 so the difference cannot overflow.
+    fn ordered(x: f64) -> i128 {
+        let bits = i128::from(x.to_bits() & 0x7fff_ffff_ffff_ffff);
+        if x.is_sign_negative() {
+            -bits
+        } else {
+            bits
+        }
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let d = (ordered(a) - ordered(b)).unsigned_abs() as f64;
+    d
+}
+
+/// Distance in ULPs of `storage`: [`ulp_distance_f32`] of the values rounded to f32, or
+/// [`ulp_distance_f64`].
+#[must_use]
+pub fn ulp_distance(a: f64, b: f64, storage: Storage) -> f64 {
+    match storage {
+        // Step: round to nearest f32 (a no-op for values already f32, as an EXR's are).
+        #[allow(clippy::cast_possible_truncation)]
+        Storage::F32 => ulp_distance_f32(a as f32, b as f32),
+        Storage::F64 => ulp_distance_f64(a, b),
+    }
+}
+
 /// Angle between two vectors in degrees, `atan2(|a × b|, a · b)` (accurate for tiny angles,
 /// unlike `acos` of the dot product; no normalisation needed). NaN when either is zero or
 /// non-finite.
 #[must_use]
-pub fn angle_degrees(a: [f32; 3], b: [f32; 3]) -> f64 {
-    let a = a.map(f64::from);
-    let b = b.map(f64::from);
+pub fn angle_degrees(a: [f64; 3], b: [f64; 3]) -> f64 {
     let cross = [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -123,7 +156,9 @@ pub struct AovMetrics {
     pub mask_mismatch_fraction: f64,
     /// Compared pixels that hit in both.
     pub hit_in_both: usize,
-    /// `t` error in ULP of `f32` ([`ulp_distance_f32`]) over pixels hit in both.
+    /// The precision of the comparison and unit of `t_ulp`: the coarser storage of the two.
+    pub storage: Storage,
+    /// `t` error in ULP of `storage` ([`ulp_distance`]) over pixels hit in both.
     pub t_ulp: Option<Distribution>,
     /// `|t_a − t_b| / |t_b|` over pixels hit in both.
     pub t_relative: Option<Distribution>,
@@ -139,7 +174,9 @@ pub struct AovMetrics {
 }
 
 /// AOV metrics of `test` against `reference` over the pixels not in `exclude` (`true` =
-/// excluded; pass [`silhouette_mask`]`(reference)` to skip silhouettes).
+/// excluded; pass [`silhouette_mask`]`(reference)` to skip silhouettes). `t` is compared in
+/// ULPs of the coarser [`Storage`] of the two images; to compare every value at that
+/// precision, pass images rounded to it ([`Image::rounded_to`]).
 ///
 /// # Errors
 /// [`MetricError`] for a size mismatch, an exclusion mask of the wrong length, or an image
@@ -164,6 +201,7 @@ pub fn aov_metrics(
         channel: "mask".into(),
         available: image.channel_names(),
     };
+    let storage = test.storage.coarser(reference.storage);
     let hit_a = hit_mask(test).ok_or_else(|| missing(test, Side::A))?;
     let hit_b = hit_mask(reference).ok_or_else(|| missing(reference, Side::B))?;
     let both = |name: &str| Some((test.channel(name)?, reference.channel(name)?));
@@ -198,8 +236,8 @@ pub fn aov_metrics(
         }
         hit_in_both += 1;
         if let Some((ta, tb)) = t {
-            t_ulp.push(ulp_distance_f32(ta[i], tb[i]));
-            t_rel.push(((f64::from(ta[i]) - f64::from(tb[i])) / f64::from(tb[i])).abs());
+            t_ulp.push(ulp_distance(ta[i], tb[i], storage));
+            t_rel.push(((ta[i] - tb[i]) / tb[i]).abs());
         }
         if let Some((x, y, z)) = normals {
             let angle = angle_degrees([x.0[i], y.0[i], z.0[i]], [x.1[i], y.1[i], z.1[i]]);
@@ -237,6 +275,7 @@ pub fn aov_metrics(
         mask_mismatches,
         mask_mismatch_fraction,
         hit_in_both,
+        storage,
         t_ulp: Distribution::of(t_ulp),
         t_relative: Distribution::of(t_rel),
         normal_degrees: Distribution::of(angles),
@@ -246,19 +285,20 @@ pub fn aov_metrics(
     })
 }
 
-/// Per-pixel `t` error in ULP for heatmaps: the ULP distance where both hit, 0 where both miss,
+/// Per-pixel `t` error in ULP (of the coarser storage) for heatmaps: the ULP distance where both hit, 0 where both miss,
 /// +∞ where the masks disagree. `None` when either image lacks `t` or hit information.
 #[must_use]
 pub fn t_ulp_map(test: &Image, reference: &Image) -> Option<Vec<f32>> {
     let (ta, tb) = (test.channel("t")?, reference.channel("t")?);
     let (ha, hb) = (hit_mask(test)?, hit_mask(reference)?);
+    let storage = test.storage.coarser(reference.storage);
     if ta.len() != tb.len() {
         return None;
     }
     #[allow(clippy::cast_possible_truncation)]
     let map = (0..tb.len())
         .map(|i| match (ha[i], hb[i]) {
-            (true, true) => ulp_distance_f32(ta[i], tb[i]) as f32,
+            (true, true) => ulp_distance(ta[i], tb[i], storage) as f32,
             (false, false) => 0.0,
             _ => f32::INFINITY,
         })

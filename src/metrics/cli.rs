@@ -1,6 +1,9 @@
-//! The `raycheck compare` front end: load two images (EXR or PNG), compute the metrics that
+//! The `raycheck compare` front end: load two images (EXR, NPZ or PNG), compute the metrics that
 //! apply, print a table, optionally write a heatmap and a JSON report, and turn the verdict into
 //! an exit code (0 PASS/WARN, 1 FAIL, 2 bad input).
+//!
+//! The comparison runs at the coarser precision of the two inputs: two `.npz` files in f64;
+//! as soon as one is an `.exr` or `.png` (f32), both are rounded to f32 first.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -18,7 +21,7 @@ use super::ssim::ssim_luma;
 use super::stats::Distribution;
 use super::ztest::{mitsuba_z_test, z_test, ZTestOptions, ZTestResult};
 use super::{default_channels, paired_channels, MetricError, Side, Verdict};
-use crate::image::{read_image, write_atomic, Image, ImageError};
+use crate::image::{read_image, write_atomic, Image, ImageError, Storage};
 
 /// A metric `raycheck compare` can compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -61,9 +64,9 @@ pub enum HeatmapSource {
 /// Arguments of `raycheck compare`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CompareArgs {
-    /// Image under test (`.exr` or `.png`).
+    /// Image under test (`.exr`, `.npz` or `.png`).
     pub a: PathBuf,
-    /// Reference image (`.exr` or `.png`).
+    /// Reference image (`.exr`, `.npz` or `.png`).
     pub b: PathBuf,
     /// Metrics, comma-separated (default: all that apply to the inputs).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -167,6 +170,8 @@ pub struct CompareReport {
     pub width: usize,
     /// Height in pixels.
     pub height: usize,
+    /// The precision the comparison ran at: the coarser of the two inputs'.
+    pub storage: Storage,
     /// Channels of the pixel metrics, idiff and the Z-test.
     pub channels: Vec<String>,
     /// MSE, RMSE, relMSE, PSNR, mean/max absolute error.
@@ -250,10 +255,12 @@ fn describe(err: &MetricError, args: &CompareArgs) -> InputError {
     })
 }
 
-/// Loads the inputs named by `args`.
+/// Loads the inputs named by `args`, `a` and `b` rounded to the coarser of their precisions.
 fn load(args: &CompareArgs) -> Result<Inputs, InputError> {
     let a = read_image(&args.a)?;
     let b = read_image(&args.b)?;
+    let storage = a.storage.coarser(b.storage);
+    let (a, b) = (a.rounded_to(storage), b.rounded_to(storage));
     let var = |p: &Option<PathBuf>| -> Result<Option<Image>, InputError> {
         p.as_ref().map(read_image).transpose().map_err(Into::into)
     };
@@ -437,6 +444,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
         b: args.b.clone(),
         width: b.width,
         height: b.height,
+        storage: a.storage.coarser(b.storage),
         channels: channels.clone(),
         pixel,
         ssim,
@@ -493,7 +501,10 @@ fn heatmap(
     let values: Vec<f32> = match source {
         HeatmapSource::Abs => {
             let pairs = paired_channels(a, b, channels).map_err(|e| describe(&e, args))?;
-            abs_diff_map(&pairs)
+            // Step: the heatmap is a display: f32 is plenty.
+            #[allow(clippy::cast_possible_truncation)]
+            let map: Vec<f32> = abs_diff_map(&pairs).iter().map(|&v| v as f32).collect();
+            map
         }
         HeatmapSource::Flip => match &report.flip {
             Some(f) => f.error_map.clone(),
@@ -574,11 +585,12 @@ pub fn format_report(report: &CompareReport, metrics: &[MetricName]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "raycheck compare: {} (test) vs {} (reference), {}×{}, channels {}",
+        "raycheck compare: {} (test) vs {} (reference), {}×{}, in {}, channels {}",
         report.a.display(),
         report.b.display(),
         report.width,
         report.height,
+        report.storage.name(),
         report.channels.join(" ")
     );
     let mut row = |name: &str, value: String| {
@@ -647,7 +659,10 @@ pub fn format_report(report: &CompareReport, metrics: &[MetricName]) -> String {
                 g.pixels_excluded
             ),
         );
-        row("t error [ulp]", dist(g.t_ulp.as_ref()));
+        row(
+            &format!("t error [{} ulp]", g.storage.name()),
+            dist(g.t_ulp.as_ref()),
+        );
         row("t error [relative]", dist(g.t_relative.as_ref()));
         row("normal error [deg]", dist(g.normal_degrees.as_ref()));
         if let Some(m) = g.shape_mismatches {

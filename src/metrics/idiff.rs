@@ -114,7 +114,7 @@ pub fn idiff(
     let mut max_at: Option<(usize, usize)> = None;
     for (c, (ca, cb)) in pairs.iter().enumerate() {
         for i in 0..n {
-            let (x, y) = (f64::from(ca[i]), f64::from(cb[i]));
+            let (x, y) = (ca[i], cb[i]);
             let f = if x.is_finite() && y.is_finite() {
                 max_value = max_value.max(x).max(y);
                 let f = (x - y).abs();

@@ -30,7 +30,7 @@ use serde::Serialize;
 use crate::image::Image;
 
 /// One channel of the test image and the same channel of the reference.
-pub type ChannelPair<'a> = (&'a [f32], &'a [f32]);
+pub type ChannelPair<'a> = (&'a [f64], &'a [f64]);
 
 /// Which input of a comparison an error is about (the CLI turns it into a file name).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -125,7 +125,7 @@ pub fn check_size(reference: &Image, other: &Image, side: Side) -> Result<(), Me
 ///
 /// # Errors
 /// [`MetricError::MissingChannel`].
-pub fn require<'a>(image: &'a Image, side: Side, name: &str) -> Result<&'a [f32], MetricError> {
+pub fn require<'a>(image: &'a Image, side: Side, name: &str) -> Result<&'a [f64], MetricError> {
     image
         .channel(name)
         .ok_or_else(|| MetricError::MissingChannel {
@@ -178,7 +178,7 @@ pub fn default_channels(a: &Image, b: &Image) -> Vec<String> {
 ///
 /// # Errors
 /// [`MetricError::MissingChannel`] (for `R`) when the image has neither.
-pub fn display_planes(image: &Image, side: Side) -> Result<[&[f32]; 3], MetricError> {
+pub fn display_planes(image: &Image, side: Side) -> Result<[&[f64]; 3], MetricError> {
     image
         .display_planes()
         .ok_or_else(|| MetricError::MissingChannel {

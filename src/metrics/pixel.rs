@@ -15,7 +15,7 @@ pub const RELMSE_EPSILON: f64 = 1e-2;
 pub const DEFAULT_PEAK: f64 = 1.0;
 
 /// Panics unless the slices have equal length (the metrics' common precondition).
-fn same_len(a: &[f32], b: &[f32], what: &str) {
+fn same_len(a: &[f64], b: &[f64], what: &str) {
     assert_eq!(
         a.len(),
         b.len(),
@@ -31,7 +31,7 @@ fn same_len(a: &[f32], b: &[f32], what: &str) {
 /// # Panics
 /// When `a.len() != b.len()`.
 #[must_use]
-pub fn mse(a: &[f32], b: &[f32]) -> f64 {
+pub fn mse(a: &[f64], b: &[f64]) -> f64 {
     same_len(a, b, "mse");
     if a.is_empty() {
         return 0.0;
@@ -40,7 +40,7 @@ pub fn mse(a: &[f32], b: &[f32]) -> f64 {
         .iter()
         .zip(b)
         .map(|(&x, &y)| {
-            let d = f64::from(x) - f64::from(y);
+            let d = x - y;
             d * d
         })
         .sum();
@@ -54,7 +54,7 @@ pub fn mse(a: &[f32], b: &[f32]) -> f64 {
 /// # Panics
 /// When `a.len() != b.len()`.
 #[must_use]
-pub fn rmse(a: &[f32], b: &[f32]) -> f64 {
+pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
     mse(a, b).sqrt()
 }
 
@@ -65,7 +65,7 @@ pub fn rmse(a: &[f32], b: &[f32]) -> f64 {
 /// # Panics
 /// When `a.len() != b.len()`.
 #[must_use]
-pub fn relmse(a: &[f32], b: &[f32], epsilon: f64) -> f64 {
+pub fn relmse(a: &[f64], b: &[f64], epsilon: f64) -> f64 {
     same_len(a, b, "relmse");
     if a.is_empty() {
         return 0.0;
@@ -73,10 +73,7 @@ pub fn relmse(a: &[f32], b: &[f32], epsilon: f64) -> f64 {
     let sum: f64 = a
         .iter()
         .zip(b)
-        .map(|(&x, &y)| {
-            let (x, y) = (f64::from(x), f64::from(y));
-            (x - y) * (x - y) / (y * y + epsilon)
-        })
+        .map(|(&x, &y)| (x - y) * (x - y) / (y * y + epsilon))
         .sum();
     #[allow(clippy::cast_precision_loss)]
     let n = a.len() as f64;
@@ -99,16 +96,12 @@ pub fn psnr(mse: f64, peak: f64) -> f64 {
 /// # Panics
 /// When `a.len() != b.len()`.
 #[must_use]
-pub fn mean_abs_error(a: &[f32], b: &[f32]) -> f64 {
+pub fn mean_abs_error(a: &[f64], b: &[f64]) -> f64 {
     same_len(a, b, "mean_abs_error");
     if a.is_empty() {
         return 0.0;
     }
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(&x, &y)| (f64::from(x) - f64::from(y)).abs())
-        .sum();
+    let sum: f64 = a.iter().zip(b).map(|(&x, &y)| (x - y).abs()).sum();
     #[allow(clippy::cast_precision_loss)]
     let n = a.len() as f64;
     sum / n
@@ -119,11 +112,11 @@ pub fn mean_abs_error(a: &[f32], b: &[f32]) -> f64 {
 /// # Panics
 /// When `a.len() != b.len()`.
 #[must_use]
-pub fn max_abs_error(a: &[f32], b: &[f32]) -> f64 {
+pub fn max_abs_error(a: &[f64], b: &[f64]) -> f64 {
     same_len(a, b, "max_abs_error");
     a.iter()
         .zip(b)
-        .map(|(&x, &y)| (f64::from(x) - f64::from(y)).abs())
+        .map(|(&x, &y)| (x - y).abs())
         .fold(0.0, |m: f64, d| {
             if d.is_nan() || m.is_nan() {
                 f64::NAN
@@ -139,16 +132,16 @@ pub fn max_abs_error(a: &[f32], b: &[f32]) -> f64 {
 /// # Panics
 /// When the slices differ in length.
 #[must_use]
-pub fn abs_diff_map(pairs: &[(&[f32], &[f32])]) -> Vec<f32> {
+pub fn abs_diff_map(pairs: &[(&[f64], &[f64])]) -> Vec<f64> {
     let n = pairs.first().map_or(0, |p| p.0.len());
-    let mut out = vec![0.0f32; n];
+    let mut out = vec![0.0f64; n];
     for (a, b) in pairs {
         same_len(a, b, "abs_diff_map");
         assert_eq!(a.len(), n, "abs_diff_map: channels of different lengths");
         for ((o, &x), &y) in out.iter_mut().zip(a.iter()).zip(b.iter()) {
             let d = (x - y).abs();
             *o = if d.is_nan() || o.is_nan() {
-                f32::NAN
+                f64::NAN
             } else {
                 o.max(d)
             };
@@ -193,8 +186,8 @@ pub fn pixel_metrics(
     peak: f64,
 ) -> Result<PixelMetrics, MetricError> {
     let pairs = paired_channels(a, b, channels)?;
-    let av: Vec<f32> = pairs.iter().flat_map(|p| p.0.iter().copied()).collect();
-    let bv: Vec<f32> = pairs.iter().flat_map(|p| p.1.iter().copied()).collect();
+    let av: Vec<f64> = pairs.iter().flat_map(|p| p.0.iter().copied()).collect();
+    let bv: Vec<f64> = pairs.iter().flat_map(|p| p.1.iter().copied()).collect();
     let m = mse(&av, &bv);
     Ok(PixelMetrics {
         channels: channels.to_vec(),

@@ -26,7 +26,7 @@ pub const DEFAULT_SIGNIFICANCE: f64 = 0.01;
 /// Mitsuba's pass criterion: at least 99.75 % of the tests pass.
 pub const DEFAULT_MIN_PASS_FRACTION: f64 = 0.9975;
 /// Mitsuba's floor on the reference's per-sample variance (`np.maximum(reference_var, 1e-4)`).
-pub const MITSUBA_PER_SAMPLE_VARIANCE_FLOOR: f32 = 1e-4;
+pub const MITSUBA_PER_SAMPLE_VARIANCE_FLOOR: f64 = 1e-4;
 
 /// The complementary error function `erfc(x) = 1 − erf(x)`, to about 1e-13 relative accuracy.
 ///
@@ -113,9 +113,9 @@ pub fn sidak_alpha(alpha: f64, n: usize) -> f64 {
 /// variances (rounding in `m₂ − m₁²`) count as 0. With zero total variance, `z = 0` when
 /// `a = b` and `±∞` otherwise; non-finite inputs give NaN.
 #[must_use]
-pub fn z_score(a: f32, b: f32, var_a: f32, var_b: f32, floor: f64) -> f64 {
-    let d = f64::from(a) - f64::from(b);
-    let v = (f64::from(var_a).max(0.0) + f64::from(var_b).max(0.0)).max(floor);
+pub fn z_score(a: f64, b: f64, var_a: f64, var_b: f64, floor: f64) -> f64 {
+    let d = a - b;
+    let v = (var_a.max(0.0) + var_b.max(0.0)).max(floor);
     if !d.is_finite() || v.is_nan() || v.is_infinite() {
         f64::NAN
     } else if v == 0.0 {
@@ -267,7 +267,7 @@ pub fn z_test(
     }
     let n = b.pixel_count();
     let alpha_px = sidak_alpha(options.significance, n);
-    let zeros = vec![0.0f32; n];
+    let zeros = vec![0.0f64; n];
     let mut z = Vec::with_capacity(channels.len());
     let mut p_values = Vec::with_capacity(channels.len());
     let mut passed_tests = 0usize;
@@ -336,11 +336,10 @@ pub fn z_test(
 /// # Panics
 /// When `spp == 0`.
 #[must_use]
-pub fn variance_of_mean(per_sample: &Image, spp: u32, per_sample_floor: f32) -> Image {
+pub fn variance_of_mean(per_sample: &Image, spp: u32, per_sample_floor: f64) -> Image {
     assert!(spp > 0, "variance_of_mean: spp must be positive");
-    // spp ≤ 2^32 is represented to within f32 rounding; exact for spp < 2^24.
-    #[allow(clippy::cast_precision_loss)]
-    let n = spp as f32;
+    // Exact: every u32 is an f64.
+    let n = f64::from(spp);
     let mut out = Image::new(per_sample.width, per_sample.height);
     for c in &per_sample.channels {
         out.set_channel(

@@ -23,14 +23,22 @@
 //! `max_relmse`, `max_flip`), `aov` (geometric AOVs: mask mismatches, `t` ULP p99, normal angle
 //! p99, shape/primitive disagreements), `ztest` (Mitsuba's per-pixel Z-test against a reference
 //! mean and its per-sample variance). A reference path may contain `{precision}`; references under
-//! `baselines/` are raycheck's own and are the only files `--bless` (re)writes.
+//! `baselines/` are raycheck's own and are the only files `--bless` (re)writes, in the format
+//! their extension names: `.exr` (f32) or `.npz` (f64, lossless).
+//!
+//! Precision of a comparison: the render's own (`f32` for an f32 render; `f64` for f64 and
+//! `Mp` renders, whose values are correctly rounded to f64) unless the reference holds less: an
+//! `.exr` or `.png` reference is f32, so the render is compared as its f32 rounding (exactly
+//! what an EXR of the render would hold); an `.npz` reference is f64. Both images are rounded
+//! to that precision before any metric, and the `aov` check's `t` ULPs are ULPs of it. A
+//! baseline must have exactly the render's channels.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use crate::image::{read_image, write_exr, Image};
+use crate::image::{read_image, write_exr, write_image, write_npz, Image, Storage};
 use crate::metrics::aov::{aov_metrics, silhouette_mask};
 use crate::metrics::flip::{flip_ldr, DEFAULT_PPD};
 use crate::metrics::heatmap::{write_heatmap, HeatmapScale};
@@ -423,7 +431,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                         std::fs::create_dir_all(d)
                             .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
                     }
-                    write_exr(&ref_path, &job.output.image)
+                    write_image(&ref_path, &job.output.image)
                         .map_err(|e| RegressError::Output(e.to_string()))?;
                     results.push(CheckResult {
                         test: t.name.clone(),
@@ -438,13 +446,27 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                     });
                     continue;
                 }
-                let mut r = check(c, base, &job.output.image, &ref_path, t.spp, render_time);
+                let mut r = check(
+                    c,
+                    base,
+                    &job.output.image,
+                    render_storage(precision),
+                    &ref_path,
+                    t.spp,
+                    render_time,
+                );
                 r.test = t.name.clone();
                 r.precision = precision.name();
                 r.reference = c.reference.replace("{precision}", &precision.name());
                 r.label = reference_label(c);
                 if r.verdict == Verdict::Fail {
-                    write_failure(&out_dir, t, precision, ci, &job.output.image, &ref_path)?;
+                    let failure = Failure {
+                        test: t,
+                        precision,
+                        check: ci,
+                        storage: render_storage(precision),
+                    };
+                    write_failure(&out_dir, &failure, &job.output.image, &ref_path)?;
                 }
                 results.push(r);
             }
@@ -457,11 +479,23 @@ fn channels(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| (*s).to_string()).collect()
 }
 
-/// Runs one check of a rendered image against its reference.
+/// The precision a render's values are meaningful to: f32 for an f32 render (its geometry is
+/// f32; comparing its f64 radiance sums beyond f32 would only measure summation order), f64
+/// for f64 and `Mp` renders.
+#[must_use]
+pub fn render_storage(precision: Precision) -> Storage {
+    match precision {
+        Precision::F32 => Storage::F32,
+        _ => Storage::F64,
+    }
+}
+
+/// Runs one check of a rendered image (meaningful to `render_storage`) against its reference.
 fn check(
     c: &CheckSpec,
     base: &Path,
     img: &Image,
+    render_storage: Storage,
     ref_path: &Path,
     spp: u32,
     render_time: Duration,
@@ -481,6 +515,17 @@ fn check(
         Ok(r) => r,
         Err(e) => return fail(format!("cannot read reference: {e}")),
     };
+    if c.reference.starts_with("baselines/") {
+        // A baseline is a render: a channel missing or left over means it is stale.
+        if let Err(e) = reference.expect_channels(ref_path, &img.channel_names()) {
+            return fail(format!("baseline does not match the render: {e}"));
+        }
+    }
+    // Step: compare at the coarser of the render's and the reference's precision (an f32
+    // reference sees the render's f32 rounding, as its EXR would hold it).
+    let storage = render_storage.coarser(reference.storage);
+    let (rounded, reference) = (img.rounded_to(storage), reference.rounded_to(storage));
+    let img = &rounded;
     let exclude = match &c.silhouettes {
         Some(s) => match read_image(base.join(s))
             .map_err(|e| e.to_string())
@@ -682,8 +727,8 @@ pub fn global_z(
             var_b.channel(c)?,
         );
         for i in 0..xa.len() {
-            d += f64::from(xa[i]) - f64::from(xb[i]);
-            v += f64::from(va[i].max(0.0)) + f64::from(vb[i].max(0.0));
+            d += xa[i] - xb[i];
+            v += va[i].max(0.0) + vb[i].max(0.0);
         }
     }
     (v > 0.0).then(|| d / v.sqrt())
@@ -704,25 +749,45 @@ fn masked_copy(img: &Image, reference: &Image, mask: &[bool]) -> Image {
     out
 }
 
-/// Writes `img`, `ref`, `error` EXRs and a heatmap PNG for a failed check.
+/// Which check of which render failed.
+struct Failure<'a> {
+    test: &'a TestSpec,
+    precision: Precision,
+    check: usize,
+    /// The render's precision ([`render_storage`]).
+    storage: Storage,
+}
+
+/// Writes `img`, `ref`, `error` EXRs and a heatmap PNG for a failed check; when the comparison
+/// ran in f64 (an f64 render against an f64 reference), also `img`, `ref`, `error` as `.npz`,
+/// since the EXRs round away what was compared.
 fn write_failure(
     out: &Path,
-    t: &TestSpec,
-    precision: Precision,
-    ci: usize,
+    f: &Failure<'_>,
     img: &Image,
     ref_path: &Path,
 ) -> Result<(), RegressError> {
-    let dir = out.join(&t.name).join(precision.name());
+    let dir = out.join(&f.test.name).join(f.precision.name());
     std::fs::create_dir_all(&dir)
         .map_err(|e| RegressError::Output(format!("{}: {e}", dir.display())))?;
-    let stem = format!("check{ci}");
+    let stem = format!("check{}", f.check);
+    let reference = read_image(ref_path).ok();
+    let full = reference
+        .as_ref()
+        .is_some_and(|r| f.storage.coarser(r.storage) == Storage::F64);
     let w = |name: &str, i: &Image| {
         write_exr(dir.join(format!("{stem}_{name}.exr")), i)
-            .map_err(|e| RegressError::Output(e.to_string()))
+            .map_err(|e| RegressError::Output(e.to_string()))?;
+        if full {
+            // Values outside a known channel's domain cannot go to .npz: the EXR still has them.
+            if let Err(e) = write_npz(dir.join(format!("{stem}_{name}.npz")), i) {
+                eprintln!("raycheck regress: {e}");
+            }
+        }
+        Ok::<(), RegressError>(())
     };
     w("img", img)?;
-    if let Ok(reference) = read_image(ref_path) {
+    if let Some(reference) = reference {
         w("ref", &reference)?;
         if reference.width == img.width && reference.height == img.height {
             let names: Vec<String> = img
@@ -740,11 +805,13 @@ fn write_failure(
                 err.set_channel(n, d);
             }
             w("error", &err)?;
-            let pairs: Vec<(&[f32], &[f32])> = names
+            let pairs: Vec<(&[f64], &[f64])> = names
                 .iter()
                 .filter_map(|n| Some((img.channel(n)?, reference.channel(n)?)))
                 .collect();
-            let all = abs_diff_map(&pairs);
+            // Step: the heatmap is a display: f32 is plenty.
+            #[allow(clippy::cast_possible_truncation)]
+            let all: Vec<f32> = abs_diff_map(&pairs).iter().map(|&v| v as f32).collect();
             write_heatmap(
                 dir.join(format!("{stem}_heatmap.png")),
                 &all,

@@ -174,7 +174,9 @@ impl RenderStats {
 /// A rendered image and its statistics.
 #[derive(Clone, Debug)]
 pub struct RenderOutput {
-    /// Channels `R G B` (whitted) or the AOV channels.
+    /// Channels `R G B` (whitted) or the AOV channels, in f64 ([`crate::image::Storage::F64`]):
+    /// each value exactly as the integrator produced it (geometry of an `Mp` render rounded
+    /// once, to nearest, by `Real::to_f64`). Writing it as `.exr` rounds to f32; `.npz` keeps it.
     pub image: Image,
     /// Statistics.
     pub stats: RenderStats,
@@ -242,14 +244,14 @@ fn run<R: Real, I: Integrator<R>>(
     let wall = start.elapsed();
     bar.finish_and_clear();
     let n = (w * h) as usize;
-    let mut planes = vec![vec![0f32; n]; names.len()];
+    let mut planes = vec![vec![0f64; n]; names.len()];
     for ((x0, y0), px) in results {
         let mut k = 0;
         for y in y0..(y0 + TILE).min(h) {
             for x in x0..(x0 + TILE).min(w) {
                 let i = (y * w + x) as usize;
                 for (c, v) in px[k].iter().enumerate() {
-                    planes[c][i] = *v as f32;
+                    planes[c][i] = *v;
                 }
                 k += 1;
             }
