@@ -9,12 +9,12 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use raycheck::image::tonemap::tonemap_rgb8;
 use raycheck::image::{
-    read_png, srgb_decode, srgb_encode, write_exr, write_png_bytes, Image, Storage,
+    read_png, srgb_decode, srgb_encode, write_exr, write_npz, write_png_bytes, Image, Storage,
 };
 use raycheck::metrics::aov::{
     angle_degrees, aov_metrics, silhouette_mask, ulp_distance, ulp_distance_f32, ulp_distance_f64,
 };
-use raycheck::metrics::cli::{compare, run_compare_code, CompareArgs};
+use raycheck::metrics::cli::{compare, format_report, run_compare_code, CompareArgs};
 use raycheck::metrics::flip::{flip_ldr, flip_srgb8, DEFAULT_PPD};
 use raycheck::metrics::heatmap::{
     heatmap_rgb8, magma, write_heatmap, HeatmapScale, NON_FINITE_COLOUR,
@@ -1122,4 +1122,94 @@ fn flip_matches_flip_evaluator() {
             (FLIP_W * FLIP_H) as u64
         );
     }
+}
+
+/// An f64 AOV image whose `t` values f32 cannot hold (1/3 + small multiples of 2^-40).
+fn aov_image_f64() -> Image {
+    let (w, h) = (8, 4);
+    let mut img = Image::new(w, h);
+    let n = w * h;
+    img.set_channel("mask", vec![1.0; n]);
+    img.set_channel(
+        "t",
+        (0..n)
+            .map(|i| 1.0 / 3.0 + i as f64 * 2f64.powi(-40))
+            .collect(),
+    );
+    for (name, v) in [("N.X", 0.0), ("N.Y", 0.0), ("N.Z", 1.0)] {
+        img.set_channel(name, vec![v; n]);
+    }
+    img.set_channel("shape", vec![0.0; n]);
+    img.set_channel("prim", vec![0.0; n]);
+    img
+}
+
+#[test]
+fn compare_reads_npz_and_runs_at_the_coarser_precision() {
+    let dir = scratch("compare_npz");
+    let p = |n: &str| dir.join(n).to_string_lossy().into_owned();
+    let reference = aov_image_f64();
+    // The test image: every t one f64 ulp up.
+    let mut test = reference.clone();
+    let t: Vec<f64> = test
+        .channel("t")
+        .unwrap()
+        .iter()
+        .map(|t| t.next_up())
+        .collect();
+    test.set_channel("t", t);
+    write_npz(p("ref.npz"), &reference).unwrap();
+    write_npz(p("test.npz"), &test).unwrap();
+    write_exr(p("ref.exr"), &reference).unwrap();
+    // Two .npz: compared in f64, the 1-ulp change is seen.
+    let r = compare(&args(&[
+        &p("test.npz"),
+        &p("ref.npz"),
+        "--metric",
+        "aov,idiff",
+        "--fail",
+        "0",
+    ]))
+    .unwrap();
+    assert_eq!(r.storage, Storage::F64);
+    let aov = r.aov.as_ref().unwrap();
+    assert_eq!(aov.storage, Storage::F64);
+    assert_eq!(aov.t_ulp.as_ref().unwrap().max, 1.0);
+    assert_eq!(
+        r.verdict,
+        Verdict::Fail,
+        "idiff at fail 0 sees a 5.6e-17 difference"
+    );
+    assert!(format_report(&r, &[]).contains("t error [f64 ulp]"));
+    // Against the EXR of the reference: compared in f32, where the two are the same image.
+    let r = compare(&args(&[
+        &p("test.npz"),
+        &p("ref.exr"),
+        "--metric",
+        "aov,idiff",
+        "--fail",
+        "0",
+    ]))
+    .unwrap();
+    assert_eq!(r.storage, Storage::F32);
+    assert_eq!(r.aov.as_ref().unwrap().t_ulp.as_ref().unwrap().max, 0.0);
+    assert_eq!(r.verdict, Verdict::Pass);
+    // Exit codes: 1 for the f64 failure, 2 for a bad .npz naming the file and the array.
+    assert_eq!(
+        run_compare_code(&args(&[
+            &p("test.npz"),
+            &p("ref.npz"),
+            "--metric",
+            "idiff",
+            "--fail",
+            "0"
+        ])),
+        1
+    );
+    std::fs::write(p("bad.npz"), b"PK\x03\x04 not really").unwrap();
+    let e = compare(&args(&[&p("bad.npz"), &p("ref.npz")]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.npz"), "{e}");
+    assert_eq!(run_compare_code(&args(&[&p("bad.npz"), &p("ref.npz")])), 2);
 }

@@ -1,10 +1,11 @@
 //! The regression suite: the committed set passes, deliberately broken renders fail (each caught
 //! by a check against Mitsuba or Embree, not only by raycheck's own baselines), and the Z-test's
-//! false-failure rate on unbiased renders is measured.
+//! false-failure rate on unbiased renders is measured; own baselines in `.npz` are compared in
+//! the render's precision (f64 for f64 and Mp renders), EXR ones in f32.
 
 use std::path::{Path, PathBuf};
 
-use raycheck::image::{read_image, Image};
+use raycheck::image::{read_image, write_image, Image, Storage};
 use raycheck::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
 use raycheck::real::Precision;
 use raycheck::regress::{global_z, run, CheckResult, Perturbation, RunOptions, Verdict};
@@ -191,4 +192,186 @@ fn z_test_false_failure_rate_on_unbiased_renders() {
     assert_eq!(failed_two, 0);
     assert!(frac_two < 0.05e-2, "{frac_two}");
     assert!(max_global < 5.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Own baselines in .npz: compared in the render's precision
+
+/// A small manifest in a fresh folder: one AOV test of a sphere on a plane in f32, f64 and
+/// Mp<113>, with a bit-exact own baseline in the format `ext` names.
+fn npz_manifest(name: &str, ext: &str) -> PathBuf {
+    let dir = out_dir(name).join("manifest");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    std::fs::write(
+        dir.join("scenes/tiny.toml"),
+        r#"
+[camera]
+origin = [0.0, 3.0, 5.0]
+target = [0.0, 0.4, 0.0]
+up     = [0.0, 1.0, 0.0]
+fov    = 40
+width  = 24
+height = 18
+
+[materials.white]
+type   = "diffuse"
+albedo = [0.7, 0.7, 0.7]
+
+[[shapes]]
+type     = "sphere"
+center   = [0.0, 0.75, 0.0]
+radius   = 0.75
+material = "white"
+
+[[shapes]]
+type     = "plane"
+point    = [0.0, 0.0, 0.0]
+normal   = [0.0, 1.0, 0.0]
+material = "white"
+"#,
+    )
+    .unwrap();
+    let manifest = dir.join("manifest.toml");
+    std::fs::write(
+        &manifest,
+        format!(
+            r#"
+[[test]]
+name = "tiny_aov"
+scene = "scenes/tiny.toml"
+integrator = "aov"
+precisions = ["f32", "f64", "mp:113"]
+
+  [[test.check]]
+  kind = "aov"
+  reference = "baselines/tiny_aov_{{precision}}.{ext}"
+  max_mask_mismatch = 0.0
+  max_t_ulp_p99 = 0.0
+  max_normal_deg_p99 = 0.0
+  max_id_mismatch = 0.0
+  why = "bit-identical geometry"
+"#
+        ),
+    )
+    .unwrap();
+    manifest
+}
+
+fn run_manifest(manifest: &Path, bless: bool, name: &str) -> Vec<CheckResult> {
+    let opts = RunOptions {
+        bless,
+        out_dir: Some(out_dir(name).join("out")),
+        ..RunOptions::default()
+    };
+    run(manifest, &opts).expect("manifest runs")
+}
+
+/// Adds one f64 ulp to every hit pixel's `t` of a baseline (a change f32 cannot hold).
+fn nudge_t(path: &Path) {
+    let mut img = read_image(path).unwrap();
+    let mask = img.channel("mask").unwrap().to_vec();
+    let t: Vec<f64> = img
+        .channel("t")
+        .unwrap()
+        .iter()
+        .zip(&mask)
+        .map(|(&t, &m)| if m > 0.5 { t.next_up() } else { t })
+        .collect();
+    img.set_channel("t", t);
+    write_image(path, &img).unwrap();
+}
+
+#[test]
+fn npz_baselines_are_blessed_and_compared_in_the_renders_precision() {
+    let manifest = npz_manifest("npz_baseline", "npz");
+    let base = manifest.parent().unwrap().join("baselines");
+    let blessed = run_manifest(&manifest, true, "npz_baseline");
+    assert_eq!(blessed.len(), 3);
+    for p in ["f32", "f64", "mp113"] {
+        let path = base.join(format!("tiny_aov_{p}.npz"));
+        assert_eq!(read_image(&path).unwrap().storage, Storage::F64, "{p}");
+    }
+    let results = run_manifest(&manifest, false, "npz_baseline");
+    let storage = |r: &CheckResult| r.metrics["storage"].as_str().unwrap().to_string();
+    for r in &results {
+        assert_eq!(r.verdict, Verdict::Pass, "{r:#?}");
+        let want = if r.precision == "f32" { "F32" } else { "F64" };
+        assert_eq!(storage(r), want, "{}: comparison precision", r.precision);
+    }
+    // One f64 ulp on every hit depth: the f64 and Mp comparisons see it, the f32 one cannot.
+    for p in ["f32", "f64", "mp113"] {
+        nudge_t(&base.join(format!("tiny_aov_{p}.npz")));
+    }
+    let results = run_manifest(&manifest, false, "npz_nudged");
+    let verdicts: Vec<(String, Verdict)> = results
+        .iter()
+        .map(|r| (r.precision.clone(), r.verdict))
+        .collect();
+    assert_eq!(
+        verdicts,
+        [
+            ("f32".into(), Verdict::Pass),
+            ("f64".into(), Verdict::Fail),
+            ("mp113".into(), Verdict::Fail)
+        ],
+        "{results:#?}"
+    );
+    assert!(
+        results[1].summary.contains("t ulp p50 1.0"),
+        "{}",
+        results[1].summary
+    );
+    // The failure images of an f64 comparison come in .npz too.
+    let fail_dir = out_dir("npz_nudged").join("out/tiny_aov/f64");
+    assert!(fail_dir.join("check0_img.npz").exists() && fail_dir.join("check0_ref.npz").exists());
+}
+
+#[test]
+fn exr_baselines_stay_f32_comparisons() {
+    let manifest = npz_manifest("exr_baseline", "exr");
+    let base = manifest.parent().unwrap().join("baselines");
+    run_manifest(&manifest, true, "exr_baseline");
+    for p in ["f32", "f64", "mp113"] {
+        let path = base.join(format!("tiny_aov_{p}.exr"));
+        assert_eq!(read_image(&path).unwrap().storage, Storage::F32, "{p}");
+    }
+    // The same nudge is below f32 resolution: nothing to see in an EXR baseline.
+    for p in ["f32", "f64", "mp113"] {
+        nudge_t(&base.join(format!("tiny_aov_{p}.exr")));
+    }
+    for r in run_manifest(&manifest, false, "exr_nudged") {
+        assert_eq!(r.verdict, Verdict::Pass, "{r:#?}");
+        assert_eq!(r.metrics["storage"], "F32");
+    }
+}
+
+#[test]
+fn a_baseline_with_other_channels_than_the_render_fails_naming_them() {
+    let manifest = npz_manifest("npz_channels", "npz");
+    let base = manifest.parent().unwrap().join("baselines");
+    run_manifest(&manifest, true, "npz_channels");
+    // f32: a channel missing; f64: a channel the render does not produce.
+    let path = base.join("tiny_aov_f32.npz");
+    let mut img = read_image(&path).unwrap();
+    img.channels.retain(|c| c.name != "prim");
+    write_image(&path, &img).unwrap();
+    let path = base.join("tiny_aov_f64.npz");
+    let mut img = read_image(&path).unwrap();
+    img.set_channel("extra", vec![0.0; img.pixel_count()]);
+    write_image(&path, &img).unwrap();
+    let results = run_manifest(&manifest, false, "npz_channels_run");
+    assert_eq!(results[0].verdict, Verdict::Fail);
+    assert!(
+        results[0].summary.contains("tiny_aov_f32.npz") && results[0].summary.contains("`prim`"),
+        "{}",
+        results[0].summary
+    );
+    assert_eq!(results[1].verdict, Verdict::Fail);
+    assert!(
+        results[1].summary.contains("unexpected channel `extra`"),
+        "{}",
+        results[1].summary
+    );
+    assert_eq!(results[2].verdict, Verdict::Pass);
 }
