@@ -170,6 +170,8 @@ struct Agreement {
     rel: Vec<f64>,
     /// Pixels hit in both whose `t` is not the exact depth correctly rounded to f64.
     not_correctly_rounded: usize,
+    /// Where the largest relative error is: `(x, y, shape index)`.
+    worst: (usize, usize, f64),
 }
 
 impl Agreement {
@@ -201,7 +203,9 @@ fn agreement(img: &Image, exact: &[Option<Closest>]) -> Agreement {
         id_mismatches: 0,
         rel: Vec::new(),
         not_correctly_rounded: 0,
+        worst: (0, 0, -1.0),
     };
+    let mut worst_rel = -1.0f64;
     for (i, e) in exact.iter().enumerate() {
         match (mask[i] > 0.5, e) {
             (false, None) => {}
@@ -216,7 +220,12 @@ fn agreement(img: &Image, exact: &[Option<Closest>]) -> Agreement {
                 // The relative error, taken in 256-bit MPFR from the exact value.
                 let x = te.to_float(256);
                 let err = Float::with_val(256, Float::with_val(256, t[i]) - &x) / &x;
-                a.rel.push(err.to_f64().abs());
+                let rel = err.to_f64().abs();
+                if rel > worst_rel {
+                    worst_rel = rel;
+                    a.worst = (i % img.width, i / img.width, shape[i]);
+                }
+                a.rel.push(rel);
                 if t[i].to_bits() != te.round::<f64>().to_bits() {
                     a.not_correctly_rounded += 1;
                 }
@@ -283,13 +292,16 @@ fn verdict<R: Real>(name: &str, a: &Agreement) -> Result<(), String> {
 /// Prints the measurements of one scene (`--nocapture` shows them).
 fn report<R: Real>(name: &str, a: &Agreement) {
     println!(
-        "{name} {} ({} px, {} hit): t relative error median {:.3e}, max {:.3e}; {} not \
-         correctly rounded; {} mask and {} id mismatches",
+        "{name} {} ({} px, {} hit): t relative error median {:.3e}, max {:.3e} (pixel ({}, {}), \
+         shape {}); {} not correctly rounded; {} mask and {} id mismatches",
         R::NAME,
         a.pixels,
         a.both,
         a.median(),
         a.max(),
+        a.worst.0,
+        a.worst.1,
+        a.worst.2,
         a.not_correctly_rounded,
         a.mask_mismatches,
         a.id_mismatches
