@@ -457,9 +457,9 @@ fn zero_bounces_is_the_camera_ray_aov<R: Real>() {
                 };
                 let i = (y * 40 + x) as usize;
                 for (c, v) in names.iter().zip(want) {
-                    // The image stores each value rounded to f32, as `run` does.
+                    // The image keeps each value in f64, as `run` does (bit for bit).
                     let got = img.channel(c).unwrap()[i];
-                    assert_eq!(got, v as f32, "{} {c} at ({x}, {y})", R::NAME);
+                    assert_eq!(got.to_bits(), v.to_bits(), "{} {c} at ({x}, {y})", R::NAME);
                 }
             }
         }
