@@ -501,14 +501,14 @@ fn aov_bounces_reports_the_kth_hit() {
                     k,
                     OffsetStrategy::ErrorBound,
                 );
-                let mask = f64::from(img.channel("mask").unwrap()[i]);
-                let shape = f64::from(img.channel("shape").unwrap()[i]);
+                let mask = img.channel("mask").unwrap()[i];
+                let shape = img.channel("shape").unwrap()[i];
                 match chain.end {
                     ChainEnd::Reached => {
                         let sh = &chain.hits[k as usize].1;
                         assert_eq!(mask, 1.0);
                         assert_eq!(shape, f64::from(scene.origin_of(sh.prim).0));
-                        let t = f64::from(img.channel("t").unwrap()[i]);
+                        let t = img.channel("t").unwrap()[i];
                         assert!(
                             (t - sh.hit.t).abs() <= 1e-6 * sh.hit.t,
                             "t of the last segment"
