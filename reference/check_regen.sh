@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the deterministic references (aov, and embree / direct where the scene has them)
+# Regenerate the deterministic references (aov, and embree / direct / whitted where the scene has them)
 # of the given scenes (default: every scene with committed references) with the pinned
 # generator into a temporary folder and compare them with the committed ones in
 # reference/images/SCENE. Exit 1 on any difference beyond the rules.
@@ -33,7 +33,7 @@ py="$here/.venv/bin/python"
 # generator run: Mitsuba's start-up is paid once).
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
-"$py" "$here/generate.py" --scenes-dir "$scenes_dir" --scene "$@" --only aov,embree,direct \
+"$py" "$here/generate.py" --scenes-dir "$scenes_dir" --scene "$@" --only aov,embree,direct,whitted \
     --out "$tmp" >"$tmp/generate.log" || { cat "$tmp/generate.log" >&2; exit 1; }
 
 # Step 3: compare every deterministic file that the committed folder holds.
@@ -41,7 +41,7 @@ status=0
 for scene in "$@"; do
     committed="$here/images/$scene"
     files=()
-    for f in mitsuba_aov.exr embree.exr mitsuba_direct.exr; do
+    for f in mitsuba_aov.exr embree.exr mitsuba_direct.exr mitsuba_whitted.exr; do
         [[ -f "$committed/$f" ]] && files+=("$f")
     done
     echo "check_regen: $scene"

@@ -4,12 +4,17 @@
 Run with the pinned venv (see setup_venv.sh):
 
     reference/.venv/bin/python reference/generate.py [--scene NAME ...] [--out DIR]
-                                                     [--only aov,embree,direct,path,camera]
+                                                     [--only aov,embree,direct,whitted,path,camera]
 
 Per scene `reference/scenes/NAME.toml` it writes `OUT/NAME/`:
   mitsuba_aov.exr      t, P.X P.Y P.Z, N.X N.Y N.Z, shape, prim, mask   (every scene)
   embree.exr           t, prim, shape, N.X N.Y N.Z, mask                (all-triangle scenes)
   mitsuba_direct.exr   R G B at pixel centres                           (only point/directional lights)
+  mitsuba_whitted.exr  R G B at pixel centres, the Whitted integrator below on Mitsuba's
+                       ray_intersect / BSDF components / emitters, plus mask and shape =
+                       a 24-bit signature of the shapes its ray tree met and of its shadow
+                       rays' outcomes (a silhouette key)
+                                                                       (only point/directional lights)
   mitsuba_path.exr     R G B, mean of `path` at high spp                (scenes with an area light)
   mitsuba_path_var.exr R G B, variance of that mean (sample variance / spp)
   mitsuba_path_sample_var.exr  R G B, per-sample variance (what Mitsuba's test_renders.py
@@ -29,6 +34,7 @@ import platform
 import sys
 import tempfile
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +52,7 @@ from exrio import write_exr  # noqa: E402
 from scenefmt import Scene, SceneError, load_scene  # noqa: E402
 
 VARIANT = "scalar_rgb"
-ALL_STEPS = ["aov", "embree", "direct", "path", "camera"]
+ALL_STEPS = ["aov", "embree", "direct", "whitted", "path", "camera"]
 
 # Path-traced references: total samples per pixel, split into PATH_BATCHES independent renders.
 PATH_SPP = 16384
@@ -325,6 +331,147 @@ def render_direct(scene: Scene, plain: dict, out: Path, meta: dict):
 
 
 # ---------------------------------------------------------------------------------------------
+# Tier 2b: Whitted ray tracing on Mitsuba's building blocks, at pixel centres (deterministic)
+# ---------------------------------------------------------------------------------------------
+
+
+class MitsubaWhitted:
+    """raycheck's `whitted` integrator (src/render/whitted.rs), written on Mitsuba's Python API.
+
+    Every geometric and radiometric step is Mitsuba's: `scene.ray_intersect` for camera and
+    secondary rays, `emitter.sample_direction` for the delta lights (point: I/r², directional:
+    E), `si.spawn_ray_to` + `scene.ray_test` for shadow rays, `bsdf.eval` for diffuse surfaces,
+    and `bsdf.sample` with `BSDFContext.component` fixed to one component for the specular ones
+    (conductor: component 0; dielectric: 0 = reflection with weight F, 1 = transmission with
+    weight (1 − F)·η_ti²). Selecting the component makes the sample deterministic (no random
+    choice between reflection and refraction). The semantics are raycheck's:
+      - depth: the camera ray has depth 0; a mirror or glass hit spawns its rays only while
+        depth < max_depth; a ray that hits nothing returns 0;
+      - diffuse: the sum over every delta light of BRDF·cosθ·(I/r² or E) when the shadow ray is
+        unblocked, plus albedo·ambient when the scene sets `ambient`;
+      - mirror: reflectance · L(reflected ray);
+      - glass: F · L(reflected) + (1 − F) · L(refracted), F = 1 (no refracted ray) under total
+        internal reflection. raycheck carries no η² radiance scaling across the interface, so
+        the transmitted weight is Mitsuba's divided by η_ti² (= multiplied by bs.eta²). (On
+        closed dielectrics with camera and lights outside, the factors cancel on every path
+        that reaches a light, so the radiance is the same either way.)
+    Offsets are Mitsuba's own (spawn_ray, spawn_ray_to), not raycheck's.
+    """
+
+    def __init__(self, scene: Scene, msc, max_depth: int):
+        self.scene = scene
+        self.msc = msc
+        self.max_depth = max_depth
+        self.emitters = list(msc.emitters())
+        self.kinds = [scene.materials[s["material"]]["type"] for s in scene.shapes]
+        self.albedo = [np.asarray(scene.materials[s["material"]].get("albedo", [0, 0, 0]), float)
+                       for s in scene.shapes]
+        self.ambient = None if scene.ambient is None else np.asarray(scene.ambient, float)
+        self.rays = 0
+
+    def trace(self, ray, depth: int, path: list) -> np.ndarray:
+        """Radiance along `ray` (float64 sums of Mitsuba's float32 values); appends to `path`
+        the index of every shape the ray tree meets (−1 for a miss) and the outcome of every
+        shadow ray (−2 blocked, −3 clear)."""
+        self.rays += 1
+        si = self.msc.ray_intersect(ray)
+        if not si.is_valid():
+            path.append(-1)
+            return np.zeros(3)
+        shape = tm.shape_index_of(si.shape.id())
+        path.append(shape)
+        bsdf = si.bsdf()
+        kind = self.kinds[shape]
+        l = np.zeros(3)
+        if kind == "diffuse":
+            ctx = mi.BSDFContext()
+            for e in self.emitters:
+                # Step 1: the delta light's direction, distance and I/r² (or E): its pdf is 1.
+                ds, spec = e.sample_direction(si, mi.ScalarPoint2f(0.5, 0.5))
+                spec = np.array(spec, float)
+                if not np.any(spec > 0):
+                    continue
+                # Step 2: BRDF·cosθ for that direction (0 below the surface).
+                f = np.array(bsdf.eval(ctx, si, si.to_local(ds.d)), float)
+                if not np.any(f > 0):
+                    continue
+                # Step 3: the shadow ray to the light (Mitsuba's offset and shadow epsilon).
+                self.rays += 1
+                blocked = self.msc.ray_test(si.spawn_ray_to(ds.p))
+                path.append(-2 if blocked else -3)  # shadow edges are silhouettes too
+                if blocked:
+                    continue
+                l += f * spec
+            if self.ambient is not None:
+                l += self.albedo[shape] * self.ambient
+        elif kind in ("mirror", "glass"):
+            if depth < self.max_depth:
+                components = [0] if kind == "mirror" else [0, 1]
+                for c in components:
+                    ctx = mi.BSDFContext()
+                    ctx.component = c
+                    bs, w = bsdf.sample(ctx, si, 0.5, mi.ScalarPoint2f(0.5, 0.5))
+                    w = np.array(w, float)
+                    if c == 1:
+                        w = w * float(bs.eta) ** 2  # undo the η_ti² radiance scaling (above)
+                    if bs.pdf <= 0 or not np.any(w > 0):
+                        continue  # transmission under total internal reflection
+                    nxt = si.spawn_ray(si.to_world(bs.wo))
+                    l += w * self.trace(nxt, depth + 1, path)
+        else:
+            raise SceneError(f"{self.scene.path}: material type {kind!r} has no Whitted reference")
+        return l
+
+
+def path_signature(path: list) -> float:
+    """A 24-bit hash of the shapes a pixel's ray tree met and of its shadow-ray outcomes, exact
+    in float32: neighbouring pixels with different signatures straddle an edge seen directly,
+    in a mirror or through glass, or the edge of a shadow."""
+    return float(zlib.crc32(np.asarray(path, "<i4").tobytes()) & 0xFFFFFF)
+
+
+def render_whitted(scene: Scene, plain: dict, out: Path, meta: dict):
+    cam = scene.camera
+    w, h = cam["width"], cam["height"]
+    max_depth = scene.render.get("max_depth", DEFAULT_MAX_DEPTH)
+    d = dict(plain)
+    d["sensor"] = tm.sensor_dict(cam, pixel_stratified())
+    msc = load(d)
+    wh = MitsubaWhitted(scene, msc, max_depth)
+    # The camera rays of the aov step: Mitsuba's sensor at the exact pixel centres.
+    _, o_ray, dirs, _ = camera_rays(msc.sensors()[0], w, h)
+    rgb = np.zeros((h, w, 3))
+    sig = np.zeros((h, w))
+    mask = np.zeros((h, w))
+    t0 = time.perf_counter()
+    for y in range(h):
+        for x in range(w):
+            ray = mi.Ray3f(mi.ScalarPoint3f(*o_ray[y, x]), mi.ScalarVector3f(*dirs[y, x]))
+            ray.maxt = tm.FAR_CLIP
+            path = []
+            rgb[y, x] = wh.trace(ray, 0, path)
+            sig[y, x] = path_signature(path)
+            mask[y, x] = float(path[0] >= 0)
+    wall = time.perf_counter() - t0
+    write_exr(out / "mitsuba_whitted.exr",
+              {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2], "mask": mask, "shape": sig})
+    meta["renders"]["whitted"] = {
+        "file": "mitsuba_whitted.exr",
+        "mitsuba_dict": d,
+        "integrator": "generate.py MitsubaWhitted (Python, on Mitsuba's ray_intersect, BSDF "
+                      "components, emitters and ray_test)",
+        "max_depth": max_depth,
+        "ambient": scene.ambient,
+        "camera_rays": "Mitsuba's sensor.sample_ray at the pixel centres (as the aov step)",
+        "channels": "R G B radiance; mask = camera ray hit; shape = 24-bit CRC of the shape "
+                    "indices met by the ray tree and its shadow-ray outcomes (a silhouette key, "
+                    "not a shape index)",
+        "rays": wh.rays,
+        "wall_time_s": round(wall, 3),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
 # Tier 3: path tracing with a variance image
 # ---------------------------------------------------------------------------------------------
 
@@ -512,6 +659,10 @@ def generate_scene(scene: Scene, out_root: Path, steps: list, path_spp: int, bat
         if "direct" in steps and kinds and kinds <= {"point", "directional"} and not problem:
             print(f"[{scene.name}] direct", flush=True)
             render_direct(scene, plain, out, meta)
+        if "whitted" in steps and kinds and kinds <= {"point", "directional"} and not problem \
+                and scene.render.get("integrator") == "whitted":
+            print(f"[{scene.name}] whitted", flush=True)
+            render_whitted(scene, plain, out, meta)
         if "path" in steps and "area" in kinds and not problem:
             print(f"[{scene.name}] path ({path_spp} spp)", flush=True)
             render_path(scene, plain, out, meta, path_spp, batches)
