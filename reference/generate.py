@@ -368,18 +368,26 @@ class MitsubaWhitted:
                        for s in scene.shapes]
         self.ambient = None if scene.ambient is None else np.asarray(scene.ambient, float)
         self.rays = 0
+        self.max_radiance = 0.0
 
-    def trace(self, ray, depth: int, path: list) -> np.ndarray:
-        """Radiance along `ray` (float64 sums of Mitsuba's float32 values); appends to `path`
-        the index of every shape the ray tree meets (−1 for a miss) and the outcome of every
-        shadow ray (−2 blocked, −3 clear)."""
+    def trace(self, ray, depth: int, path: list, throughput: float = 1.0) -> np.ndarray:
+        """Radiance along `ray` (float64 sums of Mitsuba's float32 values).
+
+        Appends to `path` the events whose change could move the pixel by more than
+        KEY_MIN_EFFECT: the index of the shape a ray meets (−1 for a miss) when the ray's
+        throughput (largest channel of the product of specular weights from the camera) times
+        KEY_RADIANCE_BOUND exceeds it, and the outcome of a shadow ray (−2 blocked, −3 clear)
+        when its throughput times the light's contribution there exceeds it."""
         self.rays += 1
         si = self.msc.ray_intersect(ray)
+        significant = throughput * KEY_RADIANCE_BOUND >= KEY_MIN_EFFECT
         if not si.is_valid():
-            path.append(-1)
+            if significant:
+                path.append(-1)
             return np.zeros(3)
         shape = tm.shape_index_of(si.shape.id())
-        path.append(shape)
+        if significant:
+            path.append(shape)
         bsdf = si.bsdf()
         kind = self.kinds[shape]
         l = np.zeros(3)
@@ -398,7 +406,8 @@ class MitsubaWhitted:
                 # Step 3: the shadow ray to the light (Mitsuba's offset and shadow epsilon).
                 self.rays += 1
                 blocked = self.msc.ray_test(si.spawn_ray_to(ds.p))
-                path.append(-2 if blocked else -3)  # shadow edges are silhouettes too
+                if throughput * float(np.max(f * spec)) >= KEY_MIN_EFFECT:
+                    path.append(-2 if blocked else -3)  # shadow edges are silhouettes too
                 if blocked:
                     continue
                 l += f * spec
@@ -417,10 +426,20 @@ class MitsubaWhitted:
                     if bs.pdf <= 0 or not np.any(w > 0):
                         continue  # transmission under total internal reflection
                     nxt = si.spawn_ray(si.to_world(bs.wo))
-                    l += w * self.trace(nxt, depth + 1, path)
+                    l += w * self.trace(nxt, depth + 1, path, throughput * float(np.max(w)))
         else:
             raise SceneError(f"{self.scene.path}: material type {kind!r} has no Whitted reference")
+        self.max_radiance = max(self.max_radiance, float(np.max(l)))
         return l
+
+
+# The silhouette key of a Whitted pixel holds only events that could change the pixel by at least
+# KEY_MIN_EFFECT, a tenth of the regress check's `fail` threshold (1e-4): deep branches of the
+# ray tree through glass carry weights far below that, and keying on them marks nearly every
+# pixel seen through glass as a silhouette. KEY_RADIANCE_BOUND bounds the radiance any ray can
+# return (render_whitted checks it: measured maximum 0.65 over every ray of both scenes).
+KEY_MIN_EFFECT = 1e-5
+KEY_RADIANCE_BOUND = 1.0
 
 
 def path_signature(path: list) -> float:
@@ -453,6 +472,10 @@ def render_whitted(scene: Scene, plain: dict, out: Path, meta: dict):
             sig[y, x] = path_signature(path)
             mask[y, x] = float(path[0] >= 0)
     wall = time.perf_counter() - t0
+    if wh.max_radiance > KEY_RADIANCE_BOUND:
+        raise RuntimeError(f"{scene.name}: a ray returned radiance {wh.max_radiance:.3g} > "
+                           f"KEY_RADIANCE_BOUND = {KEY_RADIANCE_BOUND}: the silhouette key would "
+                           "drop events that matter; raise the bound")
     write_exr(out / "mitsuba_whitted.exr",
               {"R": rgb[..., 0], "G": rgb[..., 1], "B": rgb[..., 2], "mask": mask, "shape": sig})
     meta["renders"]["whitted"] = {
@@ -467,6 +490,8 @@ def render_whitted(scene: Scene, plain: dict, out: Path, meta: dict):
                     "indices met by the ray tree and its shadow-ray outcomes (a silhouette key, "
                     "not a shape index)",
         "rays": wh.rays,
+        "silhouette_key": {"min_effect": KEY_MIN_EFFECT, "radiance_bound": KEY_RADIANCE_BOUND,
+                           "max_radiance_of_any_ray": wh.max_radiance},
         "wall_time_s": round(wall, 3),
     }
 

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use raycheck::image::{read_image, Image};
 use raycheck::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
 use raycheck::real::Precision;
-use raycheck::regress::{global_z, run, CheckResult, Perturbation, RunOptions, Verdict};
+use raycheck::regress::{global_z, run, CheckResult, Perturbation, RunOptions, SceneEdit, Verdict};
 use raycheck::render::{render_loaded, IntegratorKind, RenderOptions};
-use raycheck::scene::{load_scene, IntersectConfig};
+use raycheck::scene::{load_scene, IntersectConfig, LightSpec, LoadedScene, Material};
 
 fn manifest() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/manifest.toml")
@@ -42,7 +42,7 @@ fn external_failures(results: &[CheckResult]) -> Vec<&CheckResult> {
 #[test]
 fn committed_set_passes_tiers_1_and_2() {
     // Tier 3 (path, about 20 s) is run by the test command through `raycheck regress`.
-    for filter in ["_direct", "_aov"] {
+    for filter in ["_direct", "_aov", "_whitted"] {
         let results = run_filtered(filter, None, "pass");
         let failed: Vec<_> = results
             .iter()
@@ -68,6 +68,154 @@ fn assert_caught(filters: &[&str], perturbation: Perturbation, tag: &str, what: 
             ext[0].label,
             ext[0].summary
         );
+    }
+}
+
+/// A named scene edit as a perturbation.
+fn edit(name: &str, f: impl Fn(&mut LoadedScene) + Send + Sync + 'static) -> Perturbation {
+    Perturbation::Edit(SceneEdit {
+        name: name.into(),
+        edit: std::sync::Arc::new(f),
+    })
+}
+
+/// The Whitted tier's perturbations: runs `filter` (one Whitted test) with `perturbation` and
+/// asserts that the check against the generator's Mitsuba Whitted reference fails in every
+/// precision the test renders (f32 and f64), not only an own baseline.
+fn assert_whitted_caught(filter: &str, perturbation: Perturbation, what: &str) {
+    let results = run_filtered(filter, Some(perturbation), "whitted");
+    let mitsuba: Vec<_> = results
+        .iter()
+        .filter(|r| r.label == "mitsuba_whitted")
+        .collect();
+    assert!(
+        mitsuba.len() >= 2,
+        "{filter}: no Mitsuba Whitted check ran: {results:#?}"
+    );
+    for r in &mitsuba {
+        assert_eq!(
+            r.verdict,
+            Verdict::Fail,
+            "{filter} {}: {what} passed the Mitsuba Whitted check: {}",
+            r.precision,
+            r.summary
+        );
+        println!(
+            "{filter} {}: {what}: caught by mitsuba_whitted: {}",
+            r.precision, r.summary
+        );
+    }
+}
+
+/// The names of a scene's materials of one kind, read from the scene file.
+fn materials_of(scene: &str, kind: fn(&Material) -> bool) -> Vec<String> {
+    let s = load_scene(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("reference/scenes")
+            .join(scene),
+    )
+    .unwrap();
+    let names: Vec<String> = s
+        .materials
+        .iter()
+        .filter(|(_, m)| kind(m))
+        .map(|(n, _)| n.clone())
+        .collect();
+    assert!(!names.is_empty(), "{scene} has no such material");
+    names
+}
+
+#[test]
+fn glass_ior_minus_two_percent_is_caught_per_material() {
+    let glasses = materials_of("whitted_glass.toml", |m| {
+        matches!(m, Material::Glass { .. })
+    });
+    assert!(glasses.len() >= 3, "{glasses:?}");
+    for name in glasses {
+        let target = name.clone();
+        let p = edit(&format!("ior of {name} -2 %"), move |s| {
+            for (n, m) in &mut s.materials {
+                if let Material::Glass { ior } = m {
+                    if *n == target {
+                        *ior *= 0.98;
+                    }
+                }
+            }
+        });
+        assert_whitted_caught("whitted_glass_whitted", p, &format!("IOR of `{name}` −2 %"));
+    }
+}
+
+#[test]
+fn constant_fresnel_is_caught() {
+    let p = edit("Fresnel = F(0°)", |s| {
+        s.render.whitted_defects.fresnel_constant = true;
+    });
+    assert_whitted_caught(
+        "whitted_glass_whitted",
+        p,
+        "Fresnel replaced by its normal-incidence value",
+    );
+}
+
+#[test]
+fn disabled_shadow_rays_are_caught() {
+    for filter in ["whitted_glass_whitted", "whitted_mirror_whitted"] {
+        let p = edit("no shadow rays", |s| {
+            s.render.whitted_defects.no_shadows = true
+        });
+        assert_whitted_caught(filter, p, "shadow rays disabled");
+    }
+}
+
+#[test]
+fn mirror_reflectance_minus_five_percent_is_caught_per_material() {
+    for name in materials_of("whitted_mirror.toml", |m| {
+        matches!(m, Material::Mirror { .. })
+    }) {
+        let target = name.clone();
+        let p = edit(&format!("reflectance of {name} -5 %"), move |s| {
+            for (n, m) in &mut s.materials {
+                if let Material::Mirror { reflectance } = m {
+                    if *n == target {
+                        *reflectance = reflectance.map(|r| r * 0.95);
+                    }
+                }
+            }
+        });
+        assert_whitted_caught(
+            "whitted_mirror_whitted",
+            p,
+            &format!("reflectance of `{name}` −5 %"),
+        );
+    }
+}
+
+#[test]
+fn light_times_1_03_is_caught_per_light() {
+    for (filter, scene) in [
+        ("whitted_glass_whitted", "whitted_glass.toml"),
+        ("whitted_mirror_whitted", "whitted_mirror.toml"),
+    ] {
+        let n = load_scene(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("reference/scenes")
+                .join(scene),
+        )
+        .unwrap()
+        .lights
+        .len();
+        assert!(n >= 2, "{scene}: {n} lights");
+        for j in 0..n {
+            let p = edit(&format!("light {j} x1.03"), move |s| {
+                match &mut s.lights[j] {
+                    LightSpec::Point { intensity: c, .. }
+                    | LightSpec::Directional { irradiance: c, .. }
+                    | LightSpec::Area { radiance: c, .. } => *c = c.map(|v| v * 1.03),
+                }
+            });
+            assert_whitted_caught(filter, p, &format!("light {j} ×1.03"));
+        }
     }
 }
 

@@ -217,6 +217,30 @@ pub enum Perturbation {
         /// Triangle index within it.
         index: usize,
     },
+    /// Any other edit of the loaded scene (materials, lights, the integrators' test-only defect
+    /// switches), named for messages.
+    Edit(SceneEdit),
+}
+
+/// A named edit of a loaded scene, for [`Perturbation::Edit`].
+#[derive(Clone)]
+pub struct SceneEdit {
+    /// What the edit does, for messages.
+    pub name: String,
+    /// The edit.
+    pub edit: std::sync::Arc<dyn Fn(&mut LoadedScene) + Send + Sync>,
+}
+
+impl std::fmt::Debug for SceneEdit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SceneEdit({})", self.name)
+    }
+}
+
+impl PartialEq for SceneEdit {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.edit, &other.edit)
+    }
 }
 
 impl Perturbation {
@@ -255,6 +279,7 @@ impl Perturbation {
                     }
                 }
             }
+            Perturbation::Edit(e) => (e.edit)(s),
         }
     }
 }

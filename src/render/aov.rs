@@ -78,7 +78,7 @@ pub fn specular_direction<R: Real>(
                 Refraction::TotalInternal { .. } => Some(reflect(d, &nf).normalize()),
             }
         }
-        Material::Diffuse { .. } | Material::Phong { .. } => None,
+        Material::Diffuse { .. } | Material::Phong { .. } | Material::BlinnPhong { .. } => None,
     }
 }
 

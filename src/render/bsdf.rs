@@ -4,10 +4,10 @@
 //! Directions are unit vectors pointing *away* from the surface: `wo` towards the viewer, `wi`
 //! towards the light. `n` is the primitive's geometric normal as stored (outward for closed
 //! shapes, the given normal for planes and discs, the winding normal for triangles). As in
-//! Mitsuba, `diffuse`, `phong` and `mirror` are one-sided: seen from the back (`n·wo ≤ 0`) they
+//! Mitsuba, `diffuse`, `phong`, `blinn_phong` and `mirror` are one-sided: seen from the back (`n·wo ≤ 0`) they
 //! reflect nothing. `glass` is two-sided.
 
-use std::f64::consts::{FRAC_1_PI, TAU};
+use std::f64::consts::{FRAC_1_PI, PI, TAU};
 
 use glam::DVec3;
 use rand::Rng;
@@ -37,7 +37,64 @@ pub struct BsdfSample<R> {
 /// True for materials with a non-delta lobe (light sampling applies).
 #[must_use]
 pub fn is_smooth(m: &Material) -> bool {
-    matches!(m, Material::Diffuse { .. } | Material::Phong { .. })
+    matches!(
+        m,
+        Material::Diffuse { .. } | Material::Phong { .. } | Material::BlinnPhong { .. }
+    )
+}
+
+/// The normalisation of the Phong lobe `cosⁿα`: `(n+2)/(2π)`, the factor that makes
+/// `∫ k·cosⁿα·cosθi dωi = 1` over the hemisphere when the view is along the normal (there
+/// α = θi, and `∫ cosⁿ⁺¹θ dω = 2π/(n+2)`).
+#[must_use]
+pub fn phong_normalisation(exponent: f64) -> f64 {
+    (exponent + 2.0) / TAU
+}
+
+/// The normalisation of the Blinn–Phong lobe `(n̂·ĥ)ⁿ` by the same convention as
+/// [`phong_normalisation`]: with the view along the normal, `n̂·ĥ = cos(θi/2)`, and
+/// `∫ cosⁿ(θi/2)·cosθi dωi = 8π(2^(−n/2) + n) / ((n+2)(n+4))` (substitute φ = θi/2, u = cos φ),
+/// so `k = (n+2)(n+4) / (8π(2^(−n/2) + n))`.
+#[must_use]
+pub fn blinn_phong_normalisation(exponent: f64) -> f64 {
+    (exponent + 2.0) * (exponent + 4.0) / (8.0 * PI * ((-exponent / 2.0).exp2() + exponent))
+}
+
+/// The BRDF `f(wo, wi)` (no cosine) of a smooth material for unit `n`, `wo`, `wi` on the same
+/// side (the callers' side tests decide that): diffuse `albedo/π`; Phong adds
+/// `specular·(n+2)/(2π)·max(0, r·wo)ⁿ` with `r = 2(wi·n)n − wi` the mirror direction of `wi`;
+/// Blinn–Phong adds `specular·(n+2)(n+4)/(8π(2^(−n/2)+n))·max(0, n·h)ⁿ` with
+/// `h = (wi + wo)/|wi + wo|`. Zero for mirror and glass (delta lobes). Radiometry: `f64`.
+#[must_use]
+pub fn brdf(m: &Material, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
+    match m {
+        Material::Diffuse { albedo } => DVec3::from_array(*albedo) * FRAC_1_PI,
+        Material::Phong {
+            albedo,
+            specular,
+            exponent,
+        } => {
+            // The mirror direction of wi about n, and the lobe around it.
+            let r = 2.0 * wi.dot(n) * n - wi;
+            let c = r.dot(wo).max(0.0);
+            DVec3::from_array(*albedo) * FRAC_1_PI
+                + DVec3::from_array(*specular) * phong_normalisation(*exponent) * c.powf(*exponent)
+        }
+        Material::BlinnPhong {
+            albedo,
+            specular,
+            exponent,
+        } => {
+            // The half vector; wi + wo ≠ 0 when both are on the side of n.
+            let h = (wi + wo).normalize_or_zero();
+            let c = h.dot(n).max(0.0);
+            DVec3::from_array(*albedo) * FRAC_1_PI
+                + DVec3::from_array(*specular)
+                    * blinn_phong_normalisation(*exponent)
+                    * c.powf(*exponent)
+        }
+        Material::Mirror { .. } | Material::Glass { .. } => DVec3::ZERO,
+    }
 }
 
 /// `f(wo, wi)·cos θi` and the solid-angle pdf of sampling `wi` (smooth materials; 0 otherwise).
@@ -47,27 +104,15 @@ pub fn eval(m: &Material, n: DVec3, wo: DVec3, wi: DVec3) -> (DVec3, f64) {
     if co <= 0.0 || ci <= 0.0 {
         return (DVec3::ZERO, 0.0);
     }
-    match m {
-        Material::Diffuse { albedo } => {
-            (DVec3::from_array(*albedo) * FRAC_1_PI * ci, ci * FRAC_1_PI)
-        }
-        Material::Phong {
-            albedo,
-            specular,
-            exponent,
-        } => {
-            let r = 2.0 * wi.dot(n) * n - wi;
-            let c = r.dot(wo).max(0.0);
-            let f = DVec3::from_array(*albedo) * FRAC_1_PI
-                + DVec3::from_array(*specular) * (exponent + 2.0) / TAU * c.powf(*exponent);
-            (f * ci, ci * FRAC_1_PI)
-        }
-        Material::Mirror { .. } | Material::Glass { .. } => (DVec3::ZERO, 0.0),
+    if is_smooth(m) {
+        (brdf(m, n, wo, wi) * ci, ci * FRAC_1_PI)
+    } else {
+        (DVec3::ZERO, 0.0)
     }
 }
 
 /// Samples `wi` for `wo` at a surface with normal `n` (both unit, in `R`): cosine-weighted for
-/// diffuse and Phong, the mirror direction, or the Fresnel-chosen reflection/refraction of glass
+/// diffuse, Phong and Blinn–Phong, the mirror direction, or the Fresnel-chosen reflection/refraction of glass
 /// (Mitsuba's `dielectric`: the lobe is picked with probability F, weight 1; refraction in radiance
 /// mode scales by `η_ti²`). `None` when nothing scatters (back side of a one-sided material).
 ///
@@ -84,7 +129,7 @@ pub fn sample<R: Real>(
 ) -> Option<BsdfSample<R>> {
     let co = n.dot(wo);
     match m {
-        Material::Diffuse { .. } | Material::Phong { .. } => {
+        Material::Diffuse { .. } | Material::Phong { .. } | Material::BlinnPhong { .. } => {
             if co <= R::zero() {
                 return None;
             }

@@ -4,8 +4,11 @@
 //! it) + for each light the unoccluded BRDF·cosθ contribution — point lights `I·cosθ/r²`,
 //! directional lights `E·cosθ`, area lights by `samples` shadow rays to uniform points on the
 //! emitter — + mirror reflection, + Fresnel-weighted reflection and Snell refraction for glass, to
-//! `max_depth` bounces. BRDFs follow Mitsuba 3's radiometry: diffuse `albedo/π`; Phong adds a
-//! normalised lobe `specular·(n+2)/(2π)·cosⁿα` around the mirror direction.
+//! `max_depth` bounces. BRDFs follow Mitsuba 3's radiometry ([`super::bsdf::brdf`]): diffuse
+//! `albedo/π`; Phong adds a normalised lobe `specular·(n+2)/(2π)·cosⁿα` around the mirror
+//! direction, Blinn–Phong `specular·(n+2)(n+4)/(8π(2^(−n/2)+n))·(n̂·ĥ)ⁿ` around the normal.
+//! Glass carries no `η²` radiance scaling (on closed dielectrics with camera and lights outside
+//! the factors cancel on every path that reaches a light).
 //!
 //! Every ray it casts is made in the render's precision `R`: reflected and refracted directions
 //! (Snell and total internal reflection in `R`, [`crate::geometry::optics`]), spawn points, shadow
@@ -21,6 +24,7 @@ use crate::real::Real;
 use crate::scene::{LightSpec, Material, Scene, SceneHit};
 use crate::shapes::Shape;
 
+use super::bsdf::brdf;
 use super::sampling::{pixel_rng, sample_emitter};
 use super::{Counters, Integrator, RenderOptions};
 
@@ -147,23 +151,12 @@ impl Whitted {
         }
         let material = &scene.spec.materials[scene.spec.shapes[shape as usize].material].1;
         match material {
-            Material::Diffuse { albedo } => {
-                let kd = DVec3::from_array(*albedo);
-                l += self.direct(scene, &sh, &n, d, kd, None, rng, counters);
+            Material::Diffuse { albedo }
+            | Material::Phong { albedo, .. }
+            | Material::BlinnPhong { albedo, .. } => {
+                l += self.direct(scene, &sh, &n, d, material, rng, counters);
                 if let Some(a) = scene.spec.ambient {
-                    l += kd * DVec3::from_array(a);
-                }
-            }
-            Material::Phong {
-                albedo,
-                specular,
-                exponent,
-            } => {
-                let kd = DVec3::from_array(*albedo);
-                let ks = DVec3::from_array(*specular);
-                l += self.direct(scene, &sh, &n, d, kd, Some((ks, *exponent)), rng, counters);
-                if let Some(a) = scene.spec.ambient {
-                    l += kd * DVec3::from_array(a);
+                    l += DVec3::from_array(*albedo) * DVec3::from_array(a);
                 }
             }
             Material::Mirror { reflectance } => {
@@ -182,7 +175,17 @@ impl Whitted {
                     let (eta_i, eta_t) = if front { (1.0, *ior) } else { (*ior, 1.0) };
                     let eta = R::lit(eta_i) / R::lit(eta_t);
                     let refr = refract(d, &n, &eta);
-                    let f = fresnel_weight(&refr, eta_i, eta_t);
+                    let f = if scene.spec.render.whitted_defects.fresnel_constant {
+                        // Test-only defect: the normal-incidence reflectance at every angle.
+                        match refr {
+                            Refraction::TotalInternal { .. } => 1.0,
+                            Refraction::Transmitted { .. } => {
+                                ((eta_t - eta_i) / (eta_t + eta_i)).powi(2)
+                            }
+                        }
+                    } else {
+                        fresnel_weight(&refr, eta_i, eta_t)
+                    };
                     let r = reflect(d, &n).normalize();
                     let next = self.offset.spawn(&sh.hit, sh.prim, &r);
                     counters.secondary();
@@ -198,7 +201,7 @@ impl Whitted {
         l
     }
 
-    /// Direct light at a diffuse or Phong point: every light, with shadow rays.
+    /// Direct light at a diffuse, Phong or Blinn–Phong point: every light, with shadow rays.
     #[allow(clippy::too_many_arguments)]
     fn direct<R: Real>(
         &self,
@@ -206,23 +209,17 @@ impl Whitted {
         sh: &SceneHit<R>,
         n: &Vec3<R>,
         d: &Vec3<R>,
-        kd: DVec3,
-        phong: Option<(DVec3, f64)>,
+        material: &Material,
         rng: &mut impl Rng,
         counters: &Counters,
     ) -> DVec3 {
         let nd = dv(n);
         let wo = -dv(d);
         // BRDF for the unit light direction wi (f64: radiometry only).
-        let brdf = |wi: DVec3| -> DVec3 {
-            let mut f = kd / std::f64::consts::PI;
-            if let Some((ks, e)) = phong {
-                let r = 2.0 * wi.dot(nd) * nd - wi;
-                let c = r.dot(wo).max(0.0);
-                f += ks * (e + 2.0) / std::f64::consts::TAU * c.powf(e);
-            }
-            f
-        };
+        let brdf = |wi: DVec3| -> DVec3 { brdf(material, nd, wo, wi) };
+        // Test-only defect: every light visible (the shadow ray is neither cast nor counted).
+        let no_shadows = scene.spec.render.whitted_defects.no_shadows;
+        let unoccluded = |sp: &Spawn<R>| no_shadows || visible(scene, sp, sh, counters);
         let mut l = DVec3::ZERO;
         for light in &scene.spec.lights {
             match light {
@@ -240,7 +237,7 @@ impl Whitted {
                     let (wi, r2) = unit_and_r2(&to);
                     let cos = nd.dot(wi).max(0.0);
                     let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
-                    if visible(scene, &sp, sh, counters) {
+                    if unoccluded(&sp) {
                         l += brdf(wi) * DVec3::from_array(*intensity) * cos / r2;
                     }
                 }
@@ -255,7 +252,7 @@ impl Whitted {
                     let wi = dv(&w);
                     let cos = nd.dot(wi).max(0.0);
                     let sp = self.offset.spawn(&sh.hit, sh.prim, &w);
-                    if visible(scene, &sp, sh, counters) {
+                    if unoccluded(&sp) {
                         l += brdf(wi) * DVec3::from_array(*irradiance) * cos;
                     }
                 }
@@ -279,7 +276,7 @@ impl Whitted {
                         let cos_s = nd.dot(wi).max(0.0);
                         let cos_l = (-dv(&s.n).dot(wi)).max(0.0);
                         let sp = self.offset.spawn_to(&sh.hit, sh.prim, &s.p);
-                        if visible(scene, &sp, sh, counters) {
+                        if unoccluded(&sp) {
                             sum += brdf(wi) * cos_s * cos_l / (r2 * s.pdf_area);
                         }
                     }

@@ -96,6 +96,16 @@ pub enum MaterialDesc {
         /// Phong exponent.
         exponent: f64,
     },
+    /// Diffuse plus a normalised Blinn–Phong lobe (Whitted only).
+    #[serde(rename = "blinn_phong")]
+    BlinnPhong {
+        /// Diffuse reflectance.
+        albedo: Color,
+        /// Specular reflectance.
+        specular: Color,
+        /// Blinn–Phong exponent.
+        exponent: f64,
+    },
 }
 
 /// Axis-aligned bounds `{ min = [..], max = [..] }`.

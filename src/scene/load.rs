@@ -9,6 +9,7 @@ use super::desc::{CameraDesc, Color, LightDesc, MaterialDesc, RenderDesc, SceneD
 use super::obj::load_obj;
 use super::{
     CameraSpec, Geometry, LightSpec, LoadedScene, Material, RenderDefaults, SceneError, ShapeSpec,
+    WhittedDefects,
 };
 use crate::offset::OffsetStrategy;
 use crate::real::Precision;
@@ -273,6 +274,11 @@ impl Validator<'_> {
                 albedo,
                 specular,
                 exponent,
+            }
+            | MaterialDesc::BlinnPhong {
+                albedo,
+                specular,
+                exponent,
             } => {
                 let albedo = self.color(at, "albedo", *albedo, Some(1.0))?;
                 let specular = self.color(at, "specular", *specular, Some(1.0))?;
@@ -280,10 +286,18 @@ impl Validator<'_> {
                 if exponent < 0.0 {
                     return Err(self.err(at, "exponent", "must be non-negative"));
                 }
-                Material::Phong {
-                    albedo,
-                    specular,
-                    exponent,
+                if matches!(m, MaterialDesc::Phong { .. }) {
+                    Material::Phong {
+                        albedo,
+                        specular,
+                        exponent,
+                    }
+                } else {
+                    Material::BlinnPhong {
+                        albedo,
+                        specular,
+                        exponent,
+                    }
                 }
             }
         })
@@ -554,6 +568,7 @@ impl Validator<'_> {
             max_depth: r.max_depth,
             offset,
             bounces,
+            whitted_defects: WhittedDefects::default(),
         })
     }
 }

@@ -39,8 +39,20 @@ pub enum Material {
         /// Interior IOR.
         ior: f64,
     },
-    /// Diffuse plus normalised Phong (Whitted only).
+    /// Diffuse plus normalised Phong (Whitted only): lobe `specular·(n+2)/(2π)·cosⁿα`, α between
+    /// the mirror direction of the light direction and the view direction.
     Phong {
+        /// Diffuse reflectance.
+        albedo: [f64; 3],
+        /// Specular reflectance.
+        specular: [f64; 3],
+        /// Exponent.
+        exponent: f64,
+    },
+    /// Diffuse plus normalised Blinn–Phong (Whitted only): lobe
+    /// `specular·(n+2)(n+4)/(8π(2^(−n/2)+n))·(n̂·ĥ)ⁿ`, ĥ the half vector; normalised like Phong
+    /// (the lobe's cosine-weighted integral is 1 when the view is along the normal).
+    BlinnPhong {
         /// Diffuse reflectance.
         albedo: [f64; 3],
         /// Specular reflectance.
@@ -167,6 +179,21 @@ pub struct RenderDefaults {
     pub offset: Option<OffsetStrategy>,
     /// Specular interactions before the hit the `aov` integrator reports.
     pub bounces: Option<u32>,
+    /// Deliberate defects of the Whitted integrator (tests only; never read from a file).
+    #[doc(hidden)]
+    pub whitted_defects: WhittedDefects,
+}
+
+/// Deliberate defects of the Whitted integrator, so tests can show that the external checks catch
+/// them (tests/regress.rs). Never set by a scene file or the CLI.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WhittedDefects {
+    /// Glass: the Fresnel reflectance replaced by its value at normal incidence,
+    /// `((η−1)/(η+1))²`, at every angle (total internal reflection still reflects everything).
+    pub fresnel_constant: bool,
+    /// No shadow rays: every light counts as visible.
+    pub no_shadows: bool,
 }
 
 /// A scene file, parsed and validated, independent of precision.
