@@ -45,6 +45,12 @@ MATERIAL_FIELDS = {
         "specular": ("color", True),
         "exponent": ("number", True),
     },
+    "blinn_phong": {
+        "type": ("str", True),
+        "albedo": ("color", True),
+        "specular": ("color", True),
+        "exponent": ("number", True),
+    },
 }
 
 SHAPE_FIELDS = {

@@ -297,8 +297,8 @@ def bsdf_dict(name: str, m: dict, where: str) -> dict:
                 "specular_reflectance": rgb(m["reflectance"])}
     if t == "glass":
         return {"type": "dielectric", "int_ior": float(m["ior"]), "ext_ior": 1.0}
-    if t == "phong":
-        raise SceneError(f"{where}: material `{name}` is `phong`, which has no Mitsuba "
+    if t in ("phong", "blinn_phong"):
+        raise SceneError(f"{where}: material `{name}` is `{t}`, which has no Mitsuba "
                          "counterpart; reference scenes must not use it")
     raise SceneError(f"{where}: unknown material type {t!r}")
 
@@ -313,7 +313,7 @@ def build(scene: Scene, ply_dir: Path) -> tuple[dict, dict]:
     d: dict = {"type": "scene"}
     info: dict = {"shapes": [], "notes": []}
 
-    # Step 1: materials (refuse phong anywhere in the file).
+    # Step 1: materials (refuse phong and blinn_phong anywhere in the file).
     for name, m in scene.materials.items():
         d[f"mat_{name}"] = bsdf_dict(name, m, f"{where0} [materials.{name}]")
 
