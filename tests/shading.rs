@@ -32,7 +32,7 @@ enum Lobe {
     BlinnPhong,
 }
 
-fn scene_text(material: &str, exponent: f64) -> String {
+fn scene_text(material: &str, exponent: f64, specular_scale: f64) -> String {
     let v = |a: [f64; 3]| format!("[{:?}, {:?}, {:?}]", a[0], a[1], a[2]);
     format!(
         "[camera]\norigin = {}\ntarget = {}\nup = {}\nfov = {FOV:?}\nwidth = {W}\nheight = {H}\n\n\
@@ -43,7 +43,7 @@ fn scene_text(material: &str, exponent: f64) -> String {
         v(TARGET),
         v(UP),
         v(ALBEDO),
-        v(SPECULAR),
+        v(SPECULAR.map(|k| k * specular_scale)),
         v(CENTER),
         v(LIGHT),
         v(INTENSITY)
@@ -137,7 +137,20 @@ fn closed_form(lobe: Lobe, exponent: f64, x: u32, y: u32, margin: f64) -> Option
 /// a per-pixel relative error would measure only how close a pixel centre falls to it), and
 /// the number of pixels compared.
 fn max_rel_error(material: &str, lobe: Lobe, exponent: f64, precision: Precision) -> (f64, usize) {
-    let scene = parse_scene(&scene_text(material, exponent), Path::new("<shading test>")).unwrap();
+    max_rel_error_scaled(material, lobe, exponent, precision, 1.0)
+}
+
+/// [`max_rel_error`] with the scene's specular reflectance scaled by `specular_scale` (the
+/// closed form keeps the unscaled one).
+fn max_rel_error_scaled(
+    material: &str,
+    lobe: Lobe,
+    exponent: f64,
+    precision: Precision,
+    specular_scale: f64,
+) -> (f64, usize) {
+    let text = scene_text(material, exponent, specular_scale);
+    let scene = parse_scene(&text, Path::new("<shading test>")).unwrap();
     let opts = RenderOptions {
         integrator: IntegratorKind::Whitted,
         spp: 1,
@@ -220,8 +233,9 @@ closed_form_tests! {
     phong_and_blinn_phong_match_the_closed_form_mp64: Precision::Mp(64);
 }
 
-/// The check can fail: each material's render is far from the other lobe's closed form, and a
-/// Blinn–Phong lobe with Phong's normalisation (a plausible mistake) is outside the tolerance.
+/// The check can fail: each material's render is far from the other lobe's closed form, and
+/// Blinn–Phong with the approximate (n+8)/(8π) normalisation or a specular 1 % high is far
+/// outside the tolerance.
 #[test]
 fn the_closed_form_check_rejects_the_wrong_lobe() {
     for exponent in [10.0, 50.0] {
@@ -233,12 +247,27 @@ fn the_closed_form_check_rejects_the_wrong_lobe() {
         println!("blinn_phong render vs Phong closed form, n = {exponent}: {e:.3e}");
         assert!(e > 1e3 * tol, "{e}");
     }
-    // Blinn–Phong's normalisation replaced by Phong's (n+2)/(2π): the relative change of the
-    // specular term at n = 50 is k_phong/k_blinn − 1 ≈ −0.74, far above any tolerance.
-    let n = 50.0;
-    let k_blinn = (n + 2.0) * (n + 4.0) / (8.0 * PI * (2f64.powf(-n / 2.0) + n));
-    let k_phong = (n + 2.0) / (2.0 * PI);
-    assert!((k_phong / k_blinn - 1.0).abs() > 0.5);
+    // Blinn–Phong rendered with the common approximate normalisation (n+8)/(8π) instead of the
+    // exact one (3 % high at n = 50) — the same as scaling its specular reflectance by
+    // k_approx/k_blinn — and a specular 1 % high: both must fail against the correct closed
+    // form, in f32 and f64.
+    for precision in [Precision::F32, Precision::F64] {
+        let n = 50.0;
+        let k_blinn = (n + 2.0) * (n + 4.0) / (8.0 * PI * (2f64.powf(-n / 2.0) + n));
+        let k_approx = (n + 8.0) / (8.0 * PI);
+        let tol = tolerance(precision, n);
+        for (what, scale) in [
+            ("(n+8)/(8π) normalisation", k_approx / k_blinn),
+            ("specular +1 %", 1.01),
+        ] {
+            let (e, _) = max_rel_error_scaled("blinn_phong", Lobe::BlinnPhong, n, precision, scale);
+            println!(
+                "{} blinn_phong with {what}, n = {n}: {e:.3e} (tolerance {tol:.3e})",
+                precision.name()
+            );
+            assert!(e > 10.0 * tol, "{what}: {e}");
+        }
+    }
 }
 
 /// The normalisation convention itself: with the view along the normal, the lobe's
