@@ -289,3 +289,36 @@ fn both_lobes_integrate_to_one_at_normal_incidence() {
         assert!((blinn - 1.0).abs() < 1e-6, "{blinn}");
     }
 }
+
+/// Bad `blinn_phong` input is an error naming the file, line and field, never a panic.
+#[test]
+fn bad_blinn_phong_input_names_the_field() {
+    let good = scene_text("blinn_phong", 10.0, 1.0);
+    for (from, to, field) in [
+        ("exponent = 10.0", "exponent = -1.0", "materials.m.exponent"),
+        (
+            "specular = [0.4, 0.4, 0.4]",
+            "specular = [0.4, 1.5, 0.4]",
+            "materials.m.specular",
+        ),
+        ("exponent = 10.0", "exponent = nan", "materials.m.exponent"),
+    ] {
+        assert!(good.contains(from), "{from}");
+        let text = good.replace(from, to);
+        let err = parse_scene(&text, Path::new("bad.toml"))
+            .unwrap_err()
+            .to_string();
+        println!("{to}: {err}");
+        assert!(err.contains("bad.toml") && err.contains(field), "{err}");
+    }
+    // A missing field is a syntax error naming the file and the field.
+    let text = good.replace("exponent = 10.0\n", "");
+    let err = parse_scene(&text, Path::new("bad.toml"))
+        .unwrap_err()
+        .to_string();
+    println!("missing exponent: {err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("exponent"),
+        "{err}"
+    );
+}
