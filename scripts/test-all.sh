@@ -19,14 +19,17 @@ cargo test --release
 step "regression suite"
 cargo run --release --quiet -- regress reference/manifest.toml
 
-# Every deterministic reference of all 9 scenes (aov, embree, direct): bit for bit where the
+# Every deterministic reference of all 11 scenes (aov, embree, direct, whitted): bit for bit where the
 # result does not depend on the CPU, within the measured cross-CPU tolerance where it does
 # (reference/regen_tolerance.toml); then proof that the tolerance still catches small real
 # changes (fov + 1e-4 deg, a vertex moved by 1e-5, the light moved by 1e-4). Measured: 5 s CPU
 # for the check (about 2 s of it the generator) and 4.4 s CPU for the perturbation test.
-step "reference regeneration (Mitsuba aov/direct, Embree; all scenes)"
+# test_whitted.py: the generator's Whitted integrator equals Mitsuba's `direct` where it must
+# (diffuse surfaces, delta lights), and the comparison fails without a light (5 s).
+step "reference regeneration (Mitsuba aov/direct/whitted, Embree; all scenes)"
 reference/check_regen.sh
 reference/.venv/bin/python reference/test_regen_check.py
+reference/.venv/bin/python reference/test_whitted.py
 
 step "precision table (small sample)"
 cargo run --release --quiet --example ulp_table -- --rays 500 >/dev/null
