@@ -11,7 +11,10 @@ use raycheck::oracle::{exact_hit, ulp_error};
 use raycheck::real::{Precision, Real};
 use raycheck::render::{render_loaded, IntegratorKind, JobResult, RenderOptions};
 use raycheck::scene::{load_scene, parse_scene, IntersectConfig, LoadedScene};
-use raycheck::shapes::{Formulation, Shape, Sphere, SphereMethod, TriangleMethod};
+use raycheck::shapes::{
+    DiscMethod, Formulation, PlaneMethod, QuadricMethod, Shape, Sphere, SphereMethod,
+    TriangleMethod,
+};
 use raycheck::with_real;
 
 /// `println!` that ignores a closed stdout (`raycheck … | head -1`) instead of panicking.
@@ -103,12 +106,24 @@ struct RenderArgs {
     /// Seed of the per-pixel random numbers.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Sphere formulation: algebraic, geometric, haines.
-    #[arg(long, default_value = "haines", value_parser = parse_sphere)]
-    sphere: SphereMethod,
-    /// Triangle formulation: plane-based, edge-based, moller-trumbore, watertight.
-    #[arg(long, default_value = "watertight", value_parser = parse_triangle)]
-    triangle: TriangleMethod,
+    /// Sphere formulation: algebraic, geometric, haines (default: the scene's `[render]
+    /// formulations`, else haines).
+    #[arg(long, value_parser = parse_sphere)]
+    sphere: Option<SphereMethod>,
+    /// Triangle formulation: plane-based, edge-based, moller-trumbore, watertight (default:
+    /// the scene's, else watertight).
+    #[arg(long, value_parser = parse_triangle)]
+    triangle: Option<TriangleMethod>,
+    /// Plane formulation: hesse, point-normal (default: the scene's, else point-normal).
+    #[arg(long, value_parser = parse_plane)]
+    plane: Option<PlaneMethod>,
+    /// Disc formulation: hesse, point-normal (default: the scene's, else point-normal).
+    #[arg(long, value_parser = parse_disc)]
+    disc: Option<DiscMethod>,
+    /// Quadric formulation: clipped (world-space coefficients), object (the ray translated to
+    /// the quadric's origin) (default: the scene's, else object).
+    #[arg(long, value_parser = parse_quadric)]
+    quadric: Option<QuadricMethod>,
 }
 
 #[derive(Args)]
@@ -178,20 +193,59 @@ fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
     })
 }
 
+/// A formulation of primitive `kind` given by its short name (`haines` for `sphere/haines`);
+/// the error lists the names that kind has.
+fn parse_method<T>(kind: &str, s: &str, pick: fn(Formulation) -> Option<T>) -> Result<T, String> {
+    format!("{kind}/{s}")
+        .parse::<Formulation>()
+        .ok()
+        .and_then(pick)
+        .ok_or_else(|| {
+            let names: Vec<&str> = Formulation::ALL
+                .iter()
+                .filter(|f| pick(**f).is_some())
+                .map(|f| &f.name()[kind.len() + 1..])
+                .collect();
+            format!(
+                "unknown {kind} formulation `{s}`; expected one of: {}",
+                names.join(", ")
+            )
+        })
+}
+
 fn parse_sphere(s: &str) -> Result<SphereMethod, String> {
-    match format!("sphere/{s}").parse::<Formulation>()? {
-        Formulation::Sphere(m) => Ok(m),
-        _ => unreachable!(),
-    }
+    parse_method("sphere", s, |f| match f {
+        Formulation::Sphere(m) => Some(m),
+        _ => None,
+    })
 }
 
 fn parse_triangle(s: &str) -> Result<TriangleMethod, String> {
-    match format!("triangle/{s}").parse::<Formulation>() {
-        Ok(Formulation::Triangle(m)) => Ok(m),
-        _ => Err(format!(
-            "unknown triangle formulation `{s}`; expected plane-based, edge-based, moller-trumbore or watertight"
-        )),
-    }
+    parse_method("triangle", s, |f| match f {
+        Formulation::Triangle(m) => Some(m),
+        _ => None,
+    })
+}
+
+fn parse_plane(s: &str) -> Result<PlaneMethod, String> {
+    parse_method("plane", s, |f| match f {
+        Formulation::Plane(m) => Some(m),
+        _ => None,
+    })
+}
+
+fn parse_disc(s: &str) -> Result<DiscMethod, String> {
+    parse_method("disc", s, |f| match f {
+        Formulation::Disc(m) => Some(m),
+        _ => None,
+    })
+}
+
+fn parse_quadric(s: &str) -> Result<QuadricMethod, String> {
+    parse_method("quadric", s, |f| match f {
+        Formulation::Quadric(m) => Some(m),
+        _ => None,
+    })
 }
 
 fn main() -> ExitCode {
@@ -275,11 +329,18 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
             options.spp
         ));
     }
-    let config = IntersectConfig {
-        sphere: args.sphere,
-        triangle: args.triangle,
-        ..IntersectConfig::default()
-    };
+    // Formulations: the command line over the scene's `[render] formulations` over the defaults.
+    let cli = [
+        args.sphere.map(Formulation::Sphere),
+        args.triangle.map(Formulation::Triangle),
+        args.plane.map(Formulation::Plane),
+        args.disc.map(Formulation::Disc),
+        args.quadric.map(Formulation::Quadric),
+    ];
+    let config = cli
+        .into_iter()
+        .flatten()
+        .fold(IntersectConfig::for_scene(&loaded), IntersectConfig::with);
     let job = run_with_threads(args.threads, || {
         render_loaded(&loaded, precision, config, &options)
     })?;

@@ -68,21 +68,23 @@ const DIRECTIONS: usize = 12;
 ///   exceeds that push, and without a conservative `t` test the formulation reports a false hit
 ///   at a tiny `t` (`error_bound_needs_a_conservative_t_test`). pbrt-v4 pairs this offset with
 ///   the watertight test for this reason; so must users.
-/// - `error-bound` and `int-offset` × the quadric: its error bound is first-order only
-///   (documented in `shapes::quadric`), so no strategy built on it is asserted sound.
+/// - `int-offset` × the quadric: as for the planes, a fixed number of ulps is not the error box.
+///   (Its `error-bound` offset reads a certified bound, `shapes::quadric`, and is asserted clean.)
 const KNOWN_REHITS: &[(&str, &str)] = &[
     ("plane/hesse", "int-offset"),
+    ("plane/point-normal", "int-offset"),
     ("disc/hesse", "int-offset"),
+    ("disc/point-normal", "int-offset"),
     ("sphere/algebraic", "int-offset"),
     ("sphere/geometric", "int-offset"),
     ("quadric/clipped", "int-offset"),
+    ("quadric/object", "int-offset"),
     ("triangle/plane-based", "int-offset"),
     ("triangle/edge-based", "int-offset"),
     ("triangle/moller-trumbore", "int-offset"),
     ("triangle/plane-based", "error-bound"),
     ("triangle/edge-based", "error-bound"),
     ("triangle/moller-trumbore", "error-bound"),
-    ("quadric/clipped", "error-bound"),
 ];
 
 fn known(f: Formulation, s: OffsetStrategy) -> bool {
@@ -282,10 +284,14 @@ fn minimal_case(
 #[test]
 fn int_offset_leaves_a_far_hit_on_a_plane_behind_it() {
     use raycheck::shapes::Plane;
-    let plane = Shape::Plane(Plane {
-        normal: Vec3::from_f64([-0.598314534656354, 0.8012613291673014, 0.0]),
-        dist: 1.6428960826166112,
-    });
+    use raycheck::shapes::PlaneMethod;
+    // Found as the Hesse plane n·x = 1.6428960826166112; given here by the point n·dist on it.
+    let n = [-0.598314534656354, 0.8012613291673014, 0.0];
+    let dist = 1.6428960826166112;
+    let plane = Shape::Plane(Plane::from_parts(
+        Vec3::from_f64(n.map(|c| c * dist)),
+        Vec3::from_f64(n),
+    ));
     let ray = Ray::from_f64(
         [1.0, 14966577.039264577, 1.0],
         [0.0, -14966574.24216139, 296.95358721687103],
@@ -293,14 +299,19 @@ fn int_offset_leaves_a_far_hit_on_a_plane_behind_it() {
     let (n, rehits, confirmed) = minimal_case(
         plane.clone(),
         ray.clone(),
-        Formulation::Plane,
+        Formulation::Plane(PlaneMethod::Hesse),
         OffsetStrategy::IntOffset,
     );
     assert!(
         rehits > 0 && confirmed == rehits,
         "{rehits}/{n} re-hits, {confirmed} confirmed"
     );
-    let (_, rehits, _) = minimal_case(plane, ray, Formulation::Plane, OffsetStrategy::ErrorBound);
+    let (_, rehits, _) = minimal_case(
+        plane,
+        ray,
+        Formulation::Plane(PlaneMethod::Hesse),
+        OffsetStrategy::ErrorBound,
+    );
     assert_eq!(rehits, 0);
 }
 

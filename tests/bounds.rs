@@ -3,9 +3,9 @@
 //! 1. every `Interval<R>` operation contains the exact result (pbrt-v4's `FloatInterval` tests:
 //!    adversarial values, two thirds of the sample points at the exact endpoints);
 //! 2. every intersector's hit-point bound: the box `[p − p_error, p + p_error]` contains a point
-//!    of the exact surface, decided exactly (`probe::experiments::error_box_meets_surface`); the
-//!    quadric's bound is documented as first-order only, so its violations are measured and
-//!    printed, not asserted;
+//!    of the exact surface, decided exactly (`probe::experiments::error_box_meets_surface`), for
+//!    every formulation that claims a bound (a quadric's is certified by a proven sign change;
+//!    an infinite bound claims nothing);
 //! 3. the watertight triangle's conservative `t` test never rejects a true hit whose exact `t`
 //!    exceeds its bound `δt` by a factor 2 (and a barycentric margin), and never accepts a hit
 //!    whose exact `t` is not positive.
@@ -245,7 +245,7 @@ struct BoundCount {
 
 /// Every intersector's `p_error` box contains a point of the exact surface, for random queries
 /// at distances 1, 10³, 10⁶ from the origin and pbrt-style extreme primitives (coordinates
-/// `±10^U(−8, 8)`); the quadric's violations are printed, not asserted.
+/// `±10^U(−8, 8)`), and far quadrics written about their centres (up to 10⁸ away).
 fn hit_point_bounds_contain_the_surface<R: Real>() {
     let mut counts: Vec<BoundCount> = vec![BoundCount::default(); Formulation::ALL.len()];
     let mut check = |shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
@@ -282,7 +282,7 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
     };
     let n = st::scaled(800);
     for kind in KINDS {
-        for distance in [1.0, 1e3, 1e6] {
+        for distance in [1.0, 1e3, 1e6, 1e8] {
             for i in 0..n {
                 let (shape, ray) = query(kind, distance, 23, i);
                 check(&shape, &ray, &format!("query {i} at {distance}"));
@@ -315,15 +315,13 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
         if let Some(first) = &c.first {
             println!("first {f} violation in {}: {first}", R::NAME);
         }
-        if f.kind() != ShapeKind::Quadric {
-            assert_eq!(
-                c.violations,
-                0,
-                "{f} in {}: unsound hit-point bound: {}",
-                R::NAME,
-                c.first.as_deref().unwrap_or("")
-            );
-        }
+        assert_eq!(
+            c.violations,
+            0,
+            "{f} in {}: unsound hit-point bound: {}",
+            R::NAME,
+            c.first.as_deref().unwrap_or("")
+        );
         assert!(c.hits > 0, "{f}: no hits to check");
     }
 }

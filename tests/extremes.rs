@@ -185,10 +185,12 @@ fn verdict<R: Real>(shape: &Shape<R>, form: Formulation, ray: &Ray<R>) -> Verdic
         Shape::Quadric(qd) => {
             let k: Vec<Rational> = qd.coef.iter().map(|x| x.to_rational().unwrap()).collect();
             let k: [Rational; 10] = k.try_into().unwrap();
-            let (a, b, c2) = quadric_coefficients(&k, &o, &d);
+            // The coefficients are about the quadric's origin: substitute the translated ray.
+            let ol = rational::sub(&o, &qd.origin.to_rational().unwrap());
+            let (a, b, c2) = quadric_coefficients(&k, &ol, &d);
             // Sums of the absolute monomials: the same coefficients with |k|, |o|, |d|.
             let ka: [Rational; 10] = std::array::from_fn(|i| qabs(&k[i]));
-            let oa: Q3 = std::array::from_fn(|i| qabs(&o[i]));
+            let oa: Q3 = std::array::from_fn(|i| qabs(&ol[i]));
             let da: Q3 = std::array::from_fn(|i| qabs(&d[i]));
             let (sa, sb, sc) = quadric_coefficients(&ka, &oa, &da);
             let scale = qmax(Rational::from(&sb * &sb), Rational::from(4) * &sa * &sc);
@@ -206,7 +208,8 @@ fn verdict<R: Real>(shape: &Shape<R>, form: Formulation, ray: &Ray<R>) -> Verdic
         }
         Shape::Plane(p) => {
             let n = p.normal.to_rational().unwrap();
-            let dist = p.dist.to_rational().unwrap();
+            // The represented plane n·(x − p₀) = 0.
+            let dist = rational::dot(&n, &p.point.to_rational().unwrap());
             let num = &dist - rational::dot(&n, &o);
             let den = rational::dot(&n, &d);
             let sn = qabs(&dist) + abs_dot(&n, &o);

@@ -660,7 +660,12 @@ fn plane_hit_point_beyond_f64_is_exempt() {
     );
     let r = Ray::<f64>::from_f64(case.ray.o, case.ray.d);
     let h = p
-        .intersect(Formulation::Plane, &r, &0.0, &f64::INFINITY)
+        .intersect(
+            Formulation::Plane(raycheck::shapes::PlaneMethod::Hesse),
+            &r,
+            &0.0,
+            &f64::INFINITY,
+        )
         .expect("t = 1e308 is finite");
     assert!(h.t.is_finite() && h.p.y.is_infinite());
 }
@@ -792,9 +797,9 @@ fn quadric_gradient_overflow_gives_nan_bound() {
 #[test]
 fn quadric_normal_with_underflowing_gradient_is_unit() {
     use raycheck::geometry::{Ray, Vec3};
-    use raycheck::shapes::{Aabb, Quadric};
-    let q = Quadric::<f32> {
-        coef: [
+    use raycheck::shapes::{Aabb, Quadric, QuadricMethod};
+    let q = Quadric::<f32>::from_parts(
+        [
             -1.588_186_7e-23,
             -1.588_186_7e-23,
             -1.588_186_7e-23,
@@ -806,17 +811,18 @@ fn quadric_normal_with_underflowing_gradient_is_unit() {
             -0.000_127_372_72,
             -1.021_530_5e15,
         ],
-        bounds: Aabb {
+        Vec3::new(0.0, 0.0, 0.0),
+        Aabb {
             min: Vec3::new(-8.020_01e18, -123.482_35, -123.482_35),
             max: Vec3::new(-8.020_01e18, 0.0, 0.0),
         },
-    };
+    );
     let ray = Ray::new(
         Vec3::new(-26_491.482, -1.588_186_7e-23, -1.588_196_8e-23),
         Vec3::new(-1.0, 0.0, 0.0),
     );
     let h = q
-        .intersect(&ray, &0.0, &f32::INFINITY)
+        .intersect(QuadricMethod::World, &ray, &0.0, &f32::INFINITY)
         .expect("the fuzzer's hit");
     let n = h.n.to_f64();
     let len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];

@@ -426,11 +426,172 @@ fn box_cases<R: Real>() {
     }
 }
 
+/// Issue 10: clip boxes tangent to a quadric. A cylinder `(x − cx)² + (z − cz)² = r²` along
+/// `y`, about its own centre (`origin`), clipped by a box whose faces `x = cx ± r`, `z = cz ± r`
+/// touch it along four lines (all exact in `R`); rays from every side aimed just beside those
+/// lines. Every exact hit lies in the box (it holds the whole cylinder between its `y` faces), so
+/// each formulation must hit the near wall, at the oracle's `t` within a few ulps — never the
+/// back wall (what clipping the rounded point did when it fell outside the tangent face by an
+/// ulp). The check can fail: the rounded points outside the box, which that old rule rejected,
+/// are counted and must occur.
+fn tangent_clip_boxes<R: Real>() {
+    use raycheck::oracle::{exact_hit, ulp_error};
+    let mut outside_rounded = 0u32;
+    let mut hits = 0u32;
+    for (i, &(cx, cz, r)) in [(-0.1, -1.6, 0.35), (3.0, 2.0, 0.75), (-20.0, 7.5, 1.5)]
+        .iter()
+        .enumerate()
+    {
+        let origin = v::<R>(cx, 0.0, cz);
+        let coef = [1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -r * r].map(R::lit);
+        let bounds = Aabb::new(v(cx - r, 0.0, cz - r), v(cx + r, 1.3, cz + r)).unwrap();
+        let q = Shape::Quadric(Quadric::with_origin(coef, origin, bounds.clone()).unwrap());
+        // For each tangent line, rays from 5r outside, across a fan of offsets beside the line.
+        for (side, (nx, nz)) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            for k in 0..64 {
+                let off = r * (f64::from(k) - 31.5) * 1e-3;
+                let eye = [
+                    cx + nx * 6.0 * r + nz * off * 40.0,
+                    0.65,
+                    cz + nz * 6.0 * r + nx * off * 40.0,
+                ];
+                let aim = [cx + nx * r + nz * off, 0.65 + off, cz + nz * r + nx * off];
+                let ray = ray::<R>(eye, [aim[0] - eye[0], aim[1] - eye[1], aim[2] - eye[2]]);
+                let exact = exact_hit(&q, &ray, &R::zero(), &R::infinity())
+                    .expect("every ray aimed at the cylinder hits it inside the box");
+                for f in Formulation::ALL
+                    .into_iter()
+                    .filter(|f| f.kind() == q.kind())
+                {
+                    let what = format!("cylinder {i}, side {side}, ray {k}, {f} in {}", R::NAME);
+                    let h = q
+                        .intersect(f, &ray, &R::zero(), &R::infinity())
+                        .unwrap_or_else(|| panic!("{what}: missed"));
+                    let err = ulp_error(&h.t, &exact.t);
+                    assert!(
+                        err.abs() <= 64.0,
+                        "{what}: t {:?} is {err} ulp off the exact near hit",
+                        h.t
+                    );
+                    hits += 1;
+                    if !bounds.contains(&h.p) {
+                        outside_rounded += 1;
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "tangent clip boxes, {}: {hits} hits, {outside_rounded} with the rounded point outside the box",
+        R::NAME
+    );
+    // In f32 (the default scene's case) some rounded near hits fall outside a tangent face: the
+    // ones the old rule rejected. (f64 and wider round these rays inside.)
+    if R::NAME == "f32" {
+        assert!(
+            outside_rounded > 0,
+            "no rounded point fell outside a tangent face: the case is not exercised"
+        );
+    }
+}
+
+/// Issue 10, the embedded default scene: its `f32` AOVs at pixel centres agree with MPFR
+/// (`mp:256`) on every pixel's mask and shape, and no `t` is off by more than 10⁻³ relative (the
+/// tangent clip face once sent column 154 to the cylinder's back wall, 10 % off).
+#[test]
+fn default_scene_f32_aovs_match_mpfr() {
+    use raycheck::real::Precision;
+    use raycheck::render::{render_loaded, IntegratorKind, RenderOptions};
+    use raycheck::scene::{load_scene, IntersectConfig};
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/slide19.toml");
+    let s = load_scene(&scene).unwrap();
+    let o = RenderOptions {
+        integrator: IntegratorKind::Aov,
+        ..RenderOptions::default()
+    };
+    let got = render_loaded(&s, Precision::F32, IntersectConfig::default(), &o);
+    let reference = render_loaded(&s, Precision::Mp(256), IntersectConfig::default(), &o);
+    let ch = |j: &raycheck::render::JobResult, n: &str| j.output.image.channel(n).unwrap().to_vec();
+    let (ma, mb) = (ch(&got, "mask"), ch(&reference, "mask"));
+    let (sa, sb) = (ch(&got, "shape"), ch(&reference, "shape"));
+    let (ta, tb) = (ch(&got, "t"), ch(&reference, "t"));
+    let mut mismatches = 0;
+    let mut max_rel = 0f64;
+    for i in 0..ma.len() {
+        if ma[i] != mb[i] || sa[i] != sb[i] {
+            mismatches += 1;
+        } else if mb[i] > 0.0 {
+            max_rel = max_rel.max(f64::from((ta[i] - tb[i]).abs() / tb[i]));
+        }
+    }
+    println!(
+        "default scene f32 vs mp256: {mismatches} mismatches, max relative t error {max_rel:.3e}"
+    );
+    assert_eq!(mismatches, 0);
+    assert!(max_rel < 1e-3, "max relative t error {max_rel}");
+}
+
 per_precision!(
     sphere_cases,
     plane_cases,
     disc_cases,
     triangle_cases,
     quadric_cases,
-    box_cases
+    box_cases,
+    tangent_clip_boxes
 );
+
+/// Formulations per scene (`[render] formulations`) and a quadric written about its own
+/// `origin`: the scene's choice reaches the scene's configuration, kinds it does not name keep
+/// the default, and a second choice for one kind or an unknown name is an error naming the file
+/// and field.
+#[test]
+fn scene_chooses_formulations_and_quadric_origin() {
+    use raycheck::scene::{parse_scene, Geometry, IntersectConfig};
+    use raycheck::shapes::{PlaneMethod, QuadricMethod};
+    let scene = |render: &str| {
+        format!(
+            "[camera]\norigin = [0.0, 1.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\n\
+             fov = 40\nwidth = 8\nheight = 8\n[materials.w]\ntype = \"diffuse\"\nalbedo = 0.5\n\
+             [[shapes]]\ntype = \"quadric\"\ncoefficients = [1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0]\n\
+             origin = [1e8, 0.0, 1e8]\nbounds = {{ min = [-1.0, 0.0, -1.0], max = [1.0, 1.0, 1.0] }}\n\
+             material = \"w\"\n{render}"
+        )
+    };
+    let path = std::path::Path::new("choose.toml");
+    let s = parse_scene(
+        &scene("[render]\nformulations = [\"plane/hesse\", \"quadric/clipped\"]\n"),
+        path,
+    )
+    .unwrap();
+    let c = IntersectConfig::for_scene(&s);
+    assert_eq!(c.plane, PlaneMethod::Hesse);
+    assert_eq!(c.quadric, QuadricMethod::World);
+    assert_eq!(c.triangle, IntersectConfig::default().triangle);
+    match &s.shapes[0].geometry {
+        Geometry::Quadric { origin, .. } => assert_eq!(*origin, [1e8, 0.0, 1e8]),
+        g => panic!("not a quadric: {g:?}"),
+    }
+    // Without a [render] table: the defaults, and the origin defaults to zero.
+    let d = parse_scene(&scene("").replace("origin = [1e8, 0.0, 1e8]\n", ""), path).unwrap();
+    assert_eq!(IntersectConfig::for_scene(&d), IntersectConfig::default());
+    match &d.shapes[0].geometry {
+        Geometry::Quadric { origin, .. } => assert_eq!(*origin, [0.0; 3]),
+        g => panic!("not a quadric: {g:?}"),
+    }
+    for (bad, says) in [
+        ("[\"plane/hesse\", \"plane/point-normal\"]", "both choose"),
+        ("[\"plane/nope\"]", "unknown formulation"),
+    ] {
+        let e = parse_scene(&scene(&format!("[render]\nformulations = {bad}\n")), path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("choose.toml") && e.contains("formulations") && e.contains(says),
+            "{e}"
+        );
+    }
+}

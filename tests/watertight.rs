@@ -480,12 +480,104 @@ fn pair_crack_rates<R: Real>() {
     }
 }
 
+/// Quantiles (median, p99) of sorted |ULP errors|.
+fn median_p99(v: &mut [f64]) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let q = |x: f64| v[((v.len() - 1) as f64 * x).round() as usize];
+    (q(0.5), q(0.99))
+}
+
+/// Issue 10: the watertight test's `t` on large, grazed and far triangles
+/// (`probe::TriangleCase`) is within 2× of Möller–Trumbore's error, median and p99, against the
+/// exact oracle (floored at half an ulp: both can be exact). The watertight *decision* is not
+/// involved (the leak and crack suites above cover it); the reported `t` comes from the
+/// supporting plane. The check can fail: the sheared `T/det` the test used to report
+/// (`watertight_bounds(..).t`, the same decision's distance) is measured too and must fail it
+/// on grazed triangles — the regression this guards against.
+fn watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles<R: Real>() {
+    use raycheck::oracle::ulp_error;
+    use raycheck::probe::{triangle_case_query, TriangleCase};
+    let n = st::scaled(400);
+    let mut rows = Vec::new();
+    for case in TriangleCase::ALL {
+        let mut rng = st::rng(0x7A11 ^ case as u64);
+        let (mut wt, mut mt, mut sheared) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..n {
+            let (shape, ray) = triangle_case_query(case, &mut rng);
+            let (shape, ray): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());
+            let Shape::Triangle(tri) = &shape else {
+                unreachable!()
+            };
+            let Some(exact) = exact_hit(&shape, &ray, &R::zero(), &R::infinity()) else {
+                continue;
+            };
+            let hit = |m| tri.intersect(m, &ray, &R::zero(), &R::infinity());
+            let (Some(w), Some(m)) = (
+                hit(TriangleMethod::Watertight),
+                hit(TriangleMethod::MollerTrumbore),
+            ) else {
+                continue;
+            };
+            wt.push(ulp_error(&w.t, &exact.t).abs());
+            mt.push(ulp_error(&m.t, &exact.t).abs());
+            if let Some(b) = tri.watertight_bounds(&ray) {
+                sheared.push(ulp_error(&b.t, &exact.t).abs());
+            }
+        }
+        assert!(
+            wt.len() as u64 > n / 2,
+            "{case:?}: only {} common hits of {n}",
+            wt.len()
+        );
+        let (w, m, s) = (
+            median_p99(&mut wt),
+            median_p99(&mut mt),
+            median_p99(&mut sheared),
+        );
+        let within = |x: (f64, f64)| x.0 <= 2.0 * m.0.max(0.5) && x.1 <= 2.0 * m.1.max(0.5);
+        rows.push(vec![
+            format!("{case:?}"),
+            wt.len().to_string(),
+            format!("{:.3} / {:.3}", w.0, w.1),
+            format!("{:.3} / {:.3}", m.0, m.1),
+            format!("{:.3e} / {:.3e}", s.0, s.1),
+        ]);
+        assert!(
+            within(w),
+            "{case:?} in {}: watertight t error (median, p99) {w:?} ulp exceeds 2× Möller–Trumbore's {m:?}",
+            R::NAME
+        );
+        if case == TriangleCase::Grazed {
+            assert!(
+                !within(s),
+                "{case:?} in {}: the sheared T/det ({s:?} ulp) should fail the check against {m:?}",
+                R::NAME
+            );
+        }
+    }
+    println!(
+        "t error on hard triangles, {} (|ulp|, median / p99)\n{}",
+        R::NAME,
+        markdown(
+            &[
+                "case",
+                "hits",
+                "watertight",
+                "Möller–Trumbore",
+                "sheared T/det (old t)"
+            ],
+            &rows
+        )
+    );
+}
+
 per_precision!(
     watertight_never_leaks_from_inside_a_closed_mesh,
     watertight_scene_closest_never_leaks,
     leak_rates_through_the_scene,
     watertight_pair_has_no_crack,
     pair_crack_rates,
+    watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles,
 );
 
 /// Embree's `WatertightTest` set-up (tests/verify.cpp): a sphere of radius 2 tessellated with 50

@@ -859,13 +859,14 @@ pub fn check_hit<R: Real>(
         }
         Shape::Quadric(q) => {
             // ∇Q at the reported point, evaluated in f64 (exact enough to place it in R's range).
-            let qf = Quadric::<f64> {
-                coef: std::array::from_fn(|i| q.coef[i].to_f64()),
-                bounds: Aabb {
+            let qf = Quadric::<f64>::from_parts(
+                std::array::from_fn(|i| q.coef[i].to_f64()),
+                Vec3::from_f64(q.origin.to_f64()),
+                Aabb {
                     min: Vec3::from_f64(q.bounds.min.to_f64()),
                     max: Vec3::from_f64(q.bounds.max.to_f64()),
                 },
-            };
+            );
             let g = qf.gradient(&Vec3::from_f64(h.p.to_f64())).to_f64();
             let m = max_abs(g);
             m.is_finite() && in_window::<R>(m) && in_window::<R>(max_abs(h.p.to_f64()))
@@ -1320,9 +1321,12 @@ pub fn check_scene(text: &str, dir: &Path) {
             Geometry::Box { min, max } => fin3(min) && fin3(max),
             Geometry::Quadric {
                 coefficients,
+                origin,
                 min,
                 max,
-            } => coefficients.iter().all(|x| x.is_finite()) && fin3(min) && fin3(max),
+            } => {
+                coefficients.iter().all(|x| x.is_finite()) && fin3(origin) && fin3(min) && fin3(max)
+            }
         };
         assert!(ok, "check `scene-values-valid` failed: shape {s:?}");
     }

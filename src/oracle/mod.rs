@@ -176,9 +176,11 @@ pub fn exact_hit<R: Real>(
             ];
             rational::triangle(&v, &o, &d, &t_min, &t_max)
         }
+        // The represented plane is n·(x − p₀) = 0: its exact distance is n·p₀ (not the rounded
+        // Hesse `dist`, which is one formulation's approximation of it).
         Shape::Plane(p) => rational::plane(
             &p.normal.to_rational()?,
-            &p.dist.to_rational()?,
+            &rational::dot(&p.normal.to_rational()?, &p.point.to_rational()?),
             &o,
             &d,
             &t_min,
@@ -212,11 +214,13 @@ pub fn exact_hit<R: Real>(
         Shape::Quadric(q) => {
             let coef: Option<Vec<Rational>> = q.coef.iter().map(Real::to_rational).collect();
             let coef: [Rational; 10] = coef?.try_into().ok()?;
+            // Everything translated exactly into the quadric's local frame (`t` is unchanged).
+            let c = q.origin.to_rational()?;
             quadratic::quadric(
                 &coef,
-                &q.bounds.min.to_rational()?,
-                &q.bounds.max.to_rational()?,
-                &o,
+                &rational::sub(&q.bounds.min.to_rational()?, &c),
+                &rational::sub(&q.bounds.max.to_rational()?, &c),
+                &rational::sub(&o, &c),
                 &d,
                 &t_min,
                 &t_max,
@@ -237,7 +241,7 @@ fn shape_rationals<R: Real>(shape: &Shape<R>) -> Option<Vec<Rational>> {
         }
         Shape::Plane(p) => {
             out.extend(v3(&p.normal)?);
-            out.push(p.dist.to_rational()?);
+            out.extend(v3(&p.point)?);
         }
         Shape::Disc(s) => {
             out.extend(v3(&s.center)?);
@@ -256,6 +260,7 @@ fn shape_rationals<R: Real>(shape: &Shape<R>) -> Option<Vec<Rational>> {
             for c in &q.coef {
                 out.push(c.to_rational()?);
             }
+            out.extend(v3(&q.origin)?);
             out.extend(v3(&q.bounds.min)?);
             out.extend(v3(&q.bounds.max)?);
         }

@@ -141,7 +141,9 @@ pub fn enclose<R: Real, W: Real>(
         Shape::Plane(pl) => {
             let n = iv::<R, W>(&pl.normal);
             let nd = idot(&n, &d);
-            let t = &(&ipoint(&crate::shapes::cast_real::<R, W>(&pl.dist)) - &idot(&n, &o)) / &nd;
+            // The represented plane n·(x − p₀) = 0.
+            let p0 = iv::<R, W>(&pl.point);
+            let t = &idot(&n, &isub(&p0, &o)) / &nd;
             let hit = if nd.lo.is_zero() && nd.hi.is_zero() {
                 Decision::False
             } else {

@@ -268,9 +268,10 @@ pub enum BoxVerdict {
     Meets,
     /// The box contains no point of the exact surface (decided exactly): a bound violation.
     Misses,
-    /// Quadrics: `Q` has one strict sign over all eight corners. For a box much smaller than the
-    /// surface's curvature radius this means it misses; the quadric's bound is documented as
-    /// first-order only, so this counts as a *measured* violation, never an asserted one.
+    /// Quadrics: `Q` has one strict sign over all eight corners and the centre. The quadric's
+    /// certified bound proves a sign change between two of those points, so this is a violation
+    /// of that claim (a box could still hold a surface point between them, but the bound never
+    /// relies on one).
     NoSignChange,
     /// The bound is not finite (NaN or ∞): no claim to check (NaN counts against the bound in
     /// callers).
@@ -286,7 +287,9 @@ pub enum BoxVerdict {
 ///   centre is continuous, so it takes the value `r²` inside the convex box iff its range
 ///   straddles it; the min is at the clamp of `c` into the box, the max at a corner);
 /// - boxes: the query box meets the closed box and is not inside its open interior;
-/// - quadrics: a sign change of `Q` over the corners ([`BoxVerdict::NoSignChange`] otherwise).
+/// - quadrics: a sign change of `Q` over the corners and the centre ([`BoxVerdict::NoSignChange`]
+///   otherwise; the quadric's certified bound proves its sign change between such points, so for
+///   it this is a violation).
 #[must_use]
 pub fn error_box_meets_surface<R: Real>(shape: &Shape<R>, p: &Vec3<R>, e: &Vec3<R>) -> BoxVerdict {
     if !e.is_finite() || !p.is_finite() {
@@ -368,10 +371,12 @@ pub fn error_box_meets_surface<R: Real>(shape: &Shape<R>, p: &Vec3<R>, e: &Vec3<
         }
         Shape::Quadric(qd) => {
             let k: Option<Vec<Rational>> = qd.coef.iter().map(Real::to_rational).collect();
-            let Some(k) = k else {
+            let (Some(k), Some(origin)) = (k, qd.origin.to_rational()) else {
                 return BoxVerdict::Infinite;
             };
+            // Q about the local origin: evaluated at x − origin, exactly.
             let eval = |x: &Q3| {
+                let x = &rational::sub(x, &origin);
                 let m = |a: &Rational, b: &Rational| Rational::from(a * b);
                 m(&k[0], &m(&x[0], &x[0]))
                     + m(&k[1], &m(&x[1], &x[1]))

@@ -64,6 +64,103 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The hard triangle cases of the survey and the suites (issue 10): where the watertight test's
+/// sheared `T/det` cancels and a `t` from the supporting plane does not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TriangleCase {
+    /// Triangles 10²–10⁴ units across near the origin, rays from 1–10 units above them.
+    Large,
+    /// Large floors and walls (normal along a coordinate axis) seen from 10⁻³–10⁻¹ above at
+    /// grazing angles (a floor seen from eye level).
+    Grazed,
+    /// Grazed large floors and walls 10⁵ from the origin.
+    Far,
+}
+
+impl TriangleCase {
+    /// Every case, in table order.
+    pub const ALL: [TriangleCase; 3] =
+        [TriangleCase::Large, TriangleCase::Grazed, TriangleCase::Far];
+
+    /// The name in tables.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            TriangleCase::Large => "large",
+            TriangleCase::Grazed => "grazed",
+            TriangleCase::Far => "far",
+        }
+    }
+
+    /// Distance of the triangles from the origin.
+    #[must_use]
+    pub fn distance(self) -> f64 {
+        match self {
+            TriangleCase::Large | TriangleCase::Grazed => 0.0,
+            TriangleCase::Far => 1e5,
+        }
+    }
+}
+
+/// A query of the [`TriangleCase`] `case`: a triangle of size `L = 10^U(2, 4)` in a random plane
+/// (`Large`) or an axis plane (the grazed cases), and a ray from a point at height `h` above a
+/// point near its centre (`h = 10^U(0, 1)` for `Large`, `10^U(−3, −1)` otherwise) aimed at a point
+/// of the plane `10^U(−3, −0.5)·L` away (a few per cent outside the triangle).
+pub fn triangle_case_query(case: TriangleCase, rng: &mut impl Rng) -> (Shape<f64>, Ray<f64>) {
+    let centre = scale(random_unit(rng), case.distance());
+    loop {
+        let size = 10f64.powf(rng.random_range(2.0..4.0));
+        // The plane: any orientation for `Large`; a floor or wall (normal along a coordinate
+        // axis, any rotation within the plane) for the grazed cases, as scenes have them — a
+        // tilted plane seen at 10⁻⁷ radians is ill-conditioned for every formulation.
+        let n = match case {
+            TriangleCase::Large => random_unit(rng),
+            _ => {
+                let mut n = [0.0; 3];
+                n[rng.random_range(0..3)] = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                n
+            }
+        };
+        // An orthonormal frame (u, w) of the plane.
+        let mut u = cross(n, random_unit(rng));
+        let lu = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        if lu < 1e-3 {
+            continue;
+        }
+        u = scale(u, 1.0 / lu);
+        let w = cross(n, u);
+        let at = |a: f64, b: f64| add(centre, add(scale(u, a * size), scale(w, b * size)));
+        let v = [at(-0.5, -0.4), at(0.6, -0.5), at(0.0, 0.6)];
+        let Ok(tri) = Triangle::new(
+            Vec3::from_f64(v[0]),
+            Vec3::from_f64(v[1]),
+            Vec3::from_f64(v[2]),
+        ) else {
+            continue;
+        };
+        let h = match case {
+            TriangleCase::Large => 10f64.powf(rng.random_range(0.0..1.0)),
+            _ => 10f64.powf(rng.random_range(-3.0..-1.0)),
+        };
+        // The eye above a point near the centre; the target on the plane at 10^U(−3, −0.5)·L
+        // from the point below the eye, mostly inside the triangle: hits much nearer than the
+        // far vertices, where a t summed from the vertices' depths cancels.
+        let eye_on_plane = at(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1));
+        let eye = add(eye_on_plane, scale(n, h));
+        let phi = rng.random_range(0.0..std::f64::consts::TAU);
+        let dist = size * 10f64.powf(rng.random_range(-3.0..-0.5));
+        let target = add(
+            eye_on_plane,
+            add(scale(u, dist * phi.cos()), scale(w, dist * phi.sin())),
+        );
+        let d = sub(target, eye);
+        if d.iter().all(|c| *c == 0.0) {
+            continue;
+        }
+        break (Shape::Triangle(tri), Ray::from_f64(eye, d));
+    }
+}
+
 /// A random unit-scale primitive of `kind` centred near `offset`, and a ray from a random
 /// direction aimed at a random point of it (or slightly beside it: about 10–20 % miss).
 pub fn random_query(
@@ -116,7 +213,8 @@ pub fn random_query(
         },
         ShapeKind::Quadric => {
             // An ellipsoid, elliptic cylinder or one-sheet hyperboloid with random small cross
-            // terms, centred at `center`: Q(x) = q(x − c) + lin·(x − c) − 1, expanded.
+            // terms, written about its centre: Q(x) = q(x − c) − 1 (the scene format's `origin`).
+            // The world-space formulation expands it about the world origin itself.
             let family = rng.random_range(0..3);
             let mut a = [
                 rng.random_range(0.5..2.0),
@@ -133,19 +231,8 @@ pub fn random_query(
                 rng.random_range(-0.3..0.3),
                 rng.random_range(-0.3..0.3),
             ];
-            let [cx, cy, cz] = center;
             let [d, e, f] = cross_terms;
-            let g = -2.0 * a[0] * cx - d * cy - e * cz;
-            let h = -2.0 * a[1] * cy - d * cx - f * cz;
-            let i = -2.0 * a[2] * cz - e * cx - f * cy;
-            let j = a[0] * cx * cx
-                + a[1] * cy * cy
-                + a[2] * cz * cz
-                + d * cx * cy
-                + e * cx * cz
-                + f * cy * cz
-                - 1.0;
-            let coef = [a[0], a[1], a[2], d, e, f, g, h, i, j];
+            let coef = [a[0], a[1], a[2], d, e, f, 0.0, 0.0, 0.0, -1.0];
             let half = 1.6;
             let bounds = Aabb::new(
                 Vec3::from_f64(sub(center, [half; 3])),
@@ -154,7 +241,9 @@ pub fn random_query(
             .expect("box");
             let target = add(center, scale(random_in_ball(rng), 1.2));
             (
-                Shape::Quadric(Quadric::new(coef, bounds).expect("quadric")),
+                Shape::Quadric(
+                    Quadric::with_origin(coef, Vec3::from_f64(center), bounds).expect("quadric"),
+                ),
                 target,
             )
         }

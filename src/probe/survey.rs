@@ -10,7 +10,7 @@ use crate::real::{Precision, Real};
 use crate::shapes::{Formulation, Shape, ShapeKind};
 use crate::with_real;
 
-use super::random_query;
+use super::{random_query, triangle_case_query, TriangleCase};
 
 /// How one formulation's answer compares with the oracle's on one query.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -94,6 +94,8 @@ pub struct Row {
     pub formulation: Formulation,
     /// Precision.
     pub precision: Precision,
+    /// The query family: `random` (unit-size primitives) or a [`TriangleCase`] name.
+    pub case: &'static str,
     /// Distance of the primitives from the origin.
     pub scale: f64,
     /// Statistics.
@@ -131,84 +133,129 @@ pub fn survey(
 ) -> Vec<Row> {
     let mut rows = Vec::new();
     for &kind in kinds {
-        let formulations: Vec<Formulation> = Formulation::ALL
-            .into_iter()
-            .filter(|f| f.kind() == kind)
-            .collect();
         for (si, &scale) in scales.iter().enumerate() {
-            let cells = (0..rays)
-                .into_par_iter()
-                .fold(
-                    || vec![Cell::default(); formulations.len() * precisions.len()],
-                    |mut cells, i| {
-                        let mut rng = SmallRng::seed_from_u64(
-                            seed ^ ((kind as u64) << 56) ^ ((si as u64) << 48) ^ i,
-                        );
-                        // The primitives sit at a random point at distance `scale`.
-                        let dir = super::random_unit(&mut rng);
-                        let offset = [dir[0] * scale, dir[1] * scale, dir[2] * scale];
-                        let (shape, ray) = random_query(kind, offset, &mut rng);
-                        let shape32 = shape.cast::<f32>();
-                        let ray32 = ray.cast::<f32>();
-                        let answers = Answers {
-                            exact32: exact_hit(&shape32, &ray32, &0.0, &f32::INFINITY),
-                            exact64: exact_hit(&shape, &ray, &0.0, &f64::INFINITY),
-                            shape32,
-                            ray32,
-                        };
-                        for (fi, &f) in formulations.iter().enumerate() {
-                            for (pi, &p) in precisions.iter().enumerate() {
-                                let o = match p {
-                                    Precision::F32 => outcome::<f32>(
-                                        f,
-                                        &answers.shape32,
-                                        &answers.ray32,
-                                        answers.exact32.as_ref(),
-                                    ),
-                                    Precision::Mp(24) => run_one::<crate::real::Mp<24>>(
-                                        f,
-                                        &answers.shape32.cast(),
-                                        &answers.ray32.cast(),
-                                        answers.exact32.as_ref(),
-                                    ),
-                                    p => with_real!(p, R => run_one::<R>(
-                                        f,
-                                        &shape,
-                                        &ray,
-                                        answers.exact64.as_ref()
-                                    )),
-                                };
-                                cells[fi * precisions.len() + pi].push(o);
-                            }
-                        }
-                        cells
-                    },
-                )
-                .reduce(
-                    || vec![Cell::default(); formulations.len() * precisions.len()],
-                    |mut a, b| {
-                        for (x, y) in a.iter_mut().zip(b) {
-                            x.queries += y.queries;
-                            x.hits += y.hits;
-                            x.false_hits += y.false_hits;
-                            x.false_misses += y.false_misses;
-                            x.abs_ulps.extend(y.abs_ulps);
-                        }
-                        a
-                    },
-                );
+            let base = seed ^ ((kind as u64) << 56) ^ ((si as u64) << 48);
+            rows.extend(survey_family(
+                kind,
+                "random",
+                scale,
+                precisions,
+                rays,
+                base,
+                |rng| {
+                    // The primitives sit at a random point at distance `scale`.
+                    let dir = super::random_unit(rng);
+                    let offset = [dir[0] * scale, dir[1] * scale, dir[2] * scale];
+                    random_query(kind, offset, rng)
+                },
+            ));
+        }
+    }
+    rows
+}
+
+/// The survey of the hard triangle cases ([`TriangleCase`]): large triangles, large triangles
+/// grazed from just above, and large triangles far from the origin, `rays` queries each, every
+/// triangle formulation in every precision. Where the watertight test's sheared `T/det` loses
+/// `t` (issue 10) and the supporting plane does not.
+#[must_use]
+pub fn survey_triangle_cases(precisions: &[Precision], rays: u64, seed: u64) -> Vec<Row> {
+    TriangleCase::ALL
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, &case)| {
+            let base = seed ^ (0xA5 << 56) ^ ((ci as u64) << 48);
+            survey_family(
+                ShapeKind::Triangle,
+                case.name(),
+                case.distance(),
+                precisions,
+                rays,
+                base,
+                move |rng| triangle_case_query(case, rng),
+            )
+        })
+        .collect()
+}
+
+/// `rays` queries drawn by `draw` (seeded by `base ^ i`), every formulation of `kind` in every
+/// precision, one row per (formulation, precision).
+fn survey_family(
+    kind: ShapeKind,
+    case: &'static str,
+    scale: f64,
+    precisions: &[Precision],
+    rays: u64,
+    base: u64,
+    draw: impl Fn(&mut SmallRng) -> (Shape<f64>, Ray<f64>) + Sync,
+) -> Vec<Row> {
+    let formulations: Vec<Formulation> = Formulation::ALL
+        .into_iter()
+        .filter(|f| f.kind() == kind)
+        .collect();
+    let empty = || vec![Cell::default(); formulations.len() * precisions.len()];
+    let cells = (0..rays)
+        .into_par_iter()
+        .fold(empty, |mut cells, i| {
+            let mut rng = SmallRng::seed_from_u64(base ^ i);
+            let (shape, ray) = draw(&mut rng);
+            let shape32 = shape.cast::<f32>();
+            let ray32 = ray.cast::<f32>();
+            let answers = Answers {
+                exact32: exact_hit(&shape32, &ray32, &0.0, &f32::INFINITY),
+                exact64: exact_hit(&shape, &ray, &0.0, &f64::INFINITY),
+                shape32,
+                ray32,
+            };
             for (fi, &f) in formulations.iter().enumerate() {
                 for (pi, &p) in precisions.iter().enumerate() {
-                    let mut cell = cells[fi * precisions.len() + pi].clone();
-                    cell.abs_ulps.sort_by(f64::total_cmp);
-                    rows.push(Row {
-                        formulation: f,
-                        precision: p,
-                        scale,
-                        cell,
-                    });
+                    let o = match p {
+                        Precision::F32 => outcome::<f32>(
+                            f,
+                            &answers.shape32,
+                            &answers.ray32,
+                            answers.exact32.as_ref(),
+                        ),
+                        Precision::Mp(24) => run_one::<crate::real::Mp<24>>(
+                            f,
+                            &answers.shape32.cast(),
+                            &answers.ray32.cast(),
+                            answers.exact32.as_ref(),
+                        ),
+                        p => with_real!(p, R => run_one::<R>(
+                            f,
+                            &shape,
+                            &ray,
+                            answers.exact64.as_ref()
+                        )),
+                    };
+                    cells[fi * precisions.len() + pi].push(o);
                 }
             }
+            cells
+        })
+        .reduce(empty, |mut a, b| {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.queries += y.queries;
+                x.hits += y.hits;
+                x.false_hits += y.false_hits;
+                x.false_misses += y.false_misses;
+                x.abs_ulps.extend(y.abs_ulps);
+            }
+            a
+        });
+    let mut rows = Vec::new();
+    for (fi, &f) in formulations.iter().enumerate() {
+        for (pi, &p) in precisions.iter().enumerate() {
+            let mut cell = cells[fi * precisions.len() + pi].clone();
+            cell.abs_ulps.sort_by(f64::total_cmp);
+            rows.push(Row {
+                formulation: f,
+                precision: p,
+                case,
+                scale,
+                cell,
+            });
         }
     }
     rows
@@ -234,14 +281,15 @@ pub fn fmt_ulps(x: f64) -> String {
 #[must_use]
 pub fn markdown_table(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| formulation | precision | distance | queries | common hits | false hits | false misses | median ulp | p99 ulp | max ulp |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| formulation | precision | case | distance | queries | common hits | false hits | false misses | median ulp | p99 ulp | max ulp |\n|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let c = &r.cell;
         s += &format!(
-            "| {} | {} | {:e} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {:e} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.formulation,
             r.precision,
+            r.case,
             r.scale,
             c.queries,
             c.hits,

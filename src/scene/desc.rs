@@ -159,8 +159,12 @@ pub enum ShapeDesc {
     },
     /// Quadric `Ax²+By²+Cz²+Dxy+Exz+Fyz+Gx+Hy+Iz+J = 0` clipped to `bounds`.
     Quadric {
-        /// `[A, B, C, D, E, F, G, H, I, J]`.
+        /// `[A, B, C, D, E, F, G, H, I, J]`, about `origin`.
         coefficients: [f64; 10],
+        /// The local origin the coefficients are written about: the surface is
+        /// `Q(x − origin) = 0` (default `[0, 0, 0]`, world-space coefficients).
+        #[serde(default)]
+        origin: Option<[f64; 3]>,
         /// Clipping box.
         bounds: BoundsDesc,
         /// Material name.
@@ -261,4 +265,8 @@ pub struct RenderDesc {
     /// Offset strategy name.
     #[serde(default)]
     pub offset: Option<String>,
+    /// Intersection formulations, by name (`plane/point-normal`, `quadric/clipped`, …; at most
+    /// one per primitive kind).
+    #[serde(default)]
+    pub formulations: Option<Vec<String>>,
 }

@@ -347,6 +347,7 @@ impl Validator<'_> {
             }
             ShapeDesc::Quadric {
                 coefficients,
+                origin,
                 bounds,
                 ..
             } => {
@@ -361,8 +362,10 @@ impl Validator<'_> {
                 if let Some(axis) = (0..3).find(|&i| min[i] > max[i]) {
                     return Err(self.err(at, "bounds.min", format!("exceeds max on axis {axis}")));
                 }
+                let origin = self.vec3(at, "origin", origin.unwrap_or([0.0; 3]))?;
                 Geometry::Quadric {
                     coefficients: *coefficients,
+                    origin,
                     min,
                     max,
                 }
@@ -524,12 +527,30 @@ impl Validator<'_> {
                 return Err(self.err(at, "max_depth", format!("must be at most 1000, got {d}")));
             }
         }
+        let mut formulations: Vec<crate::shapes::Formulation> = Vec::new();
+        for name in r.formulations.iter().flatten() {
+            let f = name
+                .parse::<crate::shapes::Formulation>()
+                .map_err(|e| self.err(at, "formulations", e))?;
+            if let Some(prev) = formulations.iter().find(|g| g.kind() == f.kind()) {
+                return Err(self.err(
+                    at,
+                    "formulations",
+                    format!(
+                        "`{f}` and `{prev}` both choose the {:?} formulation",
+                        f.kind()
+                    ),
+                ));
+            }
+            formulations.push(f);
+        }
         Ok(RenderDefaults {
             integrator,
             precision,
             spp: r.spp,
             max_depth: r.max_depth,
             offset,
+            formulations,
         })
     }
 }

@@ -84,8 +84,10 @@ pub enum Geometry {
     },
     /// Clipped quadric.
     Quadric {
-        /// `[A..J]`.
+        /// `[A..J]`, about `origin`.
         coefficients: [f64; 10],
+        /// The local origin the coefficients are written about (`[0, 0, 0]` when not given).
+        origin: [f64; 3],
         /// Clip box lower corner.
         min: [f64; 3],
         /// Clip box upper corner.
@@ -162,6 +164,9 @@ pub struct RenderDefaults {
     pub max_depth: Option<u32>,
     /// Offset strategy.
     pub offset: Option<OffsetStrategy>,
+    /// Intersection formulations chosen by the scene (at most one per primitive kind), e.g.
+    /// `plane/hesse`; kinds not listed keep the default.
+    pub formulations: Vec<crate::shapes::Formulation>,
 }
 
 /// A scene file, parsed and validated, independent of precision.

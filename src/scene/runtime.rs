@@ -6,8 +6,8 @@ use crate::accel::{BuildOptions, Bvh};
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 use crate::shapes::{
-    Aabb, BoxMethod, Disc, Formulation, Hit, Plane, Quadric, Shape, Sphere, SphereMethod, Triangle,
-    TriangleMethod,
+    Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
+    QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
 };
 
 use super::{Camera, Geometry, LoadedScene};
@@ -22,16 +22,52 @@ pub struct IntersectConfig {
     pub sphere: SphereMethod,
     /// Triangle formulation.
     pub triangle: TriangleMethod,
+    /// Plane formulation.
+    pub plane: PlaneMethod,
+    /// Disc formulation.
+    pub disc: DiscMethod,
+    /// Quadric formulation.
+    pub quadric: QuadricMethod,
     /// Box formulation (boxes as primitives; the BVH always uses robust slabs).
     pub boxes: BoxMethod,
 }
 
+impl IntersectConfig {
+    /// This configuration with formulation `f` for its kind of primitive.
+    #[must_use]
+    pub fn with(mut self, f: Formulation) -> Self {
+        match f {
+            Formulation::Sphere(m) => self.sphere = m,
+            Formulation::Plane(m) => self.plane = m,
+            Formulation::Disc(m) => self.disc = m,
+            Formulation::Triangle(m) => self.triangle = m,
+            Formulation::Quadric(m) => self.quadric = m,
+            Formulation::Box(m) => self.boxes = m,
+        }
+        self
+    }
+
+    /// The default configuration with a scene's `[render] formulations` applied.
+    #[must_use]
+    pub fn for_scene(spec: &LoadedScene) -> Self {
+        spec.render
+            .formulations
+            .iter()
+            .fold(IntersectConfig::default(), |c, &f| c.with(f))
+    }
+}
+
 impl Default for IntersectConfig {
-    /// The robust choices: Haines spheres, watertight triangles, robust slabs.
+    /// The sound, accurate choice per primitive: Haines spheres, watertight triangles (with the
+    /// accurate plane `t`), point-normal planes and discs (accurate far from the origin),
+    /// object-space quadrics (certified clip and bound), robust slabs.
     fn default() -> Self {
         IntersectConfig {
             sphere: SphereMethod::Haines,
             triangle: TriangleMethod::Watertight,
+            plane: PlaneMethod::PointNormal,
+            disc: DiscMethod::PointNormal,
+            quadric: QuadricMethod::Object,
             boxes: BoxMethod::RobustSlabs,
         }
     }
@@ -169,11 +205,13 @@ impl<R: Real> Scene<R> {
                 },
                 Geometry::Quadric {
                     coefficients,
+                    origin,
                     min,
                     max,
                 } => {
                     let bounds = Aabb::new(v(*min), v(*max));
-                    match bounds.and_then(|b| Quadric::new(coefficients.map(R::lit), b)) {
+                    let quadric = |b| Quadric::with_origin(coefficients.map(R::lit), v(*origin), b);
+                    match bounds.and_then(quadric) {
                         Ok(q) => push(Shape::Quadric(q), 0),
                         Err(e) => fail(e.to_string()),
                     }
@@ -212,10 +250,10 @@ impl<R: Real> Scene<R> {
     pub fn formulation(&self, p: &Shape<R>) -> Formulation {
         match p {
             Shape::Sphere(_) => Formulation::Sphere(self.config.sphere),
-            Shape::Plane(_) => Formulation::Plane,
-            Shape::Disc(_) => Formulation::Disc,
+            Shape::Plane(_) => Formulation::Plane(self.config.plane),
+            Shape::Disc(_) => Formulation::Disc(self.config.disc),
             Shape::Triangle(_) => Formulation::Triangle(self.config.triangle),
-            Shape::Quadric(_) => Formulation::Quadric,
+            Shape::Quadric(_) => Formulation::Quadric(self.config.quadric),
             Shape::Box(_) => Formulation::Box(self.config.boxes),
         }
     }

@@ -1,9 +1,23 @@
 //! Disc: the plane through the centre, then the distance to the centre (lecture slide 48).
+//!
+//! The represented disc is `{x : n·(x − c) = 0, |x − c| ≤ r}` exactly. As for the plane
+//! ([`super::plane`]), two ways to get `t`: **Hesse** with the rounded `n·c` precomputed, which
+//! cancels far from the origin, and **point-normal**, `n·(c − o)/(n·d)`, whose error is relative
+//! to the distance from the ray origin (the default).
 
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 
 use super::{in_range, interval_dot, interval_vec, plane_residual_bound, Hit, ShapeError};
+
+/// How to intersect a disc.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DiscMethod {
+    /// `t = (fl(n·c) − n·o)/(n·d)`: the supporting plane in Hesse form.
+    Hesse,
+    /// `t = n·(c − o)/(n·d)` (the default).
+    PointNormal,
+}
 
 /// The disc `{x : n·(x − center) = 0, |x − center| ≤ radius}`.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,10 +62,10 @@ impl<R: Real> Disc<R> {
         })
     }
 
-    /// The nearest hit in `(t_min, t_max)`: `t = n·(c − o) / n·d`, then `|p − c|² ≤ r²`.
-    /// Parallel rays (`n·d = 0`) return `None`, as for the plane.
+    /// The nearest hit in `(t_min, t_max)` with formulation `m`: `t` from the supporting plane,
+    /// then `|p − c|² ≤ r²`. Parallel rays (`n·d = 0`) return `None`, as for the plane.
     #[must_use]
-    pub fn intersect(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+    pub fn intersect(&self, m: DiscMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
         if !ray.is_valid() {
             return None;
         }
@@ -59,7 +73,12 @@ impl<R: Real> Disc<R> {
         if nd.is_zero() {
             return None;
         }
-        let t = self.normal.dot(&(&self.center - &ray.o)) / nd;
+        let num = match m {
+            // The Hesse distance n·c is rounded on its own, then the large n·o is subtracted.
+            DiscMethod::Hesse => self.normal.dot(&self.center) - self.normal.dot(&ray.o),
+            DiscMethod::PointNormal => self.normal.dot(&(&self.center - &ray.o)),
+        };
+        let t = num / nd;
         if !in_range(&t, t_min, t_max) {
             return None;
         }

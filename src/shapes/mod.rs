@@ -33,9 +33,9 @@ use crate::geometry::{Ray, Vec3};
 use crate::real::{Interval, Real};
 
 pub use aabb::{Aabb, BoxMethod};
-pub use disc::Disc;
-pub use plane::Plane;
-pub use quadric::Quadric;
+pub use disc::{Disc, DiscMethod};
+pub use plane::{Plane, PlaneMethod};
+pub use quadric::{Quadric, QuadricMethod};
 pub use sphere::{Sphere, SphereMethod};
 pub use triangle::{Triangle, TriangleMethod, WatertightBounds};
 
@@ -194,10 +194,10 @@ impl<R: Real> Shape<R> {
     pub fn intersect(&self, f: Formulation, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
         match (self, f) {
             (Shape::Sphere(s), Formulation::Sphere(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Plane(s), Formulation::Plane) => s.intersect(ray, t_min, t_max),
-            (Shape::Disc(s), Formulation::Disc) => s.intersect(ray, t_min, t_max),
+            (Shape::Plane(s), Formulation::Plane(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Disc(s), Formulation::Disc(m)) => s.intersect(m, ray, t_min, t_max),
             (Shape::Triangle(s), Formulation::Triangle(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Quadric(s), Formulation::Quadric) => s.intersect(ray, t_min, t_max),
+            (Shape::Quadric(s), Formulation::Quadric(m)) => s.intersect(m, ray, t_min, t_max),
             (Shape::Box(s), Formulation::Box(m)) => s.intersect(m, ray, t_min, t_max),
             (s, f) => panic!("formulation {f} does not apply to a {:?}", s.kind()),
         }
@@ -211,10 +211,9 @@ impl<R: Real> Shape<R> {
                 center: s.center.cast(),
                 radius: cast_real(&s.radius),
             }),
-            Shape::Plane(s) => Shape::Plane(Plane {
-                normal: s.normal.cast(),
-                dist: cast_real(&s.dist),
-            }),
+            // The Hesse distance is rounded again from the cast point and normal (not cast from
+            // `R`'s rounding), as `Plane::new` computes it.
+            Shape::Plane(s) => Shape::Plane(Plane::from_parts(s.point.cast(), s.normal.cast())),
             Shape::Disc(s) => Shape::Disc(Disc {
                 center: s.center.cast(),
                 normal: s.normal.cast(),
@@ -223,13 +222,14 @@ impl<R: Real> Shape<R> {
             Shape::Triangle(s) => Shape::Triangle(Triangle {
                 v: [s.v[0].cast(), s.v[1].cast(), s.v[2].cast()],
             }),
-            Shape::Quadric(s) => Shape::Quadric(Quadric {
-                coef: std::array::from_fn(|i| cast_real(&s.coef[i])),
-                bounds: Aabb {
+            Shape::Quadric(s) => Shape::Quadric(Quadric::from_parts(
+                std::array::from_fn(|i| cast_real(&s.coef[i])),
+                s.origin.cast(),
+                Aabb {
                     min: s.bounds.min.cast(),
                     max: s.bounds.max.cast(),
                 },
-            }),
+            )),
             Shape::Box(s) => Shape::Box(Aabb {
                 min: s.min.cast(),
                 max: s.max.cast(),
@@ -269,31 +269,34 @@ pub enum ShapeKind {
 pub enum Formulation {
     /// A sphere formulation.
     Sphere(SphereMethod),
-    /// The plane in Hesse normal form.
-    Plane,
-    /// The disc: plane, then distance to the centre.
-    Disc,
+    /// A plane formulation.
+    Plane(PlaneMethod),
+    /// A disc formulation: plane, then distance to the centre.
+    Disc(DiscMethod),
     /// A triangle formulation.
     Triangle(TriangleMethod),
-    /// The quadric clipped to its box.
-    Quadric,
+    /// A formulation of the quadric clipped to its box.
+    Quadric(QuadricMethod),
     /// A box formulation.
     Box(BoxMethod),
 }
 
 impl Formulation {
     /// Every formulation, in table order.
-    pub const ALL: [Formulation; 12] = [
+    pub const ALL: [Formulation; 15] = [
         Formulation::Sphere(SphereMethod::Algebraic),
         Formulation::Sphere(SphereMethod::Geometric),
         Formulation::Sphere(SphereMethod::Haines),
-        Formulation::Plane,
-        Formulation::Disc,
+        Formulation::Plane(PlaneMethod::Hesse),
+        Formulation::Plane(PlaneMethod::PointNormal),
+        Formulation::Disc(DiscMethod::Hesse),
+        Formulation::Disc(DiscMethod::PointNormal),
         Formulation::Triangle(TriangleMethod::PlaneBased),
         Formulation::Triangle(TriangleMethod::EdgeBased),
         Formulation::Triangle(TriangleMethod::MollerTrumbore),
         Formulation::Triangle(TriangleMethod::Watertight),
-        Formulation::Quadric,
+        Formulation::Quadric(QuadricMethod::World),
+        Formulation::Quadric(QuadricMethod::Object),
         Formulation::Box(BoxMethod::Slabs),
         Formulation::Box(BoxMethod::RobustSlabs),
     ];
@@ -303,10 +306,10 @@ impl Formulation {
     pub fn kind(self) -> ShapeKind {
         match self {
             Formulation::Sphere(_) => ShapeKind::Sphere,
-            Formulation::Plane => ShapeKind::Plane,
-            Formulation::Disc => ShapeKind::Disc,
+            Formulation::Plane(_) => ShapeKind::Plane,
+            Formulation::Disc(_) => ShapeKind::Disc,
             Formulation::Triangle(_) => ShapeKind::Triangle,
-            Formulation::Quadric => ShapeKind::Quadric,
+            Formulation::Quadric(_) => ShapeKind::Quadric,
             Formulation::Box(_) => ShapeKind::Box,
         }
     }
@@ -318,13 +321,16 @@ impl Formulation {
             Formulation::Sphere(SphereMethod::Algebraic) => "sphere/algebraic",
             Formulation::Sphere(SphereMethod::Geometric) => "sphere/geometric",
             Formulation::Sphere(SphereMethod::Haines) => "sphere/haines",
-            Formulation::Plane => "plane/hesse",
-            Formulation::Disc => "disc/hesse",
+            Formulation::Plane(PlaneMethod::Hesse) => "plane/hesse",
+            Formulation::Plane(PlaneMethod::PointNormal) => "plane/point-normal",
+            Formulation::Disc(DiscMethod::Hesse) => "disc/hesse",
+            Formulation::Disc(DiscMethod::PointNormal) => "disc/point-normal",
             Formulation::Triangle(TriangleMethod::PlaneBased) => "triangle/plane-based",
             Formulation::Triangle(TriangleMethod::EdgeBased) => "triangle/edge-based",
             Formulation::Triangle(TriangleMethod::MollerTrumbore) => "triangle/moller-trumbore",
             Formulation::Triangle(TriangleMethod::Watertight) => "triangle/watertight",
-            Formulation::Quadric => "quadric/clipped",
+            Formulation::Quadric(QuadricMethod::World) => "quadric/clipped",
+            Formulation::Quadric(QuadricMethod::Object) => "quadric/object",
             Formulation::Box(BoxMethod::Slabs) => "box/slabs",
             Formulation::Box(BoxMethod::RobustSlabs) => "box/robust-slabs",
         }

@@ -1,17 +1,43 @@
-//! Plane in Hesse normal form (lecture slide 46).
+//! Plane: Hesse normal form (lecture slide 46) and point-normal form.
+//!
+//! The represented plane is `{x : n·(x − p₀) = 0}` for the unit normal `n` as rounded in `R` and
+//! the given point `p₀`, exactly (this is what the oracle answers for). The two formulations
+//! differ in how they get the distance along the ray:
+//!
+//! - **Hesse** precomputes `dist = n·p₀` (rounded once) and solves `t = (dist − n·o)/(n·d)`.
+//!   Far from the origin `dist` and `n·o` are both large and nearly equal, so their difference
+//!   cancels: each carries an absolute error of about `u·|p₀|`, and the plane moves by that much
+//!   (at 10⁸ in `f32`, by several units).
+//! - **Point-normal** forms `p₀ − o` first, a difference of nearby points that is (nearly) exact,
+//!   and solves `t = n·(p₀ − o)/(n·d)`: the error is relative to the distance from the ray origin
+//!   to the plane, not to the distance from the world origin.
+//!
+//! Both report the same a-posteriori bound on the hit point, against the represented plane.
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::{Interval, Real};
+use crate::real::Real;
 
-use super::{in_range, plane_residual_bound, Hit, ShapeError};
+use super::{in_range, interval_dot, interval_vec, plane_residual_bound, Hit, ShapeError};
 
-/// The plane `n·x = dist` with `n` a unit normal as rounded in `R` (Hesse normal form).
+/// The plane `n·(x − point) = 0` with `n` a unit normal as rounded in `R`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plane<R> {
     /// Unit normal (rounded to `R`; the represented plane uses this exact value).
     pub normal: Vec3<R>,
-    /// Signed distance from the origin, `n·point` rounded to `R`.
+    /// A point on the plane (exact: the represented plane passes through it).
+    pub point: Vec3<R>,
+    /// `n·point` rounded to `R`: the Hesse form's distance from the origin (a cached value of the
+    /// Hesse formulation, not part of the plane's definition).
     pub dist: R,
+}
+
+/// How to intersect a plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PlaneMethod {
+    /// `t = (dist − n·o)/(n·d)` with the precomputed `dist = n·p₀` (slide 46).
+    Hesse,
+    /// `t = n·(p₀ − o)/(n·d)`: accurate far from the origin (the default).
+    PointNormal,
 }
 
 impl<R: Real> Plane<R> {
@@ -34,14 +60,25 @@ impl<R: Real> Plane<R> {
             // |n|² under- or overflowed.
             return Err(ShapeError::ZeroVector { field: "normal" });
         }
-        let dist = normal.dot(point);
-        Ok(Plane { normal, dist })
+        Ok(Self::from_parts(point.clone(), normal))
     }
 
-    /// The nearest hit in `(t_min, t_max)`: `t = (dist − n·o) / (n·d)`. A ray parallel to the
-    /// plane (`n·d = 0`), including one lying in it, has no isolated hit and returns `None`.
+    /// The plane through `point` with the given unit normal, taken as it is (no normalisation);
+    /// `dist` is rounded from them. For casts between precisions and test fixtures.
     #[must_use]
-    pub fn intersect(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+    pub fn from_parts(point: Vec3<R>, normal: Vec3<R>) -> Self {
+        let dist = normal.dot(&point);
+        Plane {
+            normal,
+            point,
+            dist,
+        }
+    }
+
+    /// The nearest hit in `(t_min, t_max)` with formulation `m`. A ray parallel to the plane
+    /// (`n·d = 0`), including one lying in it, has no isolated hit and returns `None`.
+    #[must_use]
+    pub fn intersect(&self, m: PlaneMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
         if !ray.is_valid() {
             return None;
         }
@@ -49,12 +86,20 @@ impl<R: Real> Plane<R> {
         if nd.is_zero() {
             return None;
         }
-        let t = (self.dist.clone() - self.normal.dot(&ray.o)) / nd;
+        // The signed distance from the ray origin to the plane, times |n| = 1.
+        let num = match m {
+            PlaneMethod::Hesse => self.dist.clone() - self.normal.dot(&ray.o),
+            PlaneMethod::PointNormal => self.normal.dot(&(&self.point - &ray.o)),
+        };
+        let t = num / nd;
         if !in_range(&t, t_min, t_max) {
             return None;
         }
         let p = ray.at(&t);
-        let p_error = plane_residual_bound(&p, &self.normal, &Interval::point(self.dist.clone()));
+        // The bound is against the represented plane n·x = n·p₀, with n·p₀ enclosed (not the
+        // rounded `dist`, which is the Hesse formulation's approximation of it).
+        let dist = interval_dot(&interval_vec(&self.normal), &interval_vec(&self.point));
+        let p_error = plane_residual_bound(&p, &self.normal, &dist);
         Some(Hit {
             t,
             p,

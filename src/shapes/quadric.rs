@@ -1,25 +1,91 @@
 //! General quadric `Ax² + By² + Cz² + Dxy + Exz + Fyz + Gx + Hy + Iz + J = 0`, clipped to a box.
+//!
+//! The represented surface is `{x : Q(x − origin) = 0}` with the coefficients `[A..J]` about a
+//! local `origin` (zero unless the scene gives one), clipped to the closed box `bounds` (in world
+//! coordinates). Two formulations, side by side:
+//!
+//! - **world** (`quadric/clipped`, the textbook one): the coefficients expanded about the world
+//!   origin (rounded once, at construction), the ray substituted as it is. Far from the origin
+//!   the expanded `G, H, I, J` are huge and the substitution `Q(o)` cancels: the surface is lost
+//!   (at 10⁸ in `f64`, errors of 10¹⁴ ulp).
+//! - **object** (`quadric/object`, the default): the ray origin is translated into the local
+//!   frame, `o − origin`, and substituted into the local coefficients: the error is relative to
+//!   the quadric's own size.
+//!
+//! Both make the same two *certified* decisions, so neither claims what it cannot prove:
+//!
+//! - **Which root, and is it inside the clip box.** Each computed root is bracketed: the exact
+//!   `f(t) = Q(o + t·d − origin)` is enclosed in interval arithmetic at `t ∓ h` and must change
+//!   sign there, which proves exactly one exact root in the bracket. The range test and the clip
+//!   test are then made on the bracket and on the enclosure of the points `o + [t−h, t+h]·d`:
+//!   decided when the enclosure is inside or outside, **undecided when it straddles a bound**
+//!   (a clip face tangent to the surface, a hit exactly on the clip edge). Undecided queries
+//!   are answered by the exact oracle (`oracle::quadratic`), whose root is then rounded to `R`.
+//!   (Clipping the rounded point instead rejected hits whose exact point lies on a tangent clip
+//!   face: the holes of issue 10.) Roots that cannot be bracketed apart (a ray tangent to the
+//!   surface, a double or linear root, or roots too inaccurate to bracket — the world formulation
+//!   far from the origin, whose error is the point of measuring it) keep the computed roots and
+//!   accept one when its error box meets the clip box.
+//! - **The hit-point bound.** The box `[p − e, p + e]` is built along the gradient,
+//!   `e = λ·|∇Q|` componentwise, and accepted only when `Q` enclosed at `p` and at two opposite
+//!   corners of the box shows a certain sign change: the corners are joined by a segment inside
+//!   the box, so the box contains a point of the exact surface (intermediate value theorem). `λ`
+//!   starts at twice the first-order distance `|Q(p)|/|∇Q|²` and grows 16-fold until the sign
+//!   change is proven; if it never is, the bound is infinite — no claim — rather than a guess.
+
+use std::cmp::Ordering;
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::Real;
+use crate::real::{Interval, Real};
 
-use super::{in_range, interval_vec, Aabb, Hit, ShapeError};
+use super::{in_range, Aabb, Hit, ShapeError};
 
 /// The part of the quadric surface inside `bounds` (bounds inclusive).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quadric<R> {
-    /// `[A, B, C, D, E, F, G, H, I, J]`.
+    /// `[A, B, C, D, E, F, G, H, I, J]` about [`Self::origin`] (exact: the represented surface).
     pub coef: [R; 10],
-    /// The clipping box.
+    /// The local origin the coefficients are written about.
+    pub origin: Vec3<R>,
+    /// The clipping box (world coordinates).
     pub bounds: Aabb<R>,
+    /// The coefficients expanded about the world origin, rounded in `R`: what the world-space
+    /// formulation uses (equal to `coef` when the origin is zero). Not part of the surface.
+    pub world_coef: [R; 10],
 }
 
+/// How to intersect a quadric.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum QuadricMethod {
+    /// World-space coefficients, the ray as it is (the textbook substitution).
+    World,
+    /// Object-space: the ray translated to the local origin (the default).
+    Object,
+}
+
+/// A certified decision, or none.
+type Decided = Option<bool>;
+
 impl<R: Real> Quadric<R> {
-    /// A clipped quadric; coefficients must be finite and not all of `A..I` zero.
+    /// A clipped quadric about the world origin; coefficients must be finite and not all of
+    /// `A..I` zero.
     ///
     /// # Errors
     /// [`ShapeError`] naming the bad field.
     pub fn new(coef: [R; 10], bounds: Aabb<R>) -> Result<Self, ShapeError> {
+        Self::with_origin(coef, Vec3::new(R::zero(), R::zero(), R::zero()), bounds)
+    }
+
+    /// A clipped quadric whose coefficients are written about `origin`: the surface is
+    /// `Q(x − origin) = 0`.
+    ///
+    /// # Errors
+    /// [`ShapeError`] naming the bad field.
+    pub fn with_origin(
+        coef: [R; 10],
+        origin: Vec3<R>,
+        bounds: Aabb<R>,
+    ) -> Result<Self, ShapeError> {
         if coef.iter().any(|c| !c.is_finite()) {
             return Err(ShapeError::NotFinite {
                 field: "coefficients",
@@ -30,79 +96,77 @@ impl<R: Real> Quadric<R> {
                 field: "coefficients",
             });
         }
-        Ok(Quadric { coef, bounds })
+        if !origin.is_finite() {
+            return Err(ShapeError::NotFinite { field: "origin" });
+        }
+        let q = Self::from_parts(coef, origin, bounds);
+        if q.world_coef.iter().any(|c| !c.is_finite()) {
+            return Err(ShapeError::NotFinite {
+                field: "coefficients (expanded about the world origin)",
+            });
+        }
+        Ok(q)
     }
 
-    /// `Q(p)`, evaluated term by term.
+    /// The quadric from its parts, unchecked; the world-space coefficients are expanded here.
+    /// For casts between precisions.
+    #[must_use]
+    pub fn from_parts(coef: [R; 10], origin: Vec3<R>, bounds: Aabb<R>) -> Self {
+        let world_coef = expand_about_world_origin(&coef, &origin);
+        Quadric {
+            coef,
+            origin,
+            bounds,
+            world_coef,
+        }
+    }
+
+    /// `Q(p − origin)` at the world point `p`, evaluated term by term in `R`.
     #[must_use]
     pub fn eval(&self, p: &Vec3<R>) -> R {
-        let [a, b, c, d, e, f, g, h, i, j] = &self.coef;
-        let (x, y, z) = (&p.x, &p.y, &p.z);
-        a.clone() * x * x
-            + b.clone() * y * y
-            + c.clone() * z * z
-            + d.clone() * x * y
-            + e.clone() * x * z
-            + f.clone() * y * z
-            + g.clone() * x
-            + h.clone() * y
-            + i.clone() * z
-            + j
+        eval_with(&self.coef, &(p - &self.origin))
     }
 
-    /// `∇Q(p)` (not normalised).
+    /// `∇Q` at the world point `p` (not normalised), evaluated in the local frame.
     #[must_use]
     pub fn gradient(&self, p: &Vec3<R>) -> Vec3<R> {
-        let [a, b, c, d, e, f, g, h, i, _] = &self.coef;
-        let two = R::lit(2.0);
-        let (x, y, z) = (&p.x, &p.y, &p.z);
-        Vec3::new(
-            two.clone() * a * x + d.clone() * y + e.clone() * z + g,
-            two.clone() * b * y + d.clone() * x + f.clone() * z + h,
-            two * c * z + e.clone() * x + f.clone() * y + i,
-        )
+        gradient_with(&self.coef, &(p - &self.origin))
     }
 
-    /// The nearest hit in `(t_min, t_max)` whose point lies in the bounds.
+    /// The nearest hit in `(t_min, t_max)` whose point lies in the bounds, with formulation `m`.
     ///
     /// Substituting `o + t·d` gives `a t² + b t + c = 0`; the roots are taken in the stable form
-    /// `q = −(b + sign(b)√Δ)/2`, `t = q/a, c/q`, nearer first, and the first one inside the box
-    /// wins. A linear case (`a = 0`) has the single root `−c/b`. The normal is `∇Q/|∇Q|`: it
+    /// `q = −(b + sign(b)√Δ)/2`, `t = q/a, c/q`, nearer first; which one is the hit is decided
+    /// as the module documentation says (certified, or exactly). The normal is `∇Q/|∇Q|`: it
     /// points towards `Q > 0`, so a quadric written with `Q < 0` inside has outward normals.
     #[must_use]
-    pub fn intersect(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+    pub fn intersect(
+        &self,
+        m: QuadricMethod,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
         if !ray.is_valid() {
             return None;
         }
-        let [ca, cb, cc, cd, ce, cf, cg, ch, ci, _] = &self.coef;
-        let (o, d) = (&ray.o, &ray.d);
-        let two = R::lit(2.0);
-        // Quadratic coefficient: the quadratic form evaluated at d.
-        let a = ca.clone() * &d.x * &d.x
-            + cb.clone() * &d.y * &d.y
-            + cc.clone() * &d.z * &d.z
-            + cd.clone() * &d.x * &d.y
-            + ce.clone() * &d.x * &d.z
-            + cf.clone() * &d.y * &d.z;
-        // Linear coefficient: ∇Q(o)·d.
-        let b = two.clone() * ca * &o.x * &d.x
-            + two.clone() * cb * &o.y * &d.y
-            + two * cc * &o.z * &d.z
-            + cd.clone() * (o.x.clone() * &d.y + o.y.clone() * &d.x)
-            + ce.clone() * (o.x.clone() * &d.z + o.z.clone() * &d.x)
-            + cf.clone() * (o.y.clone() * &d.z + o.z.clone() * &d.y)
-            + cg.clone() * &d.x
-            + ch.clone() * &d.y
-            + ci.clone() * &d.z;
-        // Constant coefficient: Q(o).
-        let c = self.eval(o);
+        // The formulation's own frame: world coefficients and the ray as it is, or local
+        // coefficients and the ray origin translated into the local frame.
+        let (k, o) = match m {
+            QuadricMethod::World => (&self.world_coef, ray.o.clone()),
+            QuadricMethod::Object => (&self.coef, &ray.o - &self.origin),
+        };
+        let d = &ray.d;
+        let (a, b, c) = ray_coefficients(k, &o, d);
         let (t0, t1) = if a.is_zero() {
+            // Linear along the ray as computed: the single root −c/b.
             if b.is_zero() {
                 return None;
             }
             let t = -c / b;
             (t.clone(), t)
         } else {
+            // Discriminant and the stable pair of roots.
             let disc = b.sqr() - R::lit(4.0) * &a * &c;
             if disc < R::zero() {
                 return None;
@@ -116,8 +180,7 @@ impl<R: Real> Quadric<R> {
             if q.is_zero() {
                 (R::zero(), R::zero())
             } else {
-                let r0 = q.clone() / &a;
-                let r1 = c / &q;
+                let (r0, r1) = (q.clone() / &a, c / &q);
                 if r0 <= r1 {
                     (r0, r1)
                 } else {
@@ -125,49 +188,308 @@ impl<R: Real> Quadric<R> {
                 }
             }
         };
+        // Certified path: bracket both roots (one exact root in each, and distinct), then take
+        // the first whose bracket is certainly in range and whose points are certainly in the
+        // clip box; a straddled bound goes to the exact answer.
+        let brackets = match (self.bracket(&t0, ray), self.bracket(&t1, ray)) {
+            (Some(b0), Some(b1)) if t0 < t1 && b0.1 < b1.0 => Some([b0, b1]),
+            _ => None,
+        };
+        if let Some(brackets) = brackets {
+            for (t, (lo, hi)) in [t0, t1].into_iter().zip(brackets) {
+                let accept = match in_open_range(&lo, &hi, t_min, t_max) {
+                    Some(true) => self.points_in_bounds(ray, &lo, &hi),
+                    other => other,
+                };
+                match accept {
+                    Some(false) => continue,
+                    Some(true) => match self.make_hit(m, ray, t) {
+                        Some(h) => return Some(h),
+                        None => continue,
+                    },
+                    None => return self.exact_hit(m, ray, t_min, t_max),
+                }
+            }
+            return None;
+        }
+        // Uncertified path (a ray tangent to the surface, a double or linear root, or roots too
+        // inaccurate to bracket — the world formulation far from the origin): the computed roots
+        // in order, each kept when its error box meets the clip box (so an ulp of rounding
+        // across a tangent clip face does not punch a hole).
         for t in [t0, t1] {
             if !in_range(&t, t_min, t_max) {
                 continue;
             }
-            let p = ray.at(&t);
-            if !self.bounds.contains(&p) {
+            let Some(h) = self.make_hit(m, ray, t) else {
                 continue;
+            };
+            if self.error_box_meets_bounds(&h.p, &h.p_error) {
+                return Some(h);
             }
-            let grad = self.gradient(&p);
-            let n = super::unit_normal(&grad);
-            if !n.is_finite() {
-                // A singular point of the surface (the apex of a cone): no normal; skip it.
-                continue;
-            }
-            let p_error = self.residual_bound(&p, &grad);
-            return Some(Hit {
-                t,
-                p,
-                n,
-                bary: None,
-                p_error,
-            });
         }
         None
     }
 
-    /// A-posteriori, first-order bound: `|Q(p)|` enclosed in interval arithmetic, divided by
-    /// `|∇Q(p)|`, is the distance to the surface to first order (exact for planes, an estimate
-    /// where the surface curves within that distance).
-    fn residual_bound(&self, p: &Vec3<R>, grad: &Vec3<R>) -> Vec3<R> {
-        let [x, y, z] = interval_vec(p);
-        let k = self.coef.clone().map(crate::real::Interval::point);
-        let q = &(&(&(&(&(&(&(&(&(&(&k[0] * &x) * &x) + &(&(&k[1] * &y) * &y))
-            + &(&(&k[2] * &z) * &z))
-            + &(&(&k[3] * &x) * &y))
-            + &(&(&k[4] * &x) * &z))
-            + &(&(&k[5] * &y) * &z))
-            + &(&k[6] * &x))
-            + &(&k[7] * &y))
-            + &(&k[8] * &z))
-            + &k[9];
-        let g = grad.length();
-        let dist = (q.max_abs() / g).next_up();
-        Vec3::new(dist.clone(), dist.clone(), dist)
+    /// Whether the box `[p − e, p + e]` meets the closed clip box (for an infinite `e`, whether
+    /// `p` itself lies in it: an unbounded box would accept everything).
+    fn error_box_meets_bounds(&self, p: &Vec3<R>, e: &Vec3<R>) -> bool {
+        if !e.is_finite() {
+            return self.bounds.contains(p);
+        }
+        (0..3).all(|i| {
+            let lo = (p[i].clone() - &e[i]).next_down();
+            let hi = (p[i].clone() + &e[i]).next_up();
+            lo <= self.bounds.max[i] && hi >= self.bounds.min[i]
+        })
     }
+
+    /// The hit record at `t`: the point on the ray, the normal in the formulation's frame, the
+    /// certified bound. `None` at a singular point (the apex of a cone: no normal).
+    fn make_hit(&self, m: QuadricMethod, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
+        let p = ray.at(&t);
+        let grad_local = self.gradient(&p);
+        let grad = match m {
+            QuadricMethod::World => gradient_with(&self.world_coef, &p),
+            QuadricMethod::Object => grad_local.clone(),
+        };
+        let n = super::unit_normal(&grad);
+        if !n.is_finite() {
+            return None;
+        }
+        let p_error = self.certified_bound(&p, &grad_local);
+        Some(Hit {
+            t,
+            p,
+            n,
+            bary: None,
+            p_error,
+        })
+    }
+
+    /// The undecided case: the oracle's exact nearest hit, its `t` rounded to `R` (dropped in the
+    /// rare case that rounding carries it out of the open range).
+    fn exact_hit(&self, m: QuadricMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
+        let shape = super::Shape::Quadric(self.clone());
+        let exact = crate::oracle::exact_hit(&shape, ray, t_min, t_max)?;
+        let t: R = exact.t.round();
+        if !in_range(&t, t_min, t_max) {
+            return None;
+        }
+        self.make_hit(m, ray, t)
+    }
+
+    /// The enclosure of the exact `f(s) = Q(o + s·d − origin)` at the point `s` of `R`.
+    fn f_enclosure(&self, ray: &Ray<R>, s: &R) -> Interval<R> {
+        let si = Interval::point(s.clone());
+        let x: [Interval<R>; 3] = std::array::from_fn(|i| {
+            let o = Interval::point(ray.o[i].clone());
+            let d = Interval::point(ray.d[i].clone());
+            &(&o + &(&d * &si)) - &Interval::point(self.origin[i].clone())
+        });
+        self.eval_interval(&x)
+    }
+
+    /// `[lo, hi]` around the computed root `t` across which the exact `f` certainly changes sign
+    /// (so an exact root lies inside; a quadratic has at most two, and the odd sign change leaves
+    /// exactly one). The half-width starts at 4 ulps of `t` and grows 16-fold, six times (to
+    /// 2²⁶ ulps); `None` when no sign change is proven (a ray tangent to the surface, two roots
+    /// closer than the bracket, or a computed root too far off).
+    fn bracket(&self, t: &R, ray: &Ray<R>) -> Option<(R, R)> {
+        if !t.is_finite() {
+            return None;
+        }
+        let mut h = R::lit(4.0) * t.ulp();
+        for _ in 0..6 {
+            // f is enclosed at exactly these two values, however they rounded: no outward
+            // rounding is needed (and `next_up(0)` in MPFR is 2^(−2³⁰), a huge rational).
+            let lo = t.clone() - &h;
+            let hi = t.clone() + &h;
+            let (fl, fh) = (self.f_enclosure(ray, &lo), self.f_enclosure(ray, &hi));
+            let change = (fl.lo > R::zero() && fh.hi < R::zero())
+                || (fl.hi < R::zero() && fh.lo > R::zero());
+            if change {
+                return Some((lo, hi));
+            }
+            h *= R::lit(16.0);
+        }
+        None
+    }
+
+    /// Whether every point `o + s·d`, `s ∈ [lo, hi]`, lies in the closed clip box (`Some(true)`),
+    /// none does on some axis (`Some(false)`), or the enclosure straddles a face (`None`).
+    fn points_in_bounds(&self, ray: &Ray<R>, lo: &R, hi: &R) -> Decided {
+        let s = Interval::new(lo.clone(), hi.clone());
+        let mut inside = true;
+        for i in 0..3 {
+            let o = Interval::point(ray.o[i].clone());
+            let d = Interval::point(ray.d[i].clone());
+            let x = &o + &(&d * &s);
+            if x.hi < self.bounds.min[i] || x.lo > self.bounds.max[i] {
+                return Some(false);
+            }
+            inside &= x.lo >= self.bounds.min[i] && x.hi <= self.bounds.max[i];
+        }
+        inside.then_some(true)
+    }
+
+    /// `Q` over the local interval box `x`, term by term in interval arithmetic.
+    fn eval_interval(&self, x: &[Interval<R>; 3]) -> Interval<R> {
+        let k = self.coef.clone().map(Interval::point);
+        let [x, y, z] = x;
+        let quad = &(&(&k[0] * &x.sqr()) + &(&k[1] * &y.sqr())) + &(&k[2] * &z.sqr());
+        let mixed = &(&(&k[3] * &(x * y)) + &(&k[4] * &(x * z))) + &(&k[5] * &(y * z));
+        let lin = &(&(&k[6] * x) + &(&k[7] * y)) + &(&k[8] * z);
+        &(&(&quad + &mixed) + &lin) + &k[9]
+    }
+
+    /// The enclosure of the exact `Q` at the exact world point `p + s∘e` (`s` a sign per axis).
+    fn q_at_corner(&self, p: &Vec3<R>, e: &Vec3<R>, sign: &[Ordering; 3]) -> Interval<R> {
+        let x: [Interval<R>; 3] = std::array::from_fn(|i| {
+            let pi = Interval::point(p[i].clone());
+            let ei = Interval::point(e[i].clone());
+            let c = match sign[i] {
+                Ordering::Greater => &pi + &ei,
+                Ordering::Less => &pi - &ei,
+                Ordering::Equal => pi,
+            };
+            &c - &Interval::point(self.origin[i].clone())
+        });
+        self.eval_interval(&x)
+    }
+
+    /// The certified hit-point bound (module documentation): `e = λ·|g|` with `g ≈ ∇Q(p)`,
+    /// accepted when a sign change of `Q` between `p` and a corner, or between two opposite
+    /// corners, is proven; infinite (no claim) when it never is.
+    fn certified_bound(&self, p: &Vec3<R>, g: &Vec3<R>) -> Vec3<R> {
+        let none = Vec3::new(R::infinity(), R::infinity(), R::infinity());
+        if !p.is_finite() || !g.is_finite() {
+            return none;
+        }
+        let at_p = self.q_at_corner(
+            p,
+            &Vec3::new(R::zero(), R::zero(), R::zero()),
+            &[Ordering::Equal; 3],
+        );
+        if at_p.lo.is_zero() && at_p.hi.is_zero() {
+            // Q(p) = 0 exactly: p is on the surface.
+            return Vec3::new(R::zero(), R::zero(), R::zero());
+        }
+        let gg = g.length_squared();
+        if gg.partial_cmp(&R::zero()) != Some(Ordering::Greater) || !gg.is_finite() {
+            return none;
+        }
+        // First-order distance along g, doubled: |Q(p)| / |g|² · g is the Newton step.
+        let mut lam = R::lit(2.0) * at_p.max_abs() / &gg;
+        let up: [Ordering; 3] =
+            std::array::from_fn(|i| g[i].partial_cmp(&R::zero()).unwrap_or(Ordering::Equal));
+        let down = up.map(Ordering::reverse);
+        // λ grows 16-fold up to 2⁸⁰ times its start: beyond that the computed point is not near
+        // the surface in any useful sense.
+        for _ in 0..20 {
+            if lam.partial_cmp(&R::zero()) != Some(Ordering::Greater) || !lam.is_finite() {
+                break;
+            }
+            // The corners checked are those of exactly this `e`, however it rounded, so the
+            // proof holds for the box reported; no outward rounding is needed.
+            let e = g.map(|gi| lam.clone() * gi.abs());
+            if e.is_finite() {
+                let fp = self.q_at_corner(p, &e, &up);
+                let fm = self.q_at_corner(p, &e, &down);
+                let pos = |i: &Interval<R>| i.lo > R::zero();
+                let neg = |i: &Interval<R>| i.hi < R::zero();
+                let proven = (pos(&at_p) && neg(&fm))
+                    || (neg(&at_p) && pos(&fp))
+                    || (pos(&fp) && neg(&fm))
+                    || (neg(&fp) && pos(&fm));
+                if proven {
+                    return e;
+                }
+            }
+            lam *= R::lit(16.0);
+        }
+        none
+    }
+}
+
+/// `Some(true)` when all of `[lo, hi]` lies in the open `(t_min, t_max)`, `Some(false)` when
+/// none of it does, `None` when it straddles an end.
+fn in_open_range<R: Real>(lo: &R, hi: &R, t_min: &R, t_max: &R) -> Decided {
+    if *lo > *t_min && *hi < *t_max {
+        Some(true)
+    } else if *hi <= *t_min || *lo >= *t_max {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// `Q(x)` for coefficients `k`, term by term.
+fn eval_with<R: Real>(k: &[R; 10], p: &Vec3<R>) -> R {
+    let [a, b, c, d, e, f, g, h, i, j] = k;
+    let (x, y, z) = (&p.x, &p.y, &p.z);
+    a.clone() * x * x
+        + b.clone() * y * y
+        + c.clone() * z * z
+        + d.clone() * x * y
+        + e.clone() * x * z
+        + f.clone() * y * z
+        + g.clone() * x
+        + h.clone() * y
+        + i.clone() * z
+        + j
+}
+
+/// `∇Q(x)` for coefficients `k`.
+fn gradient_with<R: Real>(k: &[R; 10], p: &Vec3<R>) -> Vec3<R> {
+    let [a, b, c, d, e, f, g, h, i, _] = k;
+    let two = R::lit(2.0);
+    let (x, y, z) = (&p.x, &p.y, &p.z);
+    Vec3::new(
+        two.clone() * a * x + d.clone() * y + e.clone() * z + g,
+        two.clone() * b * y + d.clone() * x + f.clone() * z + h,
+        two * c * z + e.clone() * x + f.clone() * y + i,
+    )
+}
+
+/// The coefficients `(a, b, c)` of `Q(o + t·d)`: the quadratic form at `d`, `∇Q(o)·d`, `Q(o)`.
+fn ray_coefficients<R: Real>(k: &[R; 10], o: &Vec3<R>, d: &Vec3<R>) -> (R, R, R) {
+    let [ca, cb, cc, cd, ce, cf, cg, ch, ci, _] = k;
+    let two = R::lit(2.0);
+    let a = ca.clone() * &d.x * &d.x
+        + cb.clone() * &d.y * &d.y
+        + cc.clone() * &d.z * &d.z
+        + cd.clone() * &d.x * &d.y
+        + ce.clone() * &d.x * &d.z
+        + cf.clone() * &d.y * &d.z;
+    let b = two.clone() * ca * &o.x * &d.x
+        + two.clone() * cb * &o.y * &d.y
+        + two * cc * &o.z * &d.z
+        + cd.clone() * (o.x.clone() * &d.y + o.y.clone() * &d.x)
+        + ce.clone() * (o.x.clone() * &d.z + o.z.clone() * &d.x)
+        + cf.clone() * (o.y.clone() * &d.z + o.z.clone() * &d.y)
+        + cg.clone() * &d.x
+        + ch.clone() * &d.y
+        + ci.clone() * &d.z;
+    let c = eval_with(k, o);
+    (a, b, c)
+}
+
+/// The coefficients of `Q(x − c)` expanded about the world origin (rounded in `R`; exact when
+/// `c = 0`): the quadratic part is unchanged, the linear part is `∇Q(−c)`, the constant `Q(−c)`.
+fn expand_about_world_origin<R: Real>(k: &[R; 10], c: &Vec3<R>) -> [R; 10] {
+    let [a, b, cc, d, e, f, ..] = k;
+    let neg_c = Vec3::new(-c.x.clone(), -c.y.clone(), -c.z.clone());
+    let lin = gradient_with(k, &neg_c);
+    [
+        a.clone(),
+        b.clone(),
+        cc.clone(),
+        d.clone(),
+        e.clone(),
+        f.clone(),
+        lin.x,
+        lin.y,
+        lin.z,
+        eval_with(k, &neg_c),
+    ]
 }

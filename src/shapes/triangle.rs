@@ -34,7 +34,8 @@ pub enum TriangleMethod {
     /// Woop, Benthin & Wald (2013): translate to the origin, permute so the dominant direction
     /// axis is z, shear, and test 2D edge functions, recomputed in [`Real::Wide`] when one is
     /// exactly zero; conservative `t` test (pbrt-v4), with a hit it cannot certify certified
-    /// again in [`Real::Wide`] so that grazed faces do not leak.
+    /// again in [`Real::Wide`] so that grazed faces do not leak. The reported `t` of a hit comes
+    /// from the supporting plane (accurate on large triangles); the sheared `T/det` only decides.
     Watertight,
 }
 
@@ -241,8 +242,42 @@ impl<R: Real> Triangle<R> {
                 return None;
             }
         }
+        // The hit is decided. Its distance T/det sums products of the sheared depths of the
+        // vertices, which cancel when the triangle is large next to the distance (a floor seen
+        // from just above: depths of 1000 for a t of 10); the supporting plane gives t with an
+        // error relative to the distance itself, so report that, while the decision above (edge
+        // signs, range, conservative positivity) stays exactly as the watertight test made it.
+        if let Some(tp) = self.plane_t(ray) {
+            if in_range(&tp, t_min, t_max) {
+                t = tp;
+            }
+        }
         let b = [u * &inv_det, v * &inv_det, w * &inv_det];
         Some(self.make_hit(t, b))
+    }
+
+    /// `t` of the ray's intersection with the supporting plane, `n·(vₖ − o) / n·d`, with
+    /// `n = (v1 − v0) × (v2 − v0)` in the FMA-accurate cross product and `vₖ` the vertex nearest
+    /// the ray origin (the smallest `|vₖ − o|`, so the dot product cancels least). `None` when
+    /// `n·d` is zero or the quotient is not finite.
+    fn plane_t(&self, ray: &Ray<R>) -> Option<R> {
+        let n = self.unnormalised_normal();
+        let nd = n.dot(&ray.d);
+        if nd.is_zero() {
+            return None;
+        }
+        let rel = self.v.clone().map(|v| &v - &ray.o);
+        let mut k = 0;
+        let mut best = rel[0].abs().max_component();
+        for (i, r) in rel.iter().enumerate().skip(1) {
+            let m = r.abs().max_component();
+            if m < best {
+                best = m;
+                k = i;
+            }
+        }
+        let t = n.dot(&rel[k]) / nd;
+        t.is_finite().then_some(t)
     }
 
     /// The watertight test's quantities for `ray` as it computes them in `R`: `t`, the
