@@ -159,7 +159,7 @@ fn max_rel_error_scaled(
     let img = render_loaded(&scene, precision, IntersectConfig::default(), &opts)
         .output
         .image;
-    let ch: Vec<&[f32]> = ["R", "G", "B"]
+    let ch: Vec<&[f64]> = ["R", "G", "B"]
         .iter()
         .map(|c| img.channel(c).unwrap())
         .collect();
@@ -178,7 +178,7 @@ fn max_rel_error_scaled(
     let mut worst = 0f64;
     for (i, x, y, want) in &pixels {
         for c in 0..3 {
-            let got = f64::from(ch[c][*i]);
+            let got = ch[c][*i];
             let e = (got - want[c]).abs() / peak[c];
             assert!(
                 e.is_finite(),
@@ -190,13 +190,15 @@ fn max_rel_error_scaled(
     (worst, pixels.len())
 }
 
-/// The accepted error (relative to the peak) in `precision`: the image is stored as f32 (2⁻²⁴
-/// relative), and the hit point and normal carry a few units of the render's roundoff u, which
-/// the lobe's power n amplifies (d(cⁿ)/cⁿ = n·dc/c): (64 + 8n)·u + 2⁻²². Measured in f32:
-/// 43u at n = 1, 310u at n = 200; in f64 and Mp<64> the f32 storage (≤ 5.6e-8) dominates.
+/// The accepted error (relative to the peak) in `precision`: the hit point and normal carry a few
+/// units of roundoff u, which the lobe's power n amplifies (d(cⁿ)/cⁿ = n·dc/c); the lobe itself is
+/// evaluated in f64 (radiometry is f64 for every precision), so u is at least 2⁻⁵³; plus the f64
+/// radiance sums and the f64 closed form (2⁻⁴⁴ covers both with room): (64 + 8n)·max(u, 2⁻⁵³) +
+/// 2⁻⁴⁴. The image keeps f64 values, so nothing hides behind an f32 rounding. Measured: Mp<64>
+/// 8.8e-14 at n = 200 (tolerance 1.9e-13).
 fn tolerance(precision: Precision, exponent: f64) -> f64 {
-    let u = 2f64.powi(-(precision.bits() as i32));
-    (64.0 + 8.0 * exponent) * u + 2f64.powi(-22)
+    let u = 2f64.powi(-(precision.bits() as i32)).max(2f64.powi(-53));
+    (64.0 + 8.0 * exponent) * u + 2f64.powi(-44)
 }
 
 fn check_closed_form(precision: Precision) {

@@ -361,6 +361,7 @@ impl Validator<'_> {
             }
             ShapeDesc::Quadric {
                 coefficients,
+                origin,
                 bounds,
                 ..
             } => {
@@ -375,8 +376,10 @@ impl Validator<'_> {
                 if let Some(axis) = (0..3).find(|&i| min[i] > max[i]) {
                     return Err(self.err(at, "bounds.min", format!("exceeds max on axis {axis}")));
                 }
+                let origin = self.vec3(at, "origin", origin.unwrap_or([0.0; 3]))?;
                 Geometry::Quadric {
                     coefficients: *coefficients,
+                    origin,
                     min,
                     max,
                 }
@@ -561,6 +564,23 @@ impl Validator<'_> {
                 Some(k)
             }
         };
+        let mut formulations: Vec<crate::shapes::Formulation> = Vec::new();
+        for name in r.formulations.iter().flatten() {
+            let f = name
+                .parse::<crate::shapes::Formulation>()
+                .map_err(|e| self.err(at, "formulations", e))?;
+            if let Some(prev) = formulations.iter().find(|g| g.kind() == f.kind()) {
+                return Err(self.err(
+                    at,
+                    "formulations",
+                    format!(
+                        "`{f}` and `{prev}` both choose the {:?} formulation",
+                        f.kind()
+                    ),
+                ));
+            }
+            formulations.push(f);
+        }
         Ok(RenderDefaults {
             integrator,
             precision,
@@ -569,6 +589,7 @@ impl Validator<'_> {
             offset,
             bounces,
             whitted_defects: WhittedDefects::default(),
+            formulations,
         })
     }
 }

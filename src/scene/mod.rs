@@ -99,8 +99,10 @@ pub enum Geometry {
     },
     /// Clipped quadric.
     Quadric {
-        /// `[A..J]`.
+        /// `[A..J]`, about `origin`.
         coefficients: [f64; 10],
+        /// The local origin the coefficients are written about (`[0, 0, 0]` when not given).
+        origin: [f64; 3],
         /// Clip box lower corner.
         min: [f64; 3],
         /// Clip box upper corner.
@@ -182,6 +184,9 @@ pub struct RenderDefaults {
     /// Deliberate defects of the Whitted integrator (tests only; never read from a file).
     #[doc(hidden)]
     pub whitted_defects: WhittedDefects,
+    /// Intersection formulations chosen by the scene (at most one per primitive kind), e.g.
+    /// `plane/hesse`; kinds not listed keep the default.
+    pub formulations: Vec<crate::shapes::Formulation>,
 }
 
 /// Deliberate defects of the Whitted integrator, so tests can show that the external checks catch
