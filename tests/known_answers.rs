@@ -524,7 +524,7 @@ fn default_scene_f32_aovs_match_mpfr() {
         if ma[i] != mb[i] || sa[i] != sb[i] {
             mismatches += 1;
         } else if mb[i] > 0.0 {
-            max_rel = max_rel.max(f64::from((ta[i] - tb[i]).abs() / tb[i]));
+            max_rel = max_rel.max((ta[i] - tb[i]).abs() / tb[i]);
         }
     }
     println!(

@@ -435,7 +435,12 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
         for p in &t.precisions {
             let precision = Precision::parse(p).expect("validated");
             let start = Instant::now();
-            let job = render_loaded(&scene, precision, IntersectConfig::default(), &options);
+            let job = render_loaded(
+                &scene,
+                precision,
+                IntersectConfig::for_scene(&scene),
+                &options,
+            );
             let render_time = start.elapsed();
             for (ci, c) in t.checks.iter().enumerate() {
                 if let Some(only) = &c.precisions {
