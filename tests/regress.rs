@@ -375,3 +375,185 @@ fn a_baseline_with_other_channels_than_the_render_fails_naming_them() {
     );
     assert_eq!(results[2].verdict, Verdict::Pass);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Single-pixel corruptions: the max caps, invalid normals and missing channels
+
+/// A manifest in a fresh folder rendering the tiny scene in f64 with two AOV checks: an
+/// "external" reference under `images/` (an f64 render written by the test, with p99 and max
+/// caps like the Mitsuba checks') and an own baseline under `baselines/` (bit-identical). Returns
+/// the manifest and the two reference paths.
+fn corruption_manifest(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let tiny = npz_manifest(name, "npz");
+    let dir = tiny.parent().unwrap().to_path_buf();
+    let manifest = dir.join("corrupt.toml");
+    std::fs::write(
+        &manifest,
+        r#"
+[[test]]
+name = "tiny_aov"
+scene = "scenes/tiny.toml"
+integrator = "aov"
+precisions = ["f64"]
+
+  [[test.check]]
+  kind = "aov"
+  reference = "images/tiny/external_aov.npz"
+  max_mask_mismatch = 0.0
+  max_t_ulp_p99 = 64.0
+  max_normal_deg_p99 = 0.01
+  max_t_ulp = 64.0
+  max_normal_deg = 0.01
+  max_id_mismatch = 0.0
+  why = "an external reference's caps"
+
+  [[test.check]]
+  kind = "aov"
+  reference = "baselines/tiny_aov_f64.npz"
+  why = "own baseline: bit-identical, every cap forced to 0"
+"#,
+    )
+    .unwrap();
+    let scene = load_scene(&dir.join("scenes/tiny.toml")).unwrap();
+    let opts = RenderOptions {
+        integrator: IntegratorKind::Aov,
+        ..RenderOptions::default()
+    };
+    let img = render_loaded(&scene, Precision::F64, IntersectConfig::default(), &opts)
+        .output
+        .image;
+    let external = dir.join("images/tiny/external_aov.npz");
+    std::fs::create_dir_all(external.parent().unwrap()).unwrap();
+    write_image(&external, &img).unwrap();
+    let own = dir.join("baselines/tiny_aov_f64.npz");
+    std::fs::create_dir_all(own.parent().unwrap()).unwrap();
+    write_image(&own, &img).unwrap();
+    (manifest, external, own)
+}
+
+/// Applies `edit` to the image at `path` and writes it back.
+fn corrupt(path: &Path, edit: impl Fn(&mut Image)) {
+    let mut img = read_image(path).unwrap();
+    edit(&mut img);
+    write_image(path, &img).unwrap();
+}
+
+/// The index of a pixel near the image centre that is a hit (the sphere).
+fn hit_pixel(img: &Image) -> usize {
+    let mask = img.channel("mask").unwrap();
+    let i = (img.height / 2) * img.width + img.width / 2;
+    assert!(mask[i] > 0.5, "the centre pixel should hit the sphere");
+    i
+}
+
+/// `t` of pixel `i` moved by `ulps` f64 ulps.
+fn shift_t(img: &mut Image, i: usize, ulps: u32) {
+    let mut t = img.channel("t").unwrap().to_vec();
+    for _ in 0..ulps {
+        t[i] = t[i].next_up();
+    }
+    img.set_channel("t", t);
+}
+
+#[test]
+fn single_pixel_corruptions_are_caught() {
+    let (manifest, external, own) = corruption_manifest("corrupt");
+    let results = run_manifest(&manifest, false, "corrupt_clean");
+    for r in &results {
+        assert_eq!(r.verdict, Verdict::Pass, "uncorrupted: {r:#?}");
+    }
+    let pristine = (read_image(&external).unwrap(), read_image(&own).unwrap());
+    let restore = || {
+        write_image(&external, &pristine.0).unwrap();
+        write_image(&own, &pristine.1).unwrap();
+    };
+    let i = hit_pixel(&pristine.0);
+    let hits = pristine
+        .0
+        .channel("mask")
+        .unwrap()
+        .iter()
+        .filter(|&&m| m > 0.5)
+        .count();
+    // One pixel is under 1 % of the hits: a p99 cap alone cannot see it.
+    assert!(hits > 100, "{hits} hits");
+
+    // (check index, corruption, what the summary must say)
+    type Edit = Box<dyn Fn(&mut Image)>;
+    let cases: Vec<(usize, &str, Edit, &str)> = vec![
+        (
+            0,
+            "one pixel's t +1000 ulp (external)",
+            Box::new(move |img: &mut Image| shift_t(img, i, 1000)),
+            "max 1000.0",
+        ),
+        (
+            1,
+            "one pixel's t +1 ulp (own baseline)",
+            Box::new(move |img: &mut Image| shift_t(img, i, 1)),
+            "max 1.0",
+        ),
+        (
+            0,
+            "one normal zero (external)",
+            Box::new(move |img: &mut Image| {
+                for c in ["N.X", "N.Y", "N.Z"] {
+                    let mut n = img.channel(c).unwrap().to_vec();
+                    n[i] = 0.0;
+                    img.set_channel(c, n);
+                }
+            }),
+            "1 invalid normal",
+        ),
+        (
+            1,
+            "one normal zero (own baseline; .npz refuses a NaN normal)",
+            Box::new(move |img: &mut Image| {
+                for c in ["N.X", "N.Y", "N.Z"] {
+                    let mut n = img.channel(c).unwrap().to_vec();
+                    n[i] = 0.0;
+                    img.set_channel(c, n);
+                }
+            }),
+            "1 invalid normal",
+        ),
+        (
+            0,
+            "`t` channel removed (external)",
+            Box::new(|img: &mut Image| img.channels.retain(|c| c.name != "t")),
+            "has no `t` channel",
+        ),
+        (
+            0,
+            "normal channels removed (external; .npz holds N.X N.Y N.Z whole or not at all)",
+            Box::new(|img: &mut Image| img.channels.retain(|c| !c.name.starts_with("N."))),
+            "has no `N.X` channel",
+        ),
+        (
+            1,
+            "`prim` channel removed (own baseline)",
+            Box::new(|img: &mut Image| img.channels.retain(|c| c.name != "prim")),
+            "`prim`",
+        ),
+    ];
+    for (k, what, edit, expect) in cases {
+        restore();
+        corrupt(if k == 0 { &external } else { &own }, edit);
+        let results = run_manifest(&manifest, false, "corrupt_run");
+        let r = &results[k];
+        assert_eq!(r.verdict, Verdict::Fail, "{what} not caught: {r:#?}");
+        assert!(r.summary.contains(expect), "{what}: {}", r.summary);
+        // The other reference is untouched and still passes.
+        assert_eq!(
+            results[1 - k].verdict,
+            Verdict::Pass,
+            "{what}: {results:#?}"
+        );
+        if expect.starts_with("max") {
+            // A single pixel leaves the p99 where it was: only the max cap catches it.
+            let p99 = r.metrics["t_ulp"]["p99"].as_f64().unwrap();
+            assert!(p99 <= 4.0, "{what}: p99 {p99}");
+        }
+        println!("{what}: caught: {}", r.summary);
+    }
+}

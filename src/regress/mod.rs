@@ -145,6 +145,15 @@ pub struct CheckSpec {
     /// Largest accepted p99 normal angle error, degrees.
     #[serde(default)]
     pub max_normal_deg_p99: Option<f64>,
+    /// Largest accepted `t` error of any single pixel, in ULPs of the comparison's precision
+    /// (a p99 cap lets 1 % of the hits be arbitrarily wrong). Forced to 0 for a bit-identical
+    /// own baseline.
+    #[serde(default)]
+    pub max_t_ulp: Option<f64>,
+    /// Largest accepted normal angle error of any single pixel, degrees. Forced to 0 for a
+    /// bit-identical own baseline.
+    #[serde(default)]
+    pub max_normal_deg: Option<f64>,
     /// Largest accepted fraction of shape/primitive-id disagreements among common hits.
     #[serde(default)]
     pub max_id_mismatch: Option<f64>,
@@ -451,7 +460,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                     c,
                     base,
                     &job.output.image,
-                    render_storage(precision),
+                    precision,
                     &ref_path,
                     t.spp,
                     render_time,
@@ -491,16 +500,28 @@ pub fn render_storage(precision: Precision) -> Storage {
     }
 }
 
-/// Runs one check of a rendered image (meaningful to `render_storage`) against its reference.
+/// Whether `c` compares a render in `precision` with raycheck's own render in the same
+/// precision (a baseline under `baselines/` blessed from this precision): then the two must be
+/// bit-identical.
+fn is_bit_identical_baseline(c: &CheckSpec, precision: Precision) -> bool {
+    c.reference.starts_with("baselines/")
+        && c.bless_from
+            .as_deref()
+            .is_none_or(|src| Precision::parse(src).ok() == Some(precision))
+}
+
+/// Runs one check of a rendered image (rendered in `precision`, meaningful to its
+/// [`render_storage`]) against its reference.
 fn check(
     c: &CheckSpec,
     base: &Path,
     img: &Image,
-    render_storage: Storage,
+    precision: Precision,
     ref_path: &Path,
     spp: u32,
     render_time: Duration,
 ) -> CheckResult {
+    let render_storage = render_storage(precision);
     let fail = |summary: String| CheckResult {
         test: String::new(),
         precision: String::new(),
@@ -588,27 +609,80 @@ fn check(
             (s, serde_json::json!({ "idiff": id, "pixel": pm }))
         }
         "aov" => {
+            // Against a bit-identical own baseline every cap is 0, whatever the manifest says.
+            let identical = is_bit_identical_baseline(c, precision);
+            let cap = |v: Option<f64>| if identical { Some(0.0) } else { v };
+            let (max_mask, t_p99, t_max) = (
+                cap(c.max_mask_mismatch),
+                cap(c.max_t_ulp_p99),
+                cap(c.max_t_ulp),
+            );
+            let (n_p99, n_max, max_ids) = (
+                cap(c.max_normal_deg_p99),
+                cap(c.max_normal_deg),
+                cap(c.max_id_mismatch),
+            );
+            // Step: every channel a cap reads must be in both images — a metric over a channel
+            // one side lacks is silently skipped by `aov_metrics`, so a capped group that went
+            // missing would pass.
+            let mut needed: Vec<&str> = Vec::new();
+            if max_mask.is_some() {
+                needed.push("mask");
+            }
+            if t_p99.is_some() || t_max.is_some() {
+                needed.push("t");
+            }
+            if n_p99.is_some() || n_max.is_some() {
+                needed.extend(["N.X", "N.Y", "N.Z"]);
+            }
+            if max_ids.is_some() {
+                needed.extend(["shape", "prim"]);
+            }
+            for name in needed {
+                for (side, image, what) in [
+                    ("the render", img, String::new()),
+                    (
+                        "the reference",
+                        &reference,
+                        format!(" {}", ref_path.display()),
+                    ),
+                ] {
+                    if image.channel(name).is_none() {
+                        return fail(format!(
+                            "{side}{what} has no `{name}` channel, which this check's caps need (has {:?})",
+                            image.channel_names()
+                        ));
+                    }
+                }
+            }
             let m = match aov_metrics(img, &reference, exclude.as_deref()) {
                 Ok(m) => m,
                 Err(e) => return fail(e.to_string()),
             };
+            let over = |v: f64, cap: Option<f64>| cap.is_some_and(|cap| v > cap);
             let mut s = format!("mask mismatch {:.4}%", 100.0 * m.mask_mismatch_fraction);
-            if let Some(cap) = c.max_mask_mismatch {
-                if m.mask_mismatch_fraction > cap {
-                    worse(Verdict::Fail);
-                }
+            if over(m.mask_mismatch_fraction, max_mask) {
+                worse(Verdict::Fail);
             }
             if let Some(d) = &m.t_ulp {
-                s += &format!(", t ulp p50 {:.1} p99 {:.1}", d.median, d.p99);
-                if c.max_t_ulp_p99.is_some_and(|cap| d.p99 > cap) {
+                s += &format!(
+                    ", t ulp p50 {:.1} p99 {:.1} max {:.1}",
+                    d.median, d.p99, d.max
+                );
+                if over(d.p99, t_p99) || over(d.max, t_max) {
                     worse(Verdict::Fail);
                 }
             }
             if let Some(d) = &m.normal_degrees {
-                s += &format!(", normal p99 {:.2e}°", d.p99);
-                if c.max_normal_deg_p99.is_some_and(|cap| d.p99 > cap) {
+                s += &format!(", normal p99 {:.2e}° max {:.2e}°", d.p99, d.max);
+                if over(d.p99, n_p99) || over(d.max, n_max) {
                     worse(Verdict::Fail);
                 }
+            }
+            // A zero or non-finite normal on a pixel both images hit is never right.
+            if m.normal_invalid > 0 {
+                s += &format!(", {} invalid normal(s)", m.normal_invalid);
+                worse(Verdict::Fail);
             }
             let ids = m.shape_mismatches.unwrap_or(0) + m.prim_mismatches.unwrap_or(0);
             let frac = if m.hit_in_both == 0 {
@@ -617,7 +691,7 @@ fn check(
                 ids as f64 / m.hit_in_both as f64
             };
             s += &format!(", id mismatch {:.4}%", 100.0 * frac);
-            if c.max_id_mismatch.is_some_and(|cap| frac > cap) {
+            if over(frac, max_ids) {
                 worse(Verdict::Fail);
             }
             (s, serde_json::to_value(&m).unwrap_or_default())
