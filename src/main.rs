@@ -129,7 +129,8 @@ struct RegressArgs {
     #[arg(long)]
     filter: Option<String>,
     /// (Re)write raycheck's own baselines (files under `baselines/`) instead of checking them;
-    /// Mitsuba and Embree references are never written.
+    /// Mitsuba and Embree references are never written. Refused — nothing written, the failing
+    /// checks named — when a check against an external reference fails in the same run.
     #[arg(long)]
     bless: bool,
     /// Where failure images and `summary.json` go.

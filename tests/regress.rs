@@ -32,11 +32,12 @@ fn run_filtered(filter: &str, perturbation: Option<Perturbation>, name: &str) ->
     r
 }
 
-/// The failures among checks against external references (Mitsuba, Embree, the Mp<256> oracle).
+/// The failures among checks against external references (Mitsuba, Embree): not raycheck's own
+/// renders under `baselines/`, whatever their label (the Mp<256> baseline is own).
 fn external_failures(results: &[CheckResult]) -> Vec<&CheckResult> {
     results
         .iter()
-        .filter(|r| r.verdict == Verdict::Fail && r.label != "baseline")
+        .filter(|r| r.verdict == Verdict::Fail && !r.own)
         .collect()
 }
 
@@ -555,5 +556,70 @@ fn single_pixel_corruptions_are_caught() {
             assert!(p99 <= 4.0, "{what}: p99 {p99}");
         }
         println!("{what}: caught: {}", r.summary);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Own vs external references, and blessing
+
+#[test]
+fn references_are_own_by_location_not_by_label() {
+    let (manifest, _, _) = corruption_manifest("own");
+    let results = run_manifest(&manifest, false, "own_run");
+    let own: Vec<bool> = results.iter().map(|r| r.own).collect();
+    assert_eq!(own, [false, true], "{results:#?}");
+    // The Mp<256> baseline of the committed manifest has its own label but is own all the same.
+    let results = run_filtered("far_from_origin_aov", None, "own_mp");
+    let mp: Vec<_> = results
+        .iter()
+        .filter(|r| r.label == "mp256 baseline")
+        .collect();
+    assert!(!mp.is_empty() && mp.iter().all(|r| r.own), "{mp:#?}");
+    assert!(results
+        .iter()
+        .filter(|r| !r.reference.starts_with("baselines/"))
+        .all(|r| !r.own));
+}
+
+#[test]
+fn bless_refuses_while_an_external_check_fails() {
+    let (manifest, external, own) = corruption_manifest("bless_refused");
+    // Break the external reference at one pixel and make the own baseline stale, so that a
+    // bless would change it.
+    let i = hit_pixel(&read_image(&external).unwrap());
+    corrupt(&external, |img| shift_t(img, i, 1000));
+    corrupt(&own, |img| shift_t(img, i, 1));
+    let before = std::fs::read(&own).unwrap();
+    let opts = RunOptions {
+        bless: true,
+        out_dir: Some(out_dir("bless_refused").join("out")),
+        ..RunOptions::default()
+    };
+    let err = run(&manifest, &opts).expect_err("bless must refuse");
+    let msg = err.to_string();
+    println!("{msg}");
+    assert!(
+        msg.contains("--bless refused")
+            && msg.contains("tiny_aov [f64] aov vs external_aov")
+            && msg.contains("images/tiny/external_aov.npz"),
+        "{msg}"
+    );
+    assert_eq!(
+        std::fs::read(&own).unwrap(),
+        before,
+        "the baseline was written"
+    );
+    // With the external reference repaired, the same bless goes through and rewrites it.
+    corrupt(&external, |img| {
+        let mut t = img.channel("t").unwrap().to_vec();
+        for _ in 0..1000 {
+            t[i] = t[i].next_down();
+        }
+        img.set_channel("t", t);
+    });
+    run(&manifest, &opts).expect("bless with every external check passing");
+    assert_ne!(std::fs::read(&own).unwrap(), before);
+    for r in run_manifest(&manifest, false, "bless_after") {
+        assert_eq!(r.verdict, Verdict::Pass, "{r:#?}");
     }
 }

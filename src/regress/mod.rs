@@ -210,6 +210,10 @@ pub struct CheckResult {
     pub reference: String,
     /// Short name of the reference for the table (`mitsuba_aov`, `embree`, `baseline`, …).
     pub label: String,
+    /// Whether the reference is raycheck's own (a file under `baselines/`, whatever its label):
+    /// own references only guard against change; every other reference (Mitsuba, Embree, a
+    /// closed form) is external and decides correctness.
+    pub own: bool,
     /// Verdict.
     pub verdict: Verdict,
     /// One line of the metric values that decided it.
@@ -313,6 +317,11 @@ pub enum RegressError {
     /// Writing an output failed.
     #[error("{0}")]
     Output(String),
+    /// `--bless` wrote nothing because checks against external references failed in the same
+    /// run: a baseline blessed from a render that Mitsuba or Embree disagrees with would
+    /// certify the bug.
+    #[error("--bless refused: {} check(s) against external references failed, so no baseline was written: {}", .0.len(), .0.join("; "))]
+    BlessRefused(Vec<String>),
 }
 
 /// Loads and parses a manifest.
@@ -381,6 +390,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports/regress"));
     let mut results = Vec::new();
+    let mut to_bless: Vec<(PathBuf, Image)> = Vec::new();
     for (ti, t) in manifest.tests.iter().enumerate() {
         if let Some(f) = &opts.filter {
             if !t.name.contains(f.as_str()) {
@@ -437,18 +447,15 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                     None => true,
                 };
                 if opts.bless && is_baseline && blesses_here {
-                    if let Some(d) = ref_path.parent() {
-                        std::fs::create_dir_all(d)
-                            .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
-                    }
-                    write_image(&ref_path, &job.output.image)
-                        .map_err(|e| RegressError::Output(e.to_string()))?;
+                    // Written after the run, and only if no external check failed.
+                    to_bless.push((ref_path.clone(), job.output.image.clone()));
                     results.push(CheckResult {
                         test: t.name.clone(),
                         precision: precision.name(),
                         kind: c.kind.clone(),
                         reference: c.reference.replace("{precision}", &precision.name()),
                         label: reference_label(c),
+                        own: true,
                         verdict: Verdict::Pass,
                         summary: format!("blessed {}", ref_path.display()),
                         metrics: serde_json::Value::Null,
@@ -469,6 +476,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                 r.precision = precision.name();
                 r.reference = c.reference.replace("{precision}", &precision.name());
                 r.label = reference_label(c);
+                r.own = is_baseline;
                 if r.verdict == Verdict::Fail {
                     let failure = Failure {
                         test: t,
@@ -480,6 +488,30 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                 }
                 results.push(r);
             }
+        }
+    }
+    if opts.bless {
+        // Step: refuse to bless over a failing external check (named, so the message says
+        // what to fix first); otherwise write every baseline of the run.
+        let failing: Vec<String> = results
+            .iter()
+            .filter(|r| !r.own && r.verdict == Verdict::Fail)
+            .map(|r| {
+                format!(
+                    "{} [{}] {} vs {} ({}): {}",
+                    r.test, r.precision, r.kind, r.label, r.reference, r.summary
+                )
+            })
+            .collect();
+        if !failing.is_empty() {
+            return Err(RegressError::BlessRefused(failing));
+        }
+        for (path, image) in &to_bless {
+            if let Some(d) = path.parent() {
+                std::fs::create_dir_all(d)
+                    .map_err(|e| RegressError::Output(format!("{}: {e}", d.display())))?;
+            }
+            write_image(path, image).map_err(|e| RegressError::Output(e.to_string()))?;
         }
     }
     Ok(results)
@@ -528,6 +560,7 @@ fn check(
         kind: c.kind.clone(),
         reference: String::new(),
         label: String::new(),
+        own: false,
         verdict: Verdict::Fail,
         summary,
         metrics: serde_json::Value::Null,
@@ -776,6 +809,7 @@ fn check(
         kind: c.kind.clone(),
         reference: String::new(),
         label: String::new(),
+        own: false,
         verdict,
         summary,
         metrics,
