@@ -419,7 +419,7 @@ const GAP_TRIALS: u64 = 48;
 /// the grid such that at `g` and at every larger gap all valid trials were blocked (a gap with no
 /// valid trial, because `R` cannot represent two separate parallel triangles there, breaks the
 /// run). `None` when not even the largest gap is handled.
-fn smallest_gaps<R: Real>() -> BTreeMap<(String, u64), Option<f64>> {
+fn smallest_gaps<R: Real>() -> GapTable {
     let mut out = BTreeMap::new();
     let gaps = gaps();
     for (mi, &magnitude) in MAGNITUDES.iter().enumerate() {
@@ -529,43 +529,81 @@ fn smallest_gap_handled_per_strategy() {
             &rows
         )
     );
-    let get = |t: &BTreeMap<(String, u64), Option<f64>>, s: &str, mi: u64| {
-        t[&(s.to_string(), mi)].unwrap_or(f64::INFINITY)
+    let violations = gap_table_violations(&t32, &t64);
+    assert!(violations.is_empty(), "{violations:#?}");
+}
+
+/// A gap table: per (strategy, magnitude index), the smallest gap handled ([`smallest_gaps`]).
+type GapTable = BTreeMap<(String, u64), Option<f64>>;
+
+/// Whether a strategy must handle some gap of the grid (≤ 1) in `precision` at magnitude index
+/// `mi`: every strategy whose offset at that distance is below the largest gap. Not expected:
+/// `scaled` and `int-offset` in f32 at 1e6, whose offsets there exceed 1 (scaled: 1e-4·|p| ≈
+/// 100; int-offset: 256 f32 ulps of a coordinate of 1e6, 256 × 0.0625 = 16).
+fn blocking_expected(precision: &str, strategy: &str, mi: u64) -> bool {
+    !(precision == "f32" && mi == 2 && ["scaled", "int-offset"].contains(&strategy))
+}
+
+/// The facts a sound set of offset strategies obeys, checked on the tables of both precisions;
+/// returns every violation. Where blocking is expected ([`blocking_expected`]) the smallest gap
+/// handled must be finite — a table in which no gap is ever blocked would otherwise pass every
+/// comparison below as `∞ ≤ ∞`.
+fn gap_table_violations(t32: &GapTable, t64: &GapTable) -> Vec<String> {
+    let mut v = Vec::new();
+    for (t, p) in [(t32, "f32"), (t64, "f64")] {
+        for s in OffsetStrategy::ALL {
+            for mi in 0..MAGNITUDES.len() as u64 {
+                if blocking_expected(p, &s.to_string(), mi) && t[&(s.to_string(), mi)].is_none() {
+                    v.push(format!(
+                        "{p}: {s} blocks no gap up to 1 at magnitude {:e}",
+                        MAGNITUDES[mi as usize]
+                    ));
+                }
+            }
+        }
+    }
+    // `None` (no gap handled) is +∞ in the comparisons; the finiteness above makes them bite.
+    let get = |t: &GapTable, s: &str, mi: u64| t[&(s.to_string(), mi)].unwrap_or(f64::INFINITY);
+    let mut check = |ok: bool, what: String| {
+        if !ok {
+            v.push(what);
+        }
     };
-    for (t, p) in [(&t32, "f32"), (&t64, "f64")] {
+    for (t, p) in [(t32, "f32"), (t64, "f64")] {
         // Epsilon cannot handle gaps much below its own 1e-4, at any scale.
-        assert!(
+        check(
             get(t, "epsilon", 0) >= 1e-5,
-            "{p}: epsilon handles {}",
-            get(t, "epsilon", 0)
+            format!("{p}: epsilon handles {}", get(t, "epsilon", 0)),
         );
         // The error bound, which scales with the coordinates, needs larger gaps farther out, and
         // so does the scaled epsilon.
         for s in ["error-bound", "scaled"] {
             for mi in 1..MAGNITUDES.len() as u64 {
-                assert!(
+                check(
                     get(t, s, mi) >= get(t, s, mi - 1),
-                    "{p}: {s} handles a smaller gap at magnitude index {mi} than at {}",
-                    mi - 1
+                    format!(
+                        "{p}: {s} handles a smaller gap at magnitude index {mi} than at {}",
+                        mi - 1
+                    ),
                 );
             }
         }
         // int-offset too, once past its near-origin rule: within 1/32 of a coordinate plane it
         // adds a constant n/65536 ≈ 1.5e-5 instead, which over-offsets at unit scale (the f64
         // table shows 1e-5 at 1 against 1e-10 at 1e3).
-        assert!(
+        check(
             get(t, "int-offset", 2) >= get(t, "int-offset", 1),
-            "{p}: int-offset"
+            format!("{p}: int-offset"),
         );
-        assert!(
+        check(
             get(t, "int-offset", 0) >= 1e-6,
-            "{p}: int-offset near the origin"
+            format!("{p}: int-offset near the origin"),
         );
         // No offset at all handles at least the gaps the error bound handles.
         for mi in 0..MAGNITUDES.len() as u64 {
-            assert!(
+            check(
                 get(t, "none", mi) <= get(t, "error-bound", mi),
-                "{p}: none vs error-bound"
+                format!("{p}: none vs error-bound at magnitude index {mi}"),
             );
         }
     }
@@ -574,10 +612,56 @@ fn smallest_gap_handled_per_strategy() {
     // watertight test's conservative bound δt in f32; its second certification in f64 accepts
     // it, so the floor is the offset itself — before that certification existed every strategy
     // met the same ≈ 3e-5 floor in f32.)
-    assert!(get(&t64, "error-bound", 0) <= get(&t64, "epsilon", 0) * 1e-6);
-    assert!(get(&t32, "error-bound", 0) <= get(&t32, "epsilon", 0) * 0.1);
+    check(
+        get(t64, "error-bound", 0) <= get(t64, "epsilon", 0) * 1e-6,
+        "f64: error-bound vs epsilon at 1".into(),
+    );
+    check(
+        get(t32, "error-bound", 0) <= get(t32, "epsilon", 0) * 0.1,
+        "f32: error-bound vs epsilon at 1".into(),
+    );
     // More precision, smaller gaps.
     for mi in 0..MAGNITUDES.len() as u64 {
-        assert!(get(&t64, "error-bound", mi) <= get(&t32, "error-bound", mi));
+        check(
+            get(t64, "error-bound", mi) <= get(t32, "error-bound", mi),
+            format!("error-bound f64 vs f32 at magnitude index {mi}"),
+        );
     }
+    v
+}
+
+/// The weak variant: a strategy set under which no shadow ray is ever blocked (every cell
+/// `None`, as a spawn that always leaks would give) passed every comparison before the
+/// finiteness requirement (`∞ ≤ ∞`); now each expected cell is reported.
+#[test]
+fn gap_checks_catch_a_table_where_nothing_is_blocked() {
+    let mut never = GapTable::new();
+    for s in OffsetStrategy::ALL {
+        for mi in 0..MAGNITUDES.len() as u64 {
+            never.insert((s.to_string(), mi), None);
+        }
+    }
+    let v = gap_table_violations(&never, &never);
+    let expected = (0..2)
+        .flat_map(|p| {
+            OffsetStrategy::ALL.into_iter().flat_map(move |s| {
+                (0..MAGNITUDES.len() as u64)
+                    .filter(move |&mi| blocking_expected(["f32", "f64"][p], &s.to_string(), mi))
+            })
+        })
+        .count();
+    assert_eq!(v.len(), expected, "{v:#?}");
+    println!("{} violations, e.g. {}", v.len(), v[0]);
+    // One strategy leaking everywhere is caught as well, naming it.
+    let mut t64 = smallest_gaps::<f64>();
+    for mi in 0..MAGNITUDES.len() as u64 {
+        t64.insert(("error-bound".into(), mi), None);
+    }
+    let t32 = smallest_gaps::<f32>();
+    let v = gap_table_violations(&t32, &t64);
+    assert!(
+        v.iter()
+            .any(|m| m.contains("f64: error-bound blocks no gap")),
+        "{v:#?}"
+    );
 }
