@@ -41,6 +41,11 @@ pub const KINDS: [ShapeKind; 6] = [
 /// The `i`-th query of a seeded sequence: a random primitive of `kind` at a random point
 /// `distance` from the origin, and a ray aimed at it (about 80 % hit).
 pub fn query(kind: ShapeKind, distance: f64, seed: u64, i: u64) -> (Shape<f64>, Ray<f64>) {
+    // A soak run (RAYCHECK_TEST_SEED) moves the sequence too; `name_seed` mixes its seed in.
+    let seed = match strategies::soak_seed() {
+        Some(_) => seed ^ strategies::name_seed("query"),
+        None => seed,
+    };
     let mut rng = SmallRng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ i);
     let dir = random_unit(&mut rng);
     random_query(

@@ -5,6 +5,8 @@
 //!   `10⁻⁸` to `10⁸` is as likely as any other.
 //! - Every runner has a fixed seed derived from the test's name ([`runner`]): CI sees the same cases
 //!   on every run, and a failure names its minimal (shrunk) input in the panic message.
+//! - `RAYCHECK_TEST_SEED=S` mixes `S` into every seed ([`name_seed`]): the soak runs'
+//!   random cases (scripts/soak.sh); a failure's panic names the seed that reproduces it.
 //! - `PROPTEST_CASES=N` runs every property with `N` cases and scales every measurement loop by
 //!   `N / 64` ([`cases`], [`scaled`]); without it the defaults keep each suite to a few minutes on
 //!   two cores.
@@ -43,11 +45,38 @@ pub fn scaled(n: u64) -> u64 {
     }
 }
 
-/// A stable 64-bit hash of a name (FNV-1a), for per-test seeds.
+/// `RAYCHECK_TEST_SEED` if set (a u64): the soak runs' random seed (scripts/soak.sh), mixed
+/// into every [`name_seed`] so each seeded suite sees new cases. Unset (CI), every seed is fixed.
+///
+/// # Panics
+/// When the variable is set but is not a u64 (a soak run must not silently fall back to CI's
+/// fixed seeds).
+pub fn soak_seed() -> Option<u64> {
+    let s = std::env::var("RAYCHECK_TEST_SEED").ok()?;
+    Some(
+        s.trim().parse().unwrap_or_else(|_| {
+            panic!("RAYCHECK_TEST_SEED={s}: expected an unsigned 64-bit integer")
+        }),
+    )
+}
+
+/// A stable 64-bit hash of a name (FNV-1a), for per-test seeds; with `RAYCHECK_TEST_SEED` set,
+/// the hash is mixed with that seed (through SplitMix64's finaliser, so nearby seeds give
+/// unrelated streams).
 pub fn name_seed(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+    let h = name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    });
+    match soak_seed() {
+        None => h,
+        Some(s) => {
+            // SplitMix64's output function of s + golden-ratio increment.
+            let mut z = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            h ^ z ^ (z >> 31)
+        }
+    }
 }
 
 /// The fixed configuration: `cases(default_cases)` cases, ChaCha seeded from `name`, no failure
@@ -87,7 +116,10 @@ pub fn check<S>(
     match r.run(strategy, test) {
         Ok(()) => {}
         Err(TestError::Fail(reason, input)) => {
-            panic!("{name}: property failed: {reason}\nminimal failing input: {input:#?}")
+            panic!(
+                "{name}: property failed: {reason}\nminimal failing input: {input:#?}\n(seed: {})",
+                soak_seed().map_or("fixed".into(), |s| format!("RAYCHECK_TEST_SEED={s}"))
+            )
         }
         Err(TestError::Abort(reason)) => panic!("{name}: aborted: {reason}"),
     }
