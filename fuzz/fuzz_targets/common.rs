@@ -921,8 +921,9 @@ pub fn check_hit<R: Real>(
         }
     }
     // A non-finite point (legitimate, see above) has no meaningful bound; nor has a quadric hit
-    // whose gradient leaves R's range (the bound is |Q(p)|/|∇Q(p)|, ∞/∞ there; see
-    // `quadric_gradient_overflow_gives_nan_bound` in tests/fuzz_regressions.rs).
+    // whose gradient leaves R's range (its certified bound then makes no claim; the first-order
+    // bound it replaced was ∞/∞ there, see `quadric_gradient_overflow_gives_nan_bound` in
+    // tests/fuzz_regressions.rs).
     let bound_applies = h.p.is_finite() && (normal_ok || !matches!(shape, Shape::Quadric(_)));
     for e in [&h.p_error.x, &h.p_error.y, &h.p_error.z] {
         if bound_applies && (e.is_nan() || (e.is_sign_negative() && !e.is_zero())) {

@@ -213,19 +213,21 @@ impl<R: Real> Triangle<R> {
         if s.det.is_zero() {
             return None;
         }
-        // Range test on T before dividing, with det's sign folded in (no division needed to
-        // reject): t_min·|det| < T·sign(det) < t_max·|det|.
+        // Lower range test on T before dividing, with det's sign folded in (no division needed
+        // to reject): t_min·|det| < T·sign(det). The upper end is tested on the reported t (the
+        // plane's, below), so that a closest-hit search, which narrows t_max as it goes, sees
+        // the same t as a lone query.
         let (t_signed, det_abs) = if s.det < zero {
             (-s.tt.clone(), -s.det.clone())
         } else {
             (s.tt.clone(), s.det.clone())
         };
-        if !(t_signed > t_min.clone() * &det_abs && t_signed < t_max.clone() * &det_abs) {
+        if !greater(&t_signed, &(t_min.clone() * &det_abs)) {
             return None;
         }
         let inv_det = R::one() / &s.det;
         let mut t = s.tt.clone() * &inv_det;
-        if !in_range(&t, t_min, t_max) {
+        if !greater(&t, t_min) {
             return None;
         }
         // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): a hit counts
@@ -238,7 +240,7 @@ impl<R: Real> Triangle<R> {
             // bound shrinks by the ratio of the unit roundoffs). Only t comes from the wide pass:
             // the hit/miss decision above stays in R, which is what keeps shared edges watertight.
             t = certified_wide_t(&self.v, ray)?;
-            if !in_range(&t, t_min, t_max) {
+            if !greater(&t, t_min) {
                 return None;
             }
         }
@@ -247,36 +249,63 @@ impl<R: Real> Triangle<R> {
         // from just above: depths of 1000 for a t of 10); the supporting plane gives t with an
         // error relative to the distance itself, so report that, while the decision above (edge
         // signs, range, conservative positivity) stays exactly as the watertight test made it.
-        if let Some(tp) = self.plane_t(ray) {
-            if in_range(&tp, t_min, t_max) {
-                t = tp;
+        // Only a plane t at or below t_min — which the conservative test has just proven the
+        // exact t exceeds — keeps the sheared t (for a lone query as for a narrowed one: t_min
+        // does not narrow). The upper end is then tested on the t reported.
+        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
+        // Only where T/det cancels: the sheared depths are in units of t (the hit's own depth
+        // is t), so max|zᵢ|/t is its cancellation factor. Where some vertex lies more than 2×
+        // farther along the ray than the hit, the plane's t is reported; elsewhere T/det loses
+        // little and is kept as it was (what the BVH's conservative traversal is measured
+        // against: tests/bvh.rs, vertex and edge rays of small meshes are never culled).
+        if max_abs3(&s.z) > R::lit(2.0) * t.abs() {
+            if let Some(tp) = self.plane_t(ray, &b) {
+                if tp > *t_min {
+                    t = tp;
+                }
             }
         }
-        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
+        if !greater(t_max, &t) {
+            return None;
+        }
         Some(self.make_hit(t, b))
     }
 
     /// `t` of the ray's intersection with the supporting plane, `n·(vₖ − o) / n·d`, with
-    /// `n = (v1 − v0) × (v2 − v0)` in the FMA-accurate cross product and `vₖ` the vertex nearest
-    /// the ray origin (the smallest `|vₖ − o|`, so the dot product cancels least). `None` when
-    /// `n·d` is zero or the quotient is not finite.
-    fn plane_t(&self, ray: &Ray<R>) -> Option<R> {
+    /// `n = (v1 − v0) × (v2 − v0)` in the FMA-accurate cross product and `vₖ` the vertex of the
+    /// largest barycentric weight `b` (the one nearest the hit: the rounding of `n` tilts the
+    /// plane about `vₖ`, so its effect on `t` shrinks with `|p − vₖ|`, and vanishes for a ray
+    /// through the vertex). `vₖ − o` is split into its rounded value and its exact rounding
+    /// error (TwoSum), and both dot products accumulate with fused multiply-adds, so `t` is
+    /// rounded about three times. `None` when `n·d` is zero or the quotient is not finite.
+    fn plane_t(&self, ray: &Ray<R>, b: &[R; 3]) -> Option<R> {
         let n = self.unnormalised_normal();
-        let nd = n.dot(&ray.d);
+        let dot_fma =
+            |a: &Vec3<R>, c: &Vec3<R>| a.z.mul_add(&c.z, &a.y.mul_add(&c.y, &(a.x.clone() * &c.x)));
+        let nd = dot_fma(&n, &ray.d);
         if nd.is_zero() {
             return None;
         }
-        let rel = self.v.clone().map(|v| &v - &ray.o);
         let mut k = 0;
-        let mut best = rel[0].abs().max_component();
-        for (i, r) in rel.iter().enumerate().skip(1) {
-            let m = r.abs().max_component();
-            if m < best {
-                best = m;
+        for i in 1..3 {
+            if b[i].abs() > b[k].abs() {
                 k = i;
             }
         }
-        let t = n.dot(&rel[k]) / nd;
+        // TwoSum (Knuth): s = fl(v − o) and the exact remainder e = (v − o) − s.
+        let two_sum = |a: &R, c: &R| {
+            let s = a.clone() - c;
+            let bb = s.clone() - a;
+            let e = (a.clone() - (s.clone() - &bb)) - (-c.clone() - &bb);
+            (s, e)
+        };
+        let v = &self.v[k];
+        let (sx, ex) = two_sum(&v.x, &ray.o.x);
+        let (sy, ey) = two_sum(&v.y, &ray.o.y);
+        let (sz, ez) = two_sum(&v.z, &ray.o.z);
+        let main = dot_fma(&n, &Vec3::new(sx, sy, sz));
+        let rest = dot_fma(&n, &Vec3::new(ex, ey, ez));
+        let t = (main + rest) / nd;
         t.is_finite().then_some(t)
     }
 
@@ -329,6 +358,11 @@ struct Sheared<R> {
     det: R,
     /// T = Σ eᵢ·zᵢ; t = T/det.
     tt: R,
+}
+
+/// `a > b`, false when either is NaN.
+fn greater<R: Real>(a: &R, b: &R) -> bool {
+    a > b
 }
 
 /// max(|a|, |b|, |c|).
