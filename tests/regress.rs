@@ -604,6 +604,15 @@ fn shift_t(img: &mut Image, i: usize, ulps: u32) {
     img.set_channel("t", t);
 }
 
+/// Makes pixel `i`'s normal the zero vector (an invalid normal that `.npz` still stores).
+fn zero_normal(img: &mut Image, i: usize) {
+    for c in ["N.X", "N.Y", "N.Z"] {
+        let mut n = img.channel(c).unwrap().to_vec();
+        n[i] = 0.0;
+        img.set_channel(c, n);
+    }
+}
+
 #[test]
 fn single_pixel_corruptions_are_caught() {
     let (manifest, external, own) = corruption_manifest("corrupt");
@@ -645,25 +654,13 @@ fn single_pixel_corruptions_are_caught() {
         (
             0,
             "one normal zero (external)",
-            Box::new(move |img: &mut Image| {
-                for c in ["N.X", "N.Y", "N.Z"] {
-                    let mut n = img.channel(c).unwrap().to_vec();
-                    n[i] = 0.0;
-                    img.set_channel(c, n);
-                }
-            }),
+            Box::new(move |img: &mut Image| zero_normal(img, i)),
             "1 invalid normal",
         ),
         (
             1,
             "one normal zero (own baseline; .npz refuses a NaN normal)",
-            Box::new(move |img: &mut Image| {
-                for c in ["N.X", "N.Y", "N.Z"] {
-                    let mut n = img.channel(c).unwrap().to_vec();
-                    n[i] = 0.0;
-                    img.set_channel(c, n);
-                }
-            }),
+            Box::new(move |img: &mut Image| zero_normal(img, i)),
             "1 invalid normal",
         ),
         (
