@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use raycheck::image::{read_image, write_image, Image, Storage};
 use raycheck::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
 use raycheck::real::Precision;
-use raycheck::regress::{global_z, run, CheckResult, Perturbation, RunOptions, SceneEdit, Verdict};
+use raycheck::regress::{
+    global_z, max_abs_z, run, CheckResult, Perturbation, RunOptions, SceneEdit, Verdict,
+};
 use raycheck::render::{render_loaded, IntegratorKind, RenderOptions};
 use raycheck::scene::{load_scene, IntersectConfig, LightSpec, LoadedScene, Material};
 
@@ -326,11 +328,9 @@ fn z_test_false_failure_rate_on_unbiased_renders() {
         failed_mitsuba += usize::from(!mit.passed);
         frac_two += (1.0 - two.pass_fraction) / seeds as f64;
         frac_mitsuba += (1.0 - mit.pass_fraction) / seeds as f64;
-        max_global = max_global.max(
-            global_z(&img, &var, &reference, &var_ref, &rgb)
-                .unwrap()
-                .abs(),
-        );
+        max_global = max_global.max(max_abs_z(
+            &global_z(&img, &var, &reference, &var_ref, &rgb).unwrap(),
+        ));
     }
     println!(
         "cornell_box, {seeds} unbiased renders at {spp} spp: two-sided test failed {failed_two}/{seeds} verdicts, \
@@ -767,4 +767,60 @@ fn bless_refuses_while_an_external_check_fails() {
     for r in run_manifest(&manifest, false, "bless_after") {
         assert_eq!(r.verdict, Verdict::Pass, "{r:#?}");
     }
+}
+
+/// The global z's spread on synthetic unbiased renders whose channels are perfectly correlated
+/// (a grey scene: R = G = B per sample), as a path tracer's are: per channel it must be 1, so a
+/// cap has the false-failure rate of a standard normal. The old statistic — one z over all
+/// channels with their variances summed, which leaves out the channels' covariance — is run on
+/// the same images as the broken variant, and its spread (√3) must be told apart.
+#[test]
+fn global_z_has_unit_spread_on_correlated_channels() {
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+    let (w, h, trials) = (32usize, 32usize, 400);
+    let n = w * h;
+    let rgb: Vec<String> = ["R", "G", "B"].iter().map(|s| (*s).to_string()).collect();
+    let mut rng = SmallRng::seed_from_u64(7);
+    let grey = |v: &[f64]| {
+        let mut img = Image::new(w, h);
+        for c in &rgb {
+            img.set_channel(c, v.to_vec());
+        }
+        img
+    };
+    // Per pixel: true mean m, variance of the mean s²; the reference is exact (variance 0).
+    let m: Vec<f64> = (0..n).map(|i| 0.2 + 0.6 * (i % 7) as f64 / 7.0).collect();
+    let s2: Vec<f64> = (0..n).map(|i| 1e-4 * (1.0 + (i % 5) as f64)).collect();
+    let reference = grey(&m);
+    let zero_var = grey(&vec![0.0; n]);
+    let var = grey(&s2);
+    let (mut per_channel, mut summed) = (Vec::new(), Vec::new());
+    for _ in 0..trials {
+        // Box–Muller normal deviates, one per pixel, shared by the three channels.
+        let a: Vec<f64> = (0..n)
+            .map(|i| {
+                let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+                m[i] + s2[i].sqrt() * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+            })
+            .collect();
+        let img = grey(&a);
+        let z = global_z(&img, &var, &reference, &zero_var, &rgb).unwrap();
+        per_channel.push(z[0].1);
+        // The broken variant: Σ over channels of the differences over √Σ of their variances.
+        let d: f64 = a.iter().zip(&m).map(|(x, y)| 3.0 * (x - y)).sum();
+        let v: f64 = 3.0 * s2.iter().sum::<f64>();
+        summed.push(d / v.sqrt());
+    }
+    let sd = |z: &[f64]| {
+        let mu = z.iter().sum::<f64>() / z.len() as f64;
+        (z.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (z.len() - 1) as f64).sqrt()
+    };
+    let (ok, old) = (sd(&per_channel), sd(&summed));
+    println!("global z spread over {trials} synthetic renders: per channel {ok:.3}, old summed statistic {old:.3}");
+    // With 400 trials the sample sd of a unit normal is within ±0.1 with probability > 0.999.
+    assert!((0.9..1.1).contains(&ok), "per-channel z spread {ok}");
+    assert!(
+        old > 1.5,
+        "the summed statistic's spread {old} should be ≈ √3"
+    );
 }

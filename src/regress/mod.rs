@@ -761,7 +761,7 @@ fn check(
         }
         "ztest" => {
             let rgb = channels(&["R", "G", "B"]);
-            let mut global: Option<f64> = None;
+            let mut global: Option<Vec<(String, f64)>> = None;
             let z = if let Some(v) = &c.sample_variance {
                 let var = match read_image(base.join(v)) {
                     Ok(v) => v,
@@ -794,10 +794,10 @@ fn check(
                 if let Some(cap) = c.max_global_z {
                     match global_z(img, &var_img, &reference, &var_ref, &rgb) {
                         Some(gz) => {
-                            global = Some(gz);
-                            if gz.abs() > cap {
+                            if max_abs_z(&gz) > cap {
                                 worse(Verdict::Fail);
                             }
+                            global = Some(gz);
                         }
                         None => return fail("global z: missing channels or zero variance".into()),
                     }
@@ -815,8 +815,9 @@ fn check(
                 "Z-test {:.3}% of tests pass (need 99.75%)",
                 100.0 * z.pass_fraction
             );
-            if let Some(gz) = global {
-                s += &format!("; global z {gz:+.2}");
+            if let Some(gz) = &global {
+                let per: Vec<String> = gz.iter().map(|(c, z)| format!("{c} {z:+.2}")).collect();
+                s += &format!("; global z {}", per.join(" "));
             }
             if let Some(cap) = c.max_relmse {
                 if let Ok(pm) = pixel_metrics(img, &reference, &rgb, 1e-2, 1.0) {
@@ -826,9 +827,11 @@ fn check(
                     }
                 }
             }
+            let global_json: Option<serde_json::Map<String, serde_json::Value>> =
+                global.map(|g| g.into_iter().map(|(c, z)| (c, z.into())).collect());
             (
                 s,
-                serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global }),
+                serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global_json }),
             )
         }
         other => return fail(format!("unknown check kind {other}")),
@@ -847,8 +850,16 @@ fn check(
     }
 }
 
-/// The z-score of the image-wide mean difference: `Σ(a − b) / √Σ(Var a + Var b)` over all pixels
-/// and `channels`, the variances being variances of the pixel means (independent pixels).
+/// The z-score of the image-wide mean difference, one per channel:
+/// `z_c = Σ(a_c − b_c) / √Σ(Var a_c + Var b_c)` over all pixels, the variances being variances of
+/// the pixel means (pixels are independent: each has its own random number generator).
+///
+/// One z per channel, and not one over all channels: a pixel's R, G and B come from the same
+/// paths and are strongly correlated, so summing their variances (which assumes independence)
+/// underestimates the variance of the summed difference — by up to 3× for a grey scene. That
+/// made the old single statistic's spread 1.4–1.9 instead of 1 over seeds
+/// (`reference/path_z_rates.py`); per channel the spread is 1 and a cap has a known
+/// false-failure rate. `None` when a channel is missing or its variance sum is zero.
 #[must_use]
 pub fn global_z(
     a: &Image,
@@ -856,21 +867,30 @@ pub fn global_z(
     b: &Image,
     var_b: &Image,
     channels: &[String],
-) -> Option<f64> {
-    let (mut d, mut v) = (0.0f64, 0.0f64);
-    for c in channels {
-        let (xa, xb, va, vb) = (
-            a.channel(c)?,
-            b.channel(c)?,
-            var_a.channel(c)?,
-            var_b.channel(c)?,
-        );
-        for i in 0..xa.len() {
-            d += xa[i] - xb[i];
-            v += va[i].max(0.0) + vb[i].max(0.0);
-        }
-    }
-    (v > 0.0).then(|| d / v.sqrt())
+) -> Option<Vec<(String, f64)>> {
+    channels
+        .iter()
+        .map(|c| {
+            let (xa, xb, va, vb) = (
+                a.channel(c)?,
+                b.channel(c)?,
+                var_a.channel(c)?,
+                var_b.channel(c)?,
+            );
+            let (mut d, mut v) = (0.0f64, 0.0f64);
+            for i in 0..xa.len() {
+                d += xa[i] - xb[i];
+                v += va[i].max(0.0) + vb[i].max(0.0);
+            }
+            (v > 0.0).then(|| (c.clone(), d / v.sqrt()))
+        })
+        .collect()
+}
+
+/// The largest `|z|` of [`global_z`]'s per-channel values (the statistic a cap applies to).
+#[must_use]
+pub fn max_abs_z(z: &[(String, f64)]) -> f64 {
+    z.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max)
 }
 
 /// `img` with the masked pixels replaced by the reference's values.
