@@ -28,65 +28,11 @@ pub const DEFAULT_MIN_PASS_FRACTION: f64 = 0.9975;
 /// Mitsuba's floor on the reference's per-sample variance (`np.maximum(reference_var, 1e-4)`).
 pub const MITSUBA_PER_SAMPLE_VARIANCE_FLOOR: f64 = 1e-4;
 
-/// The complementary error function `erfc(x) = 1 − erf(x)`, to about 1e-13 relative accuracy.
-///
-/// `|x| < 2`: `erf` from its Maclaurin series `(2/√π) Σₙ (−1)ⁿ x²ⁿ⁺¹ / (n! (2n+1))`;
-/// `x ≥ 2`: the continued fraction `erfc(x) = e^(−x²)/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …))))`
-/// evaluated by the modified Lentz method (no cancellation in the tail, where p-values live);
-/// `x ≤ −2`: `2 − erfc(−x)`.
+/// The complementary error function `erfc(x) = 1 − erf(x)`: `libm`'s port of musl's `erfc`
+/// (error below 1 ulp over the whole range, no cancellation in the tail where p-values live).
 #[must_use]
 pub fn erfc(x: f64) -> f64 {
-    const FRAC_2_SQRT_PI: f64 = std::f64::consts::FRAC_2_SQRT_PI;
-    if x.is_nan() {
-        return f64::NAN;
-    }
-    if x <= -2.0 {
-        return 2.0 - erfc(-x);
-    }
-    if x < 2.0 {
-        // Step: Maclaurin series of erf; terms shrink factorially, stop at relative 1e-17.
-        let x2 = x * x;
-        let mut term = x; // (−1)ⁿ x²ⁿ⁺¹ / n!
-        let mut sum = x;
-        let mut n = 0.0;
-        loop {
-            n += 1.0;
-            term *= -x2 / n;
-            let contribution = term / (2.0 * n + 1.0);
-            sum += contribution;
-            if contribution.abs() <= 1e-17 * sum.abs() {
-                break;
-            }
-        }
-        return 1.0 - FRAC_2_SQRT_PI * sum;
-    }
-    if x > 27.3 {
-        // e^(−x²) underflows f64.
-        return 0.0;
-    }
-    // Step: continued fraction x + a₁/(x + a₂/(x + …)), aₖ = k/2, by modified Lentz.
-    let tiny = 1e-300;
-    let mut f = x;
-    let mut c = x;
-    let mut d = 0.0;
-    for k in 1..500 {
-        let a = f64::from(k) * 0.5;
-        d = x + a * d;
-        if d.abs() < tiny {
-            d = tiny;
-        }
-        c = x + a / c;
-        if c.abs() < tiny {
-            c = tiny;
-        }
-        d = 1.0 / d;
-        let delta = c * d;
-        f *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    (-x * x).exp() / (f * std::f64::consts::PI.sqrt())
+    libm::erfc(x)
 }
 
 /// The two-sided p-value of a standard-normal statistic: `p = 2(1 − Φ(|z|)) = erfc(|z|/√2)`.
