@@ -9,36 +9,56 @@
 //! Time per ray should grow roughly like log(triangles): the `ns/ray ÷ log2(tris)` column stays
 //! about flat, as do box tests per ray over log2.
 
+use clap::Parser;
 use raycheck::accel::scaling::{
     measure, measure_interleaved, standard_mesh, standard_rays, ScalingRow,
 };
 use raycheck::accel::BuildOptions;
 use raycheck::real::Mp;
 
+/// BVH build time and time per primary ray against triangle count.
+#[derive(Parser)]
+#[command(name = "bvh_scaling")]
+struct Args {
+    /// Approximate triangle counts of the bumpy spheres, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,10000,100000,1000000"
+    )]
+    sizes: Vec<usize>,
+    /// Image side in pixels (res × res pinhole rays).
+    #[arg(long, default_value_t = 256)]
+    res: usize,
+    /// Timing repeats (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    repeats: usize,
+    /// Largest leaf of the BVH build.
+    #[arg(long)]
+    leaf: Option<usize>,
+    /// SAH bins of the BVH build.
+    #[arg(long)]
+    bins: Option<usize>,
+    /// SAH traversal cost relative to one primitive test.
+    #[arg(long)]
+    traversal_cost: Option<f64>,
+    /// Skip the `Mp<53>` row.
+    #[arg(long)]
+    no_mp: bool,
+}
+
 fn main() {
-    let mut sizes = vec![1_000usize, 10_000, 100_000, 1_000_000];
-    let mut res = 256usize;
-    let mut repeats = 5usize;
+    let args = Args::parse();
+    let (sizes, res, repeats, mp) = (args.sizes, args.res, args.repeats, !args.no_mp);
     let mut options = BuildOptions::default();
-    let mut mp = true;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
-        match a.as_str() {
-            "--sizes" => {
-                sizes = val()
-                    .split(',')
-                    .map(|s| s.trim().parse().expect("--sizes: integers"))
-                    .collect();
-            }
-            "--res" => res = val().parse().expect("--res: integer"),
-            "--repeats" => repeats = val().parse().expect("--repeats: integer"),
-            "--leaf" => options.max_leaf_size = val().parse().expect("--leaf: integer"),
-            "--bins" => options.bins = val().parse().expect("--bins: integer"),
-            "--traversal-cost" => options.traversal_cost = val().parse().expect("a number"),
-            "--no-mp" => mp = false,
-            other => panic!("unknown argument {other}"),
-        }
+    if let Some(v) = args.leaf {
+        options.max_leaf_size = v;
+    }
+    if let Some(v) = args.bins {
+        options.bins = v;
+    }
+    if let Some(v) = args.traversal_cost {
+        options.traversal_cost = v;
     }
     let rays32 = standard_rays::<f32>(res, res);
     let rays64 = standard_rays::<f64>(res, res);

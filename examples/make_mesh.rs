@@ -8,6 +8,8 @@
 //! regenerated and compared.
 
 use std::collections::HashMap;
+
+use clap::Parser;
 use std::fmt::Write as _;
 
 fn normalize(v: [f64; 3]) -> [f64; 3] {
@@ -15,14 +17,20 @@ fn normalize(v: [f64; 3]) -> [f64; 3] {
     [v[0] / l, v[1] / l, v[2] / l]
 }
 
+/// Writes the example scenes' closed "blob" mesh.
+#[derive(Parser)]
+#[command(name = "make_mesh")]
+struct Args {
+    /// Output OBJ file.
+    #[arg(default_value = "scenes/meshes/blob.obj")]
+    out: String,
+    /// Subdivision levels of the icosahedron (4 gives 5120 triangles).
+    #[arg(default_value_t = 4)]
+    levels: u32,
+}
+
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let out = args
-        .next()
-        .unwrap_or_else(|| "scenes/meshes/blob.obj".into());
-    let levels: u32 = args
-        .next()
-        .map_or(4, |s| s.parse().expect("LEVELS: a number"));
+    let Args { out, levels } = Args::parse();
     // The icosahedron.
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut verts: Vec<[f64; 3]> = [

@@ -10,55 +10,42 @@
 
 use std::time::Instant;
 
+use clap::Parser;
+
 use raycheck::probe::survey::{markdown_table, survey, survey_triangle_cases};
 use raycheck::real::Precision;
 use raycheck::shapes::ShapeKind;
 
+/// The precision core's error table against the exact oracle.
+#[derive(Parser)]
+#[command(name = "ulp_table")]
+struct Args {
+    /// Queries per shape kind and distance.
+    #[arg(long, default_value_t = 100_000)]
+    rays: u64,
+    /// Seed of the query generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Precisions, comma-separated (f32, f64, mp:BITS).
+    #[arg(long, value_delimiter = ',', value_parser = Precision::parse,
+          default_value = "f32,f64,mp:64,mp:113,mp:256")]
+    precisions: Vec<Precision>,
+    /// Distances from the origin, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,1e5")]
+    scales: Vec<f64>,
+    /// Only the hard triangle cases (large, grazed, far).
+    #[arg(long)]
+    triangle_cases_only: bool,
+}
+
 fn main() {
-    let mut rays = 100_000u64;
-    let mut seed = 1u64;
-    let mut precisions = vec![
-        Precision::F32,
-        Precision::F64,
-        Precision::Mp(64),
-        Precision::Mp(113),
-        Precision::Mp(256),
-    ];
-    let mut scales = vec![1.0, 1e5];
-    let mut cases_only = false;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut val = || {
-            args.next()
-                .unwrap_or_else(|| die(&format!("{a} needs a value")))
-        };
-        match a.as_str() {
-            "--rays" => {
-                rays = val()
-                    .parse()
-                    .unwrap_or_else(|_| die("--rays: not a number"))
-            }
-            "--seed" => {
-                seed = val()
-                    .parse()
-                    .unwrap_or_else(|_| die("--seed: not a number"))
-            }
-            "--precisions" => {
-                precisions = val()
-                    .split(',')
-                    .map(|p| Precision::parse(p).unwrap_or_else(|e| die(&e)))
-                    .collect();
-            }
-            "--scales" => {
-                scales = val()
-                    .split(',')
-                    .map(|s| s.parse().unwrap_or_else(|_| die("--scales: not a number")))
-                    .collect();
-            }
-            "--triangle-cases-only" => cases_only = true,
-            _ => die(&format!("unknown argument {a}")),
-        }
-    }
+    let Args {
+        rays,
+        seed,
+        precisions,
+        scales,
+        triangle_cases_only: cases_only,
+    } = Args::parse();
     let kinds = [
         ShapeKind::Sphere,
         ShapeKind::Plane,
@@ -79,9 +66,4 @@ fn main() {
         "{rays} queries per shape kind and distance, seed {seed}, {:.1} s",
         start.elapsed().as_secs_f64()
     );
-}
-
-fn die(msg: &str) -> ! {
-    eprintln!("ulp_table: {msg}");
-    std::process::exit(2);
 }
