@@ -61,14 +61,15 @@ impl ExactT {
         }
     }
 
-    /// The value rounded to nearest at `prec` bits (correct for rationals; for quadratic roots
-    /// within one ulp at `prec`, which callers use only for error *measurements*).
+    /// The value correctly rounded to nearest (ties to even) at `prec` bits.
+    ///
+    /// # Panics
+    /// When the rounding cannot be decided (see [`ExactT::round`]).
     #[must_use]
     pub fn to_float(&self, prec: u32) -> Float {
-        match self {
-            ExactT::Rational(t) => Float::with_val(prec, t),
-            ExactT::Quadratic(r) => r.enclose(prec + 8).0,
-        }
+        // Rounding to nearest at `prec` bits is monotone, as rounding to `R` is: the same
+        // refinement as `round` decides it.
+        self.round_with(prec, |q| Float::with_val(prec, q))
     }
 
     /// The value correctly rounded (to nearest, ties to even) to `R`.
@@ -76,29 +77,53 @@ impl ExactT {
     /// For a rational this is one rounding. For a quadratic irrational the enclosure is refined
     /// until both endpoints round to the same `R` value; rounding is monotone, so the exact value
     /// rounds there too. An irrational is never a rounding boundary (those are dyadic), so the
-    /// refinement terminates.
+    /// refinement terminates; a root given as [`ExactT::Quadratic`] whose discriminant is a
+    /// perfect square is rational and is rounded exactly.
+    ///
+    /// # Panics
+    /// When an enclosure is not finite (beyond MPFR's exponent range) or the refinement has not
+    /// decided at 2²⁰ bits: the oracle then cannot decide, and says so with the query rather than
+    /// return a guess.
     #[must_use]
     pub fn round<R: Real>(&self) -> R {
-        match self {
-            ExactT::Rational(t) => R::from_rational(t),
-            ExactT::Quadratic(r) => {
-                let mut prec = R::MANTISSA_BITS + 32;
-                loop {
-                    let (lo, hi) = r.enclose(prec);
-                    let (Some(lo), Some(hi)) = (lo.to_rational(), hi.to_rational()) else {
-                        return R::lit(r.enclose(prec).0.to_f64());
-                    };
-                    let (a, b) = (R::from_rational(&lo), R::from_rational(&hi));
-                    if a == b {
-                        return a;
-                    }
-                    prec *= 2;
-                    assert!(
-                        prec < 1 << 20,
-                        "oracle: rounding did not converge for {r:?}"
-                    );
-                }
+        self.round_with(R::MANTISSA_BITS, |q| R::from_rational(q))
+    }
+
+    /// Correct rounding by a monotone rounding `f` of rationals to a `bits`-bit format (Ziv's
+    /// strategy for the irrational case).
+    fn round_with<T: PartialEq + std::fmt::Debug>(
+        &self,
+        bits: u32,
+        f: impl Fn(&Rational) -> T,
+    ) -> T {
+        let r = match self {
+            ExactT::Rational(t) => return f(t),
+            ExactT::Quadratic(r) => r,
+        };
+        if let Some(q) = r.as_rational() {
+            return f(&q);
+        }
+        // Start 32 bits above the target: the endpoints then round alike unless the root lies
+        // within about 2⁻³² ulp of a rounding boundary.
+        let mut prec = bits + 32;
+        loop {
+            let (lo, hi) = r.enclose(prec);
+            let (Some(lo), Some(hi)) = (lo.to_rational(), hi.to_rational()) else {
+                panic!(
+                    "oracle: the {prec}-bit enclosure of the root {r:?} is not finite \
+                     ({lo} .. {hi}); its rounding to {bits} bits cannot be decided"
+                );
+            };
+            let (a, b) = (f(&lo), f(&hi));
+            if a == b {
+                return a;
             }
+            prec *= 2;
+            assert!(
+                prec < 1 << 20,
+                "oracle: rounding of the root {r:?} to {bits} bits not decided at {prec} bits \
+                 (enclosure rounds to {a:?} .. {b:?})"
+            );
         }
     }
 
@@ -144,7 +169,11 @@ pub fn exact_ray<R: Real>(ray: &Ray<R>) -> Option<([Rational; 3], [Rational; 3])
 }
 
 /// The exact nearest hit of `ray` with `shape` in the open interval `(t_min, t_max)`, for the
-/// shape's and ray's values as represented in `R`. `None` for a miss and for invalid rays.
+/// shape's and ray's values as represented in `R`. `None` for a miss, for invalid rays, and for
+/// a shape with a non-finite parameter (the constructors reject those; only a cast to a narrower
+/// type can make one, and it describes no surface): conventions, decided up front, not defaults
+/// taken where the oracle could not decide. Every other answer is exact; where the oracle cannot
+/// decide (see [`ExactT::round`]) it panics with the query.
 #[must_use]
 pub fn exact_hit<R: Real>(
     shape: &Shape<R>,
@@ -154,9 +183,14 @@ pub fn exact_hit<R: Real>(
 ) -> Option<ExactHit> {
     let (o, d) = exact_ray(ray)?;
     let inputs = shape_rationals(shape)?;
-    // An infinite end of the range becomes a bound no hit can reach: every t is a ratio of
-    // polynomials of degree ≤ 9 in the inputs (a quadric's root), so |t| < 2^(16·E + 64) where E
-    // bounds the bit sizes of every input's numerator plus denominator.
+    // An infinite end of the range becomes a bound no hit can reach. Every input is a dyadic
+    // rational (a value of R) of at most E bits of numerator plus denominator, so all share a
+    // power-of-two denominator L < 2^E, and L·x is an integer below 2^(2E) for every input x.
+    // Scaling the equations by a power of L makes them integral: the triangle's, plane's, disc's
+    // and box's t are an integer over a non-zero integer, the quadric's and sphere's t a root of an
+    // integer quadratic (or −C/B), with every integer below 2^(6E+16) (products of at most three
+    // scaled inputs and translated differences, a few dozen terms). Cauchy's bound puts every root
+    // below 1 + 2^(6E+16) in magnitude; 2^(16E+64) is far above. Not a guess: a proven bound.
     let e = inputs
         .iter()
         .chain(o.iter())
@@ -164,7 +198,10 @@ pub fn exact_hit<R: Real>(
         .map(|q| u64::from(q.numer().significant_bits()) + u64::from(q.denom().significant_bits()))
         .max()
         .unwrap_or(1);
-    let unreachable = Rational::from(rug::Integer::from(1) << (16 * e + 64) as u32);
+    let shift = u32::try_from(16 * e + 64).unwrap_or_else(|_| {
+        panic!("oracle: inputs of {e} bits; the bound 2^(16·{e}+64) does not fit a shift")
+    });
+    let unreachable = Rational::from(rug::Integer::from(1) << shift);
     let t_min = rational_bound(t_min, false, &unreachable);
     let t_max = rational_bound(t_max, true, &unreachable);
     match shape {
@@ -212,8 +249,8 @@ pub fn exact_hit<R: Real>(
             &t_max,
         ),
         Shape::Quadric(q) => {
-            let coef: Option<Vec<Rational>> = q.coef.iter().map(Real::to_rational).collect();
-            let coef: [Rational; 10] = coef?.try_into().ok()?;
+            // Non-finite coefficients were rejected above (`shape_rationals`).
+            let coef: [Rational; 10] = std::array::from_fn(|i| crate::real::exact(&q.coef[i]));
             // Everything translated exactly into the quadric's local frame (`t` is unchanged).
             let c = q.origin.to_rational()?;
             quadratic::quadric(
@@ -288,8 +325,8 @@ fn rational_bound<R: Real>(t: &R, upper: bool, unreachable: &Rational) -> Ration
 }
 
 /// The signed error of `computed` against the exact value, in units in the last place of `R` at
-/// the exact value: `(computed − exact) / ulp_R(exact)`, with `ulp_R(x) = 2^(⌊log₂|x|⌋ + 1 − BITS)`.
-/// NaN for a non-finite `computed`.
+/// the exact value: `(computed − exact) / ulp_R(exact)`, with `ulp_R(x) = 2^(⌊log₂|x|⌋ + 1 − BITS)`,
+/// correctly rounded to `f64`. NaN for a non-finite `computed`.
 #[must_use]
 pub fn ulp_error<R: Real>(computed: &R, exact: &ExactT) -> f64 {
     match computed.to_rational() {
@@ -299,21 +336,77 @@ pub fn ulp_error<R: Real>(computed: &R, exact: &ExactT) -> f64 {
 }
 
 /// [`ulp_error`] for an exact rational `computed`, in ULPs of a `bits`-bit significand: e.g. an
-/// `Mp<256>` result measured in ULPs of `f64` (`bits = 53`).
+/// `Mp<256>` result measured in ULPs of `f64` (`bits = 53`). Correctly rounded to `f64`: the
+/// exponent of the exact value is decided exactly (not read off an approximation, which can sit on
+/// the other side of a power of two and halve or double the answer), and the quotient is rounded
+/// once. An exact value of 0 gives `computed` in units of 2⁻¹⁰⁷⁴ (`f64`'s least).
+///
+/// # Panics
+/// When the rounding cannot be decided (see [`ExactT::round`]).
 #[must_use]
 pub fn ulp_error_q(bits: u32, computed: &Rational, exact: &ExactT) -> f64 {
-    let prec = 2 * bits + 64;
-    let x = exact.to_float(prec.max(256));
-    let Some(e) = x.get_exp() else {
-        // The exact value is 0: report the computed value in units of 2^−1074 (f64's least).
-        let mut tiny = Float::with_val(64, 1);
-        tiny >>= 1074;
-        return Float::with_val(64, computed / &tiny).to_f64();
+    let r = match exact {
+        ExactT::Rational(x) => return ulp_error_rational(bits, computed, x),
+        ExactT::Quadratic(r) => r,
     };
-    // The difference is taken exactly, then rounded once.
-    let xq = x.to_rational().expect("finite");
-    let diff = Float::with_val(prec, Rational::from(computed - &xq));
-    let mut ulp = Float::with_val(64, 1);
-    ulp <<= e - bits as i32;
-    Float::with_val(64, diff / ulp).to_f64()
+    if let Some(x) = r.as_rational() {
+        return ulp_error_rational(bits, computed, &x);
+    }
+    // Ziv's strategy: an irrational root is neither 0 nor a power of two, so a fine enough
+    // enclosure has both endpoints in the root's binade; there `(computed − x)/ulp` is monotone
+    // in `x`, and the two endpoint errors, each exact then rounded once, agree once fine enough.
+    let mut prec = 2 * bits + 64;
+    loop {
+        let (lo, hi) = r.enclose(prec);
+        if let (Some(el), Some(eh)) = (lo.get_exp(), hi.get_exp()) {
+            let same_binade = el == eh && lo.is_sign_negative() == hi.is_sign_negative();
+            if same_binade {
+                let (Some(lq), Some(hq)) = (lo.to_rational(), hi.to_rational()) else {
+                    unreachable!("finite endpoints have exponents");
+                };
+                let (a, b) = (
+                    scaled_error(bits, computed, &lq, el),
+                    scaled_error(bits, computed, &hq, el),
+                );
+                if a.to_bits() == b.to_bits() {
+                    return a;
+                }
+            }
+        } else if !(lo.is_finite() && hi.is_finite()) {
+            panic!("oracle: the {prec}-bit enclosure of {r:?} is not finite; ulp error undecided");
+        }
+        prec *= 2;
+        assert!(
+            prec < 1 << 20,
+            "oracle: ulp error of {computed} against {r:?} not decided at {prec} bits"
+        );
+    }
+}
+
+/// `(computed − x) / 2^(e − bits)`, exact, rounded once to `f64`, where `e` is the MPFR exponent
+/// of `x` (`2^(e−1) ≤ |x| < 2^e`, so `2^(e − bits)` is one ulp of a `bits`-bit significand).
+fn scaled_error(bits: u32, computed: &Rational, x: &Rational, e: i32) -> f64 {
+    let diff = Rational::from(computed - x);
+    let shift = e - bits as i32;
+    let scaled = if shift >= 0 {
+        diff >> shift as u32
+    } else {
+        diff << shift.unsigned_abs()
+    };
+    crate::real::float::rational_to_f64(&scaled)
+}
+
+/// [`ulp_error_q`] against a rational exact value.
+fn ulp_error_rational(bits: u32, computed: &Rational, x: &Rational) -> f64 {
+    if *x == 0 {
+        // Units of 2⁻¹⁰⁷⁴, exactly, then one rounding.
+        return crate::real::float::rational_to_f64(&Rational::from(computed << 1074u32));
+    }
+    // Rounding |x| towards zero never crosses the power of two below it (powers of two are
+    // representable), so this exponent is exactly ⌊log₂|x|⌋ + 1.
+    let e = Float::with_val_round(64, x, Round::Zero)
+        .0
+        .get_exp()
+        .expect("non-zero finite");
+    scaled_error(bits, computed, x, e)
 }

@@ -41,6 +41,20 @@ pub fn rational_sqrt(q: &Rational) -> Option<Rational> {
 }
 
 impl QuadraticRoot {
+    /// The root as a rational when `Δ` is the square of a rational (only for a hand-built root:
+    /// [`roots`] returns such roots as [`ExactT::Rational`]). Such a root can sit exactly on a
+    /// rounding tie, where refining an enclosure never decides, so it is rounded exactly instead.
+    #[must_use]
+    pub fn as_rational(&self) -> Option<Rational> {
+        let s = rational_sqrt(&self.disc)?;
+        let num = if self.sign > 0 {
+            s - &self.b
+        } else {
+            -(s + &self.b)
+        };
+        Some(num / &self.two_a)
+    }
+
     /// Exact comparison of the root with the rational `q`.
     #[must_use]
     pub fn cmp_rational(&self, q: &Rational) -> Ordering {
@@ -235,6 +249,9 @@ pub fn quadric(
     let (a, b, c) = quadric_coefficients(k, o, d);
     let candidates: Vec<ExactT> = if a == 0 {
         if b == 0 {
+            // Q is constant along the line: the whole line lies on the surface (c = 0) or off
+            // it. Either way there is no isolated hit, the convention of a ray in a triangle's
+            // plane; decided exactly, not a default.
             return None;
         }
         vec![ExactT::Rational(-c / b)]
