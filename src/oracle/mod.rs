@@ -12,8 +12,12 @@
 //! centre and radius, a plane of `f32` normal and distance. Any difference between an intersector
 //! and the oracle is then the intersector's own error.
 //!
-//! [`mpfr`] evaluates the same formulas a second way, in `Interval<Mp<P>>`, so the two paths can be
-//! checked against each other.
+//! [`mpfr`] answers every query a second way — other formulas, MPFR with directed rounding, ties
+//! decided exactly once the precision holds them, "undecided" otherwise — so the two paths can be
+//! checked against each other (`tests/oracle.rs`).
+//!
+//! The oracle never guesses: where it cannot decide (an enclosure beyond MPFR's exponent range, a
+//! refinement that does not converge) it panics with the query instead of returning a value.
 
 pub mod mpfr;
 pub mod quadratic;
