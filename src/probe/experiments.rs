@@ -7,7 +7,8 @@
 //! - **light leaks through thin gaps** ([`gap_blocked`]): is a shadow ray from one of two
 //!   parallel surfaces blocked by the other?
 //! - **sound bounds** ([`error_box_meets_surface`]): does a hit's error box
-//!   `[p − p_error, p + p_error]` contain a point of the exact surface?
+//!   `[p − p_error, p + p_error]` contain a point of the exact surface? And
+//!   ([`error_box_contains_exact_hit`]) does it contain the exact hit point `o + t_exact·d`?
 //!
 //! Every answer that can be decided exactly is decided exactly (rationals); where an experiment
 //! needs a judgement (which directions count as "outgoing" for a curved surface) the rule is
@@ -307,9 +308,13 @@ pub fn error_box_meets_surface<R: Real>(shape: &Shape<R>, p: &Vec3<R>, e: &Vec3<
     };
     match shape {
         Shape::Plane(pl) => {
-            let (Some(n), Some(c)) = (pl.normal.to_rational(), q(&pl.dist)) else {
+            // The represented plane n·(x − p₀) = 0, as the oracle and the library's bound take
+            // it: its exact distance is n·p₀, not the rounded Hesse `dist` (one formulation's
+            // approximation of it, which would move the plane by up to an ulp of n·p₀).
+            let (Some(n), Some(p0)) = (pl.normal.to_rational(), pl.point.to_rational()) else {
                 return BoxVerdict::Infinite;
             };
+            let c = rational::dot(&n, &p0);
             meets(plane_meets_box(&n, &c, &pq, &eq))
         }
         Shape::Disc(dc) => {
@@ -402,5 +407,153 @@ pub fn error_box_meets_surface<R: Real>(shape: &Shape<R>, p: &Vec3<R>, e: &Vec3<
                 BoxVerdict::NoSignChange
             }
         }
+    }
+}
+
+/// How an error box relates to the exact hit point `o + t_exact·d` of the query.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointVerdict {
+    /// The box contains the exact hit point (decided exactly).
+    Contains,
+    /// The box does not contain the exact hit point (decided exactly).
+    Excludes,
+    /// There is no exact hit point to compare with: the oracle finds no hit in the query's range
+    /// (a curved shape or a box the formulation hit by a wrong decision), or the ray lies in a
+    /// planar shape's supporting plane. A hit/miss question, not a bound question.
+    NoExactHit,
+    /// The box or the point is not finite (no claim to check), or an input is not finite.
+    Infinite,
+}
+
+/// The exact parameter of the hit point a formulation's box must contain, for `ray` against
+/// `shape` (as represented in `R`) in `(t_min, t_max)`:
+///
+/// - planes, discs, triangles: the exact intersection with the supporting plane,
+///   `t = n·(q − o) / n·d` for a point `q` of the plane (rational). It equals the oracle's `t`
+///   whenever the oracle hits, and it is still defined where a formulation hits just outside an
+///   edge or the rim that the oracle misses: the hit point is then still on the ray and the plane;
+/// - spheres, quadrics, boxes: the oracle's nearest hit ([`exact_hit`]): rational for boxes, a
+///   quadratic irrational for spheres and quadrics (compared exactly, never rounded).
+///
+/// `None` when there is none (a ray in the plane, or the oracle misses).
+#[must_use]
+pub fn exact_hit_parameter<R: Real>(
+    shape: &Shape<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<ExactT> {
+    let (o, d) = crate::oracle::exact_ray(ray)?;
+    // The supporting plane n·x = k of a planar shape, exactly.
+    let plane: Option<(Q3, Rational)> = match shape {
+        Shape::Plane(pl) => {
+            let n = pl.normal.to_rational()?;
+            let k = rational::dot(&n, &pl.point.to_rational()?);
+            Some((n, k))
+        }
+        Shape::Disc(dc) => {
+            let n = dc.normal.to_rational()?;
+            let k = rational::dot(&n, &dc.center.to_rational()?);
+            Some((n, k))
+        }
+        Shape::Triangle(t) => {
+            let v: Option<Vec<Q3>> = t.v.iter().map(Vec3::to_rational).collect();
+            let v = v?;
+            let n = rational::cross(&rational::sub(&v[1], &v[0]), &rational::sub(&v[2], &v[0]));
+            let k = rational::dot(&n, &v[0]);
+            Some((n, k))
+        }
+        _ => None,
+    };
+    match plane {
+        Some((n, k)) => {
+            // Solve n·(o + t·d) = k exactly; no isolated point when n·d = 0.
+            let nd = rational::dot(&n, &d);
+            if nd == 0 {
+                return None;
+            }
+            Some(ExactT::Rational((k - rational::dot(&n, &o)) / nd))
+        }
+        None => exact_hit(shape, ray, t_min, t_max).map(|h| h.t),
+    }
+}
+
+/// The exact parameter range `{t : o + t·d ∈ [p − e, p + e]}` (an interval, as the box is
+/// convex): per component, `lo_i ≤ o_i + t·d_i ≤ hi_i` is `t` between `(lo_i − o_i)/d_i` and
+/// `(hi_i − o_i)/d_i`, or — for `d_i = 0` — all `t` or none. `None` when empty; an end is
+/// `None` when unbounded (never, for a valid ray: some `d_i ≠ 0`).
+fn box_t_range(o: &Q3, d: &Q3, p: &Q3, e: &Q3) -> Option<(Option<Rational>, Option<Rational>)> {
+    let mut lo_t: Option<Rational> = None;
+    let mut hi_t: Option<Rational> = None;
+    for i in 0..3 {
+        let lo = Rational::from(&p[i] - &e[i]);
+        let hi = Rational::from(&p[i] + &e[i]);
+        if d[i] == 0 {
+            // The ray stays at o_i: inside the slab for every t, or for none.
+            if o[i] < lo || o[i] > hi {
+                return None;
+            }
+            continue;
+        }
+        let a = Rational::from(&lo - &o[i]) / &d[i];
+        let b = Rational::from(&hi - &o[i]) / &d[i];
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        if lo_t.as_ref().is_none_or(|x| a > *x) {
+            lo_t = Some(a);
+        }
+        if hi_t.as_ref().is_none_or(|x| b < *x) {
+            hi_t = Some(b);
+        }
+    }
+    if let (Some(a), Some(b)) = (&lo_t, &hi_t) {
+        if a > b {
+            return None;
+        }
+    }
+    Some((lo_t, hi_t))
+}
+
+/// Decides exactly whether the box `[p − e, p + e]` contains the exact hit point
+/// `o + t_exact·d` of `ray` against `shape` in `(t_min, t_max)`, `t_exact` from
+/// [`exact_hit_parameter`].
+///
+/// No rounding anywhere: the box's points on the ray form a parameter interval with rational
+/// ends ([`box_t_range`]), and `t_exact` — rational, or a quadratic irrational for spheres and
+/// quadrics — is compared with those ends exactly ([`ExactT::cmp_rational`]: the sign of a
+/// quadratic at a rational, with the root's side of the vertex). A point on the ray lies in the
+/// box iff its parameter lies in that interval, so this decides containment of the exact point.
+///
+/// Stronger than [`error_box_meets_surface`]: a box can touch the surface far from where the
+/// ray meets it (a hit reported at the wrong place with a correct "distance to the surface").
+#[must_use]
+pub fn error_box_contains_exact_hit<R: Real>(
+    shape: &Shape<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+    p: &Vec3<R>,
+    e: &Vec3<R>,
+) -> PointVerdict {
+    if !e.is_finite() || !p.is_finite() {
+        return PointVerdict::Infinite;
+    }
+    let (Some(pq), Some(eq)) = (p.to_rational(), e.abs().to_rational()) else {
+        return PointVerdict::Infinite;
+    };
+    let Some((o, d)) = crate::oracle::exact_ray(ray) else {
+        return PointVerdict::Infinite;
+    };
+    let Some(t) = exact_hit_parameter(shape, ray, t_min, t_max) else {
+        return PointVerdict::NoExactHit;
+    };
+    let Some((lo, hi)) = box_t_range(&o, &d, &pq, &eq) else {
+        return PointVerdict::Excludes;
+    };
+    let above_lo = lo.is_none_or(|l| t.cmp_rational(&l) != Ordering::Less);
+    let below_hi = hi.is_none_or(|h| t.cmp_rational(&h) != Ordering::Greater);
+    if above_lo && below_hi {
+        PointVerdict::Contains
+    } else {
+        PointVerdict::Excludes
     }
 }
