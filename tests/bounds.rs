@@ -21,13 +21,17 @@ use rand::Rng;
 use raycheck::geometry::{Ray, Vec3};
 use raycheck::oracle::rational;
 use raycheck::oracle::{exact_hit, ExactT};
-use raycheck::probe::experiments::{error_box_meets_surface, BoxVerdict};
+use raycheck::probe::experiments::{
+    error_box_contains_exact_hit, error_box_meets_surface, BoxVerdict, PointVerdict,
+};
 use raycheck::probe::random_unit;
 use raycheck::real::{Interval, Real};
-use raycheck::shapes::{Formulation, Shape, ShapeKind, Triangle, TriangleMethod};
+use raycheck::shapes::{Formulation, Hit, Shape, ShapeKind, Triangle, TriangleMethod};
 use rug::Rational;
 use support::strategies::{self as st, extreme_query};
-use support::{markdown, percent, query, watertight_bounds, KINDS};
+use support::{
+    assert_scope, markdown, percent, query, watertight_bounds, ScopeCount, ScopeMin, KINDS,
+};
 
 // ---------------------------------------------------------------------------------------------
 // 1. Interval arithmetic
@@ -234,32 +238,46 @@ fn interval_edge_cases<R: Real>() {
 // 2. Hit-point error bounds
 // ---------------------------------------------------------------------------------------------
 
-/// Per formulation: hits checked, violations (the box misses the exact surface), and the first
-/// violating case.
+/// Per (query family, formulation): rays of the formulation's kind, hits in scope (a finite
+/// bound and an exact hit point to compare with), violations of each check (the box misses the
+/// exact surface; the box does not contain the exact hit point), and the first case of each.
 #[derive(Default, Clone)]
 struct BoundCount {
+    rays: u64,
     hits: u64,
+    in_scope: u64,
     violations: u64,
+    point_violations: u64,
     first: Option<String>,
+    first_point: Option<String>,
 }
 
-/// Every intersector's `p_error` box contains a point of the exact surface, for random queries
-/// at distances 1, 10³, 10⁶ from the origin and pbrt-style extreme primitives (coordinates
-/// `±10^U(−8, 8)`), and far quadrics written about their centres (up to 10⁸ away).
-fn hit_point_bounds_contain_the_surface<R: Real>() {
-    let mut counts: Vec<BoundCount> = vec![BoundCount::default(); Formulation::ALL.len()];
-    let mut check = |shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
+/// An intersector under test: the library's (`Shape::intersect`) or a broken variant of it.
+type Intersector<'a, R> = &'a dyn Fn(&Shape<R>, Formulation, &Ray<R>) -> Option<Hit<R>>;
+
+/// The query families of the bound checks.
+const BOUND_FAMILIES: [&str; 5] = ["at 1", "at 1e3", "at 1e6", "at 1e8", "extreme"];
+
+/// Runs both bound checks on `n` queries per kind and family with `intersect`: random queries at
+/// distances 1, 10³, 10⁶, 10⁸ from the origin and pbrt-style extreme primitives (coordinates
+/// `±10^U(−8, 8)`), including far quadrics written about their centres. Returns the counts per
+/// family (index into [`BOUND_FAMILIES`]) and formulation (index into `Formulation::ALL`).
+fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<BoundCount>> {
+    let mut counts = vec![vec![BoundCount::default(); Formulation::ALL.len()]; BOUND_FAMILIES.len()];
+    let mut check = |fam: usize, shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
         let (s, r): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());
         for (fi, f) in Formulation::ALL.iter().enumerate() {
             if f.kind() != s.kind() {
                 continue;
             }
-            let Some(h) = s.intersect(*f, &r, &R::zero(), &R::infinity()) else {
+            let c = &mut counts[fam][fi];
+            c.rays += 1;
+            let Some(h) = intersect(&s, *f, &r) else {
                 continue;
             };
-            let verdict = error_box_meets_surface(&s, &h.p, &h.p_error);
-            let c = &mut counts[fi];
             c.hits += 1;
+            // Check 1: the box meets the exact surface.
+            let verdict = error_box_meets_surface(&s, &h.p, &h.p_error);
             let bad = match verdict {
                 BoxVerdict::Meets => false,
                 BoxVerdict::Misses | BoxVerdict::NoSignChange => true,
@@ -278,51 +296,237 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
                     c.first = Some(format!("{what}: {s:?}, ray {r:?}, hit {h:?}"));
                 }
             }
+            // Check 2: the box contains the exact hit point o + t_exact·d (same query range).
+            let point =
+                error_box_contains_exact_hit(&s, &r, &R::zero(), &R::infinity(), &h.p, &h.p_error);
+            match point {
+                PointVerdict::Contains => {}
+                PointVerdict::Excludes => {
+                    c.point_violations += 1;
+                    if c.first_point.is_none() {
+                        c.first_point = Some(format!("{what}: {s:?}, ray {r:?}, hit {h:?}"));
+                    }
+                }
+                // Out of scope: no finite claim, or no exact hit to compare with.
+                PointVerdict::NoExactHit | PointVerdict::Infinite => continue,
+            }
+            if verdict != BoxVerdict::Infinite {
+                c.in_scope += 1;
+            }
         }
     };
-    let n = st::scaled(800);
     for kind in KINDS {
-        for distance in [1.0, 1e3, 1e6, 1e8] {
+        for (fam, distance) in [1.0, 1e3, 1e6, 1e8].into_iter().enumerate() {
             for i in 0..n {
                 let (shape, ray) = query(kind, distance, 23, i);
-                check(&shape, &ray, &format!("query {i} at {distance}"));
+                check(fam, &shape, &ray, &format!("query {i} at {distance}"));
             }
         }
         let mut runner = st::runner(&format!("bounds/{kind:?}"), 0);
         let strategy = extreme_query(kind);
         for i in 0..n {
             let (shape, ray) = st::draw(&mut runner, &strategy);
-            check(&shape, &ray, &format!("extreme {i}"));
+            check(4, &shape, &ray, &format!("extreme {i}"));
         }
     }
+    counts
+}
+
+/// The in-scope rows of [`bound_counts`]: per family and formulation, rays and hits in scope.
+fn bound_scope(counts: &[Vec<BoundCount>]) -> Vec<ScopeCount> {
+    let mut out = Vec::new();
+    for (fam, row) in counts.iter().enumerate() {
+        for (fi, c) in row.iter().enumerate() {
+            if c.rays > 0 {
+                out.push(ScopeCount {
+                    family: BOUND_FAMILIES[fam].into(),
+                    column: Formulation::ALL[fi].name().into(),
+                    total: c.rays,
+                    in_scope: c.in_scope,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Minimum in-scope fractions of the bound checks (of the rays of a family aimed at a primitive of
+/// the formulation's kind, those whose hit has a finite bound and an exact hit point to compare
+/// with), per precision [f32, f64, mp53, mp256]: half the measured fraction, rounded down to
+/// 3 decimals (measured with `cargo test --release --test bounds -- --nocapture`, beside each
+/// row). A bug that makes every hit claim nothing (an infinite bound) or that loses the exact
+/// hit fails them (`bound_scope_minima_catch_a_variant_with_nothing_in_scope`). Where the
+/// measured fraction is 0 (quadric/clipped at 10⁸ in f32: every hit there leaves the clipping
+/// box's certified region), the minimum is 0 and only the other rows guard that column.
+const BOUND_MINIMA: &[ScopeMin] = &[
+    ("at 1", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1", "sphere/haines", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("at 1", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("at 1", "disc/hesse", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
+    ("at 1", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
+    ("at 1", "triangle/plane-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1", "triangle/edge-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1", "triangle/moller-trumbore", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1", "triangle/watertight", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1", "quadric/clipped", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
+    ("at 1", "quadric/object", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
+    ("at 1", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
+    ("at 1", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
+    ("at 1e3", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1e3", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1e3", "sphere/haines", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
+    ("at 1e3", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("at 1e3", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("at 1e3", "disc/hesse", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
+    ("at 1e3", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
+    ("at 1e3", "triangle/plane-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1e3", "triangle/edge-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1e3", "triangle/moller-trumbore", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1e3", "triangle/watertight", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
+    ("at 1e3", "quadric/clipped", [0.387, 0.399, 0.399, 0.399]), // measured 0.775 0.799 0.799 0.799
+    ("at 1e3", "quadric/object", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
+    ("at 1e3", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
+    ("at 1e3", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
+    ("at 1e6", "sphere/algebraic", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
+    ("at 1e6", "sphere/geometric", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
+    ("at 1e6", "sphere/haines", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
+    ("at 1e6", "plane/hesse", [0.498, 0.5, 0.5, 0.5]), // measured 0.998 1.000 1.000 1.000
+    ("at 1e6", "plane/point-normal", [0.499, 0.5, 0.5, 0.5]), // measured 0.999 1.000 1.000 1.000
+    ("at 1e6", "disc/hesse", [0.43, 0.457, 0.457, 0.457]), // measured 0.860 0.915 0.915 0.915
+    ("at 1e6", "disc/point-normal", [0.448, 0.457, 0.457, 0.457]), // measured 0.897 0.915 0.915 0.915
+    ("at 1e6", "triangle/plane-based", [0.239, 0.261, 0.261, 0.261]), // measured 0.479 0.524 0.524 0.524
+    ("at 1e6", "triangle/edge-based", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
+    ("at 1e6", "triangle/moller-trumbore", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
+    ("at 1e6", "triangle/watertight", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
+    ("at 1e6", "quadric/clipped", [0.041, 0.399, 0.399, 0.399]), // measured 0.083 0.799 0.799 0.799
+    ("at 1e6", "quadric/object", [0.396, 0.399, 0.399, 0.399]), // measured 0.792 0.799 0.799 0.799
+    ("at 1e6", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.994 0.993 0.993 0.993
+    ("at 1e6", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.994 0.993 0.993 0.993
+    ("at 1e8", "sphere/algebraic", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
+    ("at 1e8", "sphere/geometric", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
+    ("at 1e8", "sphere/haines", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
+    ("at 1e8", "plane/hesse", [0.268, 0.5, 0.5, 0.5]), // measured 0.536 1.000 1.000 1.000
+    ("at 1e8", "plane/point-normal", [0.411, 0.5, 0.5, 0.5]), // measured 0.824 1.000 1.000 1.000
+    ("at 1e8", "disc/hesse", [0.057, 0.457, 0.457, 0.457]), // measured 0.115 0.915 0.915 0.915
+    ("at 1e8", "disc/point-normal", [0.136, 0.457, 0.457, 0.457]), // measured 0.273 0.915 0.915 0.915
+    ("at 1e8", "triangle/plane-based", [0.015, 0.261, 0.261, 0.261]), // measured 0.030 0.524 0.524 0.524
+    ("at 1e8", "triangle/edge-based", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
+    ("at 1e8", "triangle/moller-trumbore", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
+    ("at 1e8", "triangle/watertight", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
+    ("at 1e8", "quadric/clipped", [0.0, 0.243, 0.243, 0.399]), // measured 0.000 0.486 0.486 0.799
+    ("at 1e8", "quadric/object", [0.016, 0.399, 0.399, 0.399]), // measured 0.034 0.799 0.799 0.799
+    ("at 1e8", "box/slabs", [0.044, 0.496, 0.496, 0.496]), // measured 0.089 0.993 0.993 0.993
+    ("at 1e8", "box/robust-slabs", [0.044, 0.496, 0.496, 0.496]), // measured 0.089 0.993 0.993 0.993
+    ("extreme", "sphere/algebraic", [0.393, 0.467, 0.467, 0.5]), // measured 0.787 0.935 0.935 1.000
+    ("extreme", "sphere/geometric", [0.39, 0.463, 0.463, 0.5]), // measured 0.780 0.926 0.926 1.000
+    ("extreme", "sphere/haines", [0.435, 0.5, 0.5, 0.5]), // measured 0.870 1.000 1.000 1.000
+    ("extreme", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("extreme", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("extreme", "disc/hesse", [0.387, 0.5, 0.5, 0.5]), // measured 0.775 1.000 1.000 1.000
+    ("extreme", "disc/point-normal", [0.403, 0.5, 0.5, 0.5]), // measured 0.806 1.000 1.000 1.000
+    ("extreme", "triangle/plane-based", [0.481, 0.5, 0.5, 0.5]), // measured 0.964 1.000 1.000 1.000
+    ("extreme", "triangle/edge-based", [0.491, 0.5, 0.5, 0.5]), // measured 0.984 1.000 1.000 1.000
+    ("extreme", "triangle/moller-trumbore", [0.488, 0.5, 0.5, 0.5]), // measured 0.978 1.000 1.000 1.000
+    ("extreme", "triangle/watertight", [0.49, 0.5, 0.5, 0.5]), // measured 0.981 1.000 1.000 1.000
+    ("extreme", "quadric/clipped", [0.134, 0.368, 0.368, 0.428]), // measured 0.269 0.738 0.738 0.856
+    ("extreme", "quadric/object", [0.134, 0.368, 0.368, 0.428]), // measured 0.269 0.738 0.738 0.856
+    ("extreme", "box/slabs", [0.464, 0.5, 0.5, 0.5]), // measured 0.929 1.000 1.000 1.000
+    ("extreme", "box/robust-slabs", [0.465, 0.5, 0.5, 0.5]), // measured 0.931 1.000 1.000 1.000
+];
+
+/// The formulations whose `p_error` box is asserted to contain the exact hit point
+/// `o + t_exact·d`: none. What the library promises (`shapes`, "What `p_error` promises") is a
+/// point of the exact *surface* in the box — all the offsets need — and each bound is built for
+/// that: the triangles' `γ(7)·Σ|bᵢvᵢ|` covers the rounding of `Σ bᵢvᵢ` from the *computed*
+/// barycentrics (a point of the plane, not the ray's), the planes', discs' and the on-ray
+/// spheres' residual bounds measure the distance to the surface along its normal (the error of
+/// `t` moves `p` along the ray, mostly tangentially), Haines' sphere re-projects radially, and
+/// a box's point is snapped onto the face with `p_error = 0`. Measured (`hit_point_bounds_contain_
+/// the_surface`, the "exact point outside" column): 20–60 % of the hits in f32 and f64 for the
+/// curved and planar kinds, 98–100 % for boxes. Pinned by
+/// `box_hit_error_box_meets_the_face_but_not_the_exact_hit_point`.
+const POINT_CONTAINED: &[&str] = &[];
+
+/// Every intersector's `p_error` box contains a point of the exact surface, decided exactly, for
+/// the queries of [`bound_counts`]; the stronger claim, that it contains the exact hit point
+/// `o + t_exact·d` itself, is checked too (exactly) and asserted where the library makes it
+/// ([`POINT_CONTAINED`]); enough rays are in scope in every family and formulation
+/// ([`BOUND_MINIMA`]).
+fn hit_point_bounds_contain_the_surface<R: Real>() {
+    let lib = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
+        s.intersect(f, r, &R::zero(), &R::infinity())
+    };
+    let counts = bound_counts::<R>(st::scaled(800), &lib);
+    let total = |fi: usize, g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
     let rows: Vec<Vec<String>> = Formulation::ALL
         .iter()
-        .zip(&counts)
-        .map(|(f, c)| {
+        .enumerate()
+        .map(|(fi, f)| {
+            let hits = total(fi, |c| c.hits);
+            let v = total(fi, |c| c.violations);
+            let pv = total(fi, |c| c.point_violations);
             vec![
                 f.name().to_string(),
-                c.hits.to_string(),
-                format!("{} ({})", percent(c.violations, c.hits), c.violations),
+                hits.to_string(),
+                total(fi, |c| c.in_scope).to_string(),
+                format!("{} ({v})", percent(v, hits)),
+                format!("{} ({pv})", percent(pv, hits)),
             ]
         })
         .collect();
     println!(
-        "hit-point bounds, {}: the box [p − e, p + e] contains a point of the exact surface\n{}",
+        "hit-point bounds, {}: the box [p − e, p + e] meets the exact surface / contains the exact hit point\n{}",
         R::NAME,
-        markdown(&["formulation", "hits", "violations"], &rows)
+        markdown(
+            &["formulation", "hits", "in scope", "surface missed", "exact point outside"],
+            &rows
+        )
     );
-    for (f, c) in Formulation::ALL.iter().zip(&counts) {
-        if let Some(first) = &c.first {
-            println!("first {f} violation in {}: {first}", R::NAME);
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        for (fam, row) in counts.iter().enumerate() {
+            let c = &row[fi];
+            for (what, first) in [("surface", &c.first), ("exact point", &c.first_point)] {
+                if let Some(first) = first {
+                    println!("first {f} {what} violation in {} ({}): {first}", R::NAME, BOUND_FAMILIES[fam]);
+                }
+            }
         }
+    }
+    assert_scope("hit-point bounds", R::NAME, &bound_scope(&counts), BOUND_MINIMA);
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        let first = |g: fn(&BoundCount) -> &Option<String>| {
+            counts.iter().find_map(|r| g(&r[fi]).clone()).unwrap_or_default()
+        };
         assert_eq!(
-            c.violations,
+            total(fi, |c| c.violations),
             0,
             "{f} in {}: unsound hit-point bound: {}",
             R::NAME,
-            c.first.as_deref().unwrap_or("")
+            first(|c| &c.first)
         );
-        assert!(c.hits > 0, "{f}: no hits to check");
+        // The exact hit point: the library promises it for no formulation (see
+        // `POINT_CONTAINED`); where it is promised, none may fall outside. Elsewhere the check's
+        // finding is pinned in f32 and f64, where every formulation's box misses it on 20–100 %
+        // of the hits: a change of the library's bounds shows up here, to be moved into the list.
+        let pv = total(fi, |c| c.point_violations);
+        if POINT_CONTAINED.contains(&f.name()) {
+            assert_eq!(
+                pv,
+                0,
+                "{f} in {}: the box misses the exact hit point: {}",
+                R::NAME,
+                first(|c| &c.first_point)
+            );
+        } else if R::MANTISSA_BITS <= 53 {
+            assert!(
+                pv > 0,
+                "{f} in {}: every box contains the exact hit point now: add it to POINT_CONTAINED",
+                R::NAME
+            );
+        }
+        assert!(total(fi, |c| c.hits) > 0, "{f}: no hits to check");
     }
 }
 
@@ -362,7 +566,130 @@ fn sphere_hit_at_its_own_centre_is_finite_and_bounded() {
             BoxVerdict::Meets,
             "{m:?}: {h:?}"
         );
+        // The exact ray passes the centre (where it is only after rounding) farther than r:
+        // the oracle finds no hit, so there is no exact hit point to contain — a false hit,
+        // which the bound need not cover (its box still meets the sphere, asserted above).
+        assert_eq!(
+            error_box_contains_exact_hit(&s, &ray, &0.0, &f32::INFINITY, &h.p, &h.p_error),
+            PointVerdict::NoExactHit,
+            "{m:?}: {h:?}"
+        );
     }
+}
+
+/// What `POINT_CONTAINED` records, with its minimal input (query 0 at distance 1 of
+/// `bound_counts`, in f32): a box hit is snapped onto the face, `p_error = 0`. The zero box
+/// meets the face (the surface check passes, as it must: the offsets rely on exactly that), but
+/// the exact hit point `o + t_exact·d` is not representable, so the box cannot contain it. The
+/// day the library's boxes bound the distance to the exact hit point as well, this fails and
+/// `POINT_CONTAINED` gains the box formulations.
+#[test]
+fn box_hit_error_box_meets_the_face_but_not_the_exact_hit_point() {
+    use raycheck::shapes::{Aabb, BoxMethod};
+    let b = Shape::Box(
+        Aabb::new(
+            Vec3::new(-1.306_816_3_f32, -0.242_967_92, 0.847_174_3),
+            Vec3::new(1.023_807_5, 1.402_311_9, 1.760_140_1),
+        )
+        .unwrap(),
+    );
+    let ray = Ray::new(
+        Vec3::new(-4.570_231_f32, -3.800_631_8, 2.925_837),
+        Vec3::new(1.267_576_6, 1.189_391_3, -0.403_457_37),
+    );
+    for m in [BoxMethod::Slabs, BoxMethod::RobustSlabs] {
+        let h = b
+            .intersect(Formulation::Box(m), &ray, &0.0, &f32::INFINITY)
+            .expect("the ray hits the box");
+        assert_eq!(h.p_error, Vec3::zero(), "{m:?}");
+        assert_eq!(error_box_meets_surface(&b, &h.p, &h.p_error), BoxVerdict::Meets);
+        assert_eq!(
+            error_box_contains_exact_hit(&b, &ray, &0.0, &f32::INFINITY, &h.p, &h.p_error),
+            PointVerdict::Excludes,
+            "{m:?}: {h:?}"
+        );
+        // Widened to the distance from p to the (rounded) exact point and a little more, the
+        // same box contains it: the check decides containment, not representability.
+        let exact = raycheck::oracle::exact_hit(&b, &ray, &0.0, &f32::INFINITY).unwrap();
+        let te: f32 = exact.t.round();
+        let q = ray.at(&te);
+        let e = (&q - &h.p).abs().map(|x| x * 2.0 + 1e-6);
+        assert_eq!(
+            error_box_contains_exact_hit(&b, &ray, &0.0, &f32::INFINITY, &h.p, &e),
+            PointVerdict::Contains,
+            "{m:?}: {h:?}, e {e:?}"
+        );
+    }
+}
+
+/// Broken variant 1 (issue 11, 3b): an intersector that reports `p_error = 0` on its (inexact)
+/// hits. The surface check reports it for every formulation whose hit point is not exactly on
+/// the surface (all but the boxes, whose zero bound is right: the point is snapped onto the
+/// face), and the exact-point check for every formulation.
+fn zero_error_bound_is_reported<R: Real>() {
+    let zero = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
+        s.intersect(f, r, &R::zero(), &R::infinity()).map(|mut h| {
+            h.p_error = Vec3::zero();
+            h
+        })
+    };
+    let counts = bound_counts::<R>(st::scaled(60), &zero);
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
+        let (hits, v, pv) = (sum(|c| c.hits), sum(|c| c.violations), sum(|c| c.point_violations));
+        println!("zero bound, {f} in {}: {v} surface and {pv} exact-point violations of {hits} hits", R::NAME);
+        assert!(pv > 0, "{f} in {}: a zero box on {hits} hits not reported", R::NAME);
+        if f.kind() != ShapeKind::Box {
+            assert!(v > 0, "{f} in {}: the surface check accepts a zero box", R::NAME);
+        } else {
+            assert_eq!(v, 0, "{f} in {}: a box hit is not on the face", R::NAME);
+        }
+    }
+}
+
+/// Broken variant 2 (issue 11, 3b): an intersector that reports, for each ray, its own correct
+/// hit of a neighbouring ray (direction turned by about 10⁻³ rad, as if from the next pixel):
+/// its box meets the exact surface — a genuine hit with a sound bound — but not where *this* ray
+/// meets it. The surface check cannot see it (asserted: no surface violation); the exact-point
+/// check reports most hits (at 10⁸ in f32 the boxes are as large as the shift, so not all).
+fn neighbouring_hit_is_reported<R: Real>() {
+    let neighbour = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
+        // d' = d + 2⁻¹⁰·|d|∞·(1, −1, 1): a fixed turn of ~10⁻³ rad, exact in every precision.
+        let k = r.d.abs().max_component() * R::lit(2f64.powi(-10));
+        let d = Vec3::new(r.d.x.clone() + &k, r.d.y.clone() - &k, r.d.z.clone() + &k);
+        s.intersect(f, &Ray::new(r.o.clone(), d), &R::zero(), &R::infinity())
+    };
+    let counts = bound_counts::<R>(st::scaled(60), &neighbour);
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
+        let (n, v, pv) = (sum(|c| c.in_scope), sum(|c| c.violations), sum(|c| c.point_violations));
+        println!("neighbouring hit, {f} in {}: {v} surface and {pv} exact-point violations of {n} hits in scope", R::NAME);
+        assert_eq!(v, 0, "{f} in {}: the neighbour's own bound is unsound", R::NAME);
+        assert!(
+            2 * pv > n,
+            "{f} in {}: only {pv} of {n} misplaced hits reported",
+            R::NAME
+        );
+    }
+}
+
+/// Broken variant 3 (issue 11, 3c): an intersector whose every bound is infinite claims nothing,
+/// so the bound checks drop every hit as out of scope and would pass vacuously; the in-scope
+/// minima report every row that has a positive minimum.
+fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
+    let infinite = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
+        s.intersect(f, r, &R::zero(), &R::infinity()).map(|mut h| {
+            h.p_error = Vec3::new(R::infinity(), R::infinity(), R::infinity());
+            h
+        })
+    };
+    let counts = bound_counts::<R>(st::scaled(20), &infinite);
+    let rows = bound_scope(&counts);
+    assert!(rows.iter().all(|r| r.in_scope == 0));
+    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let guarded = BOUND_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+    let short = support::scope_shortfalls(R::NAME, &rows, BOUND_MINIMA);
+    assert_eq!(short.len(), guarded, "{short:#?}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -520,6 +847,9 @@ per_precision!(
     interval_edge_cases,
     interval_division_underflow_from_a_numerator_containing_zero,
     hit_point_bounds_contain_the_surface,
+    zero_error_bound_is_reported,
+    neighbouring_hit_is_reported,
+    bound_scope_minima_catch_a_variant_with_nothing_in_scope,
     conservative_t_test_rejects_only_uncertain_hits,
 );
 

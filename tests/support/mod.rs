@@ -135,3 +135,110 @@ pub fn watertight_bounds<R: Real>(
 ) -> Option<WatertightBounds<R>> {
     tri.watertight_bounds(ray)
 }
+
+/// The precisions of [`per_precision!`], in its order: the index of `R` in a [`ScopeMin`].
+pub const PRECISIONS: [&str; 4] = ["f32", "f64", "mp53", "mp256"];
+
+/// One row of an in-scope table: of `total` cases a suite drew for `(family, column)`, how many it
+/// kept (`in_scope`) after dropping those outside its properties' scope.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ScopeCount {
+    /// The family of cases (a query distance, an extreme family, a shape kind, …).
+    pub family: String,
+    /// The column (a formulation, an aim, an offset, …).
+    pub column: String,
+    /// Cases drawn.
+    pub total: u64,
+    /// Cases in scope (checked).
+    pub in_scope: u64,
+}
+
+/// The least in-scope fraction a suite accepts for `(family, column)`, per precision in the order
+/// of [`PRECISIONS`]: `(family, column, [f32, f64, mp53, mp256])`. Each suite writes the measured
+/// fractions beside its minima.
+pub type ScopeMin = (&'static str, &'static str, [f64; 4]);
+
+/// Every way `counts` falls short of `minima` in precision `name`: a row whose in-scope fraction is
+/// below its minimum, a row with no minimum at all (so no new row escapes the check), and a
+/// minimum with no row (so a family that vanishes is noticed). Empty when all is well.
+pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) -> Vec<String> {
+    let Some(pi) = PRECISIONS.iter().position(|p| *p == name) else {
+        return vec![format!("unknown precision {name}")];
+    };
+    let mut out = Vec::new();
+    for c in counts {
+        let Some(m) = minima
+            .iter()
+            .find(|m| m.0 == c.family && m.1 == c.column)
+        else {
+            out.push(format!("{name}: no minimum for {} / {}", c.family, c.column));
+            continue;
+        };
+        let frac = if c.total == 0 {
+            0.0
+        } else {
+            c.in_scope as f64 / c.total as f64
+        };
+        if frac < m.2[pi] {
+            out.push(format!(
+                "{name}: {} / {}: in scope {}/{} = {frac:.3} < minimum {}",
+                c.family, c.column, c.in_scope, c.total, m.2[pi]
+            ));
+        }
+    }
+    for m in minima {
+        if !counts
+            .iter()
+            .any(|c| c.family == m.0 && c.column == m.1)
+        {
+            out.push(format!("{name}: no cases for {} / {}", m.0, m.1));
+        }
+    }
+    out
+}
+
+/// The in-scope table as Markdown: fraction and counts per row, with the minimum of `name`.
+pub fn scope_table(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) -> String {
+    let pi = PRECISIONS.iter().position(|p| *p == name);
+    let rows: Vec<Vec<String>> = counts
+        .iter()
+        .map(|c| {
+            let min = minima
+                .iter()
+                .find(|m| m.0 == c.family && m.1 == c.column)
+                .zip(pi)
+                .map_or("—".into(), |(m, i)| format!("{}", m.2[i]));
+            let frac = if c.total == 0 {
+                "—".into()
+            } else {
+                format!("{:.3}", c.in_scope as f64 / c.total as f64)
+            };
+            vec![
+                c.family.clone(),
+                c.column.clone(),
+                format!("{}/{}", c.in_scope, c.total),
+                frac,
+                min,
+            ]
+        })
+        .collect();
+    markdown(
+        &["family", "column", "in scope", "fraction", "minimum"],
+        &rows,
+    )
+}
+
+/// Asserts that `counts` meet `minima` in precision `name`, after printing the table under
+/// `title` (the measured fractions the minima were set from).
+pub fn assert_scope(title: &str, name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) {
+    println!(
+        "in-scope fractions, {title}, {name}\n{}",
+        scope_table(name, counts, minima)
+    );
+    let short = scope_shortfalls(name, counts, minima);
+    assert!(
+        short.is_empty(),
+        "{title}: too few cases in scope:\n{}",
+        short.join("\n")
+    );
+}
