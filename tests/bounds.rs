@@ -690,6 +690,17 @@ fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
     let guarded = BOUND_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
     let short = support::scope_shortfalls(R::NAME, &rows, BOUND_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");
+    // The conservative t test's minimum, against a filter that lets no ray reach a check.
+    let none = [ScopeCount {
+        family: "conservative t".into(),
+        column: "triangle/watertight".into(),
+        total: 20_000,
+        in_scope: 0,
+    }];
+    assert_eq!(
+        support::scope_shortfalls(R::NAME, &none, CONSERVATIVE_T_MINIMA).len(),
+        1
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -814,6 +825,15 @@ fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
         <R::Wide as Real>::NAME,
         percent(rejected_near, near)
     );
+    // Rays reach a check (the clear, wide-certified and t ≤ 0 branches) unless the library's own
+    // barycentric bound leaves them not clearly inside, or its t bound leaves them near.
+    let scope = [ScopeCount {
+        family: "conservative t".into(),
+        column: "triangle/watertight".into(),
+        total: n,
+        in_scope: in_scope + wide_scope + negatives,
+    }];
+    assert_scope("conservative t test", R::NAME, &scope, CONSERVATIVE_T_MINIMA);
     assert!(in_scope > n / 4, "too few clear hits: {in_scope}");
     if R::MANTISSA_BITS <= 53 {
         // At 10⁻¹² of the triangle's size, f32 and f64 cannot certify some hits by themselves.
@@ -821,6 +841,15 @@ fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
     }
     assert!(negatives > 0, "no ray with t ≤ 0 was tried");
 }
+
+/// Minimum fraction of the conservative `t` test's rays that reach a check, per precision
+/// [f32, f64, mp53, mp256]: half the measured (f32 0.949 = 18989/20000, f64 and mp53 1.000 =
+/// 20000/20000, mp256 1.000), rounded down.
+const CONSERVATIVE_T_MINIMA: &[ScopeMin] = &[(
+    "conservative t",
+    "triangle/watertight",
+    [0.474, 0.5, 0.5, 0.5],
+)];
 
 /// A hit's `t` from the oracle must also be what the watertight test's own rounding cannot move
 /// past zero: on the rays above whose exact `t` is within `δt`, the oracle still decides exactly

@@ -78,7 +78,7 @@ use raycheck::shapes::{
 };
 use rug::Rational;
 use support::strategies::{self as st, ellipsoid};
-use support::{markdown, percent};
+use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 
 /// The constant of the max-norm estimates.
 const C: f64 = 16.0;
@@ -875,11 +875,20 @@ fn nothing_panics_on_hostile_input<R: Real>() {
     }
 }
 
-/// Per family and formulation: queries, checked (margin > bound), disagreements.
-fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
+/// A verdict function: the oracle's [`verdict`], or a broken variant of it.
+type VerdictFn<'a, R> = &'a dyn Fn(&Shape<R>, Formulation, &Ray<R>) -> Verdict;
+
+/// Runs the hit/miss comparison over the families of `n` queries with `judge`: returns the rows
+/// printed (family, formulation, queries, checked, disagree), the in-scope counts per family and
+/// formulation (checked = margin > bound), and the first disagreements.
+fn hit_miss_table<R: Real>(
+    n: u64,
+    judge: VerdictFn<'_, R>,
+) -> (Vec<Vec<String>>, Vec<ScopeCount>, Vec<String>) {
     let mut rows = Vec::new();
+    let mut scope = Vec::new();
     let mut failures = Vec::new();
-    for fam in families::<R>(st::scaled(1200)) {
+    for fam in families::<R>(n) {
         for form in Formulation::ALL {
             let mut n = 0u64;
             let mut checked = 0u64;
@@ -891,7 +900,7 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
                 n += 1;
                 let shape: Shape<R> = s64.cast();
                 let ray: Ray<R> = r64.cast();
-                let Verdict::Decided { hit, margin, bound } = verdict(&shape, form, &ray) else {
+                let Verdict::Decided { hit, margin, bound } = judge(&shape, form, &ray) else {
                     continue;
                 };
                 checked += 1;
@@ -917,9 +926,22 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
                     format!("{checked} ({})", percent(checked, n)),
                     wrong.to_string(),
                 ]);
+                scope.push(ScopeCount {
+                    family: fam.name.into(),
+                    column: form.name().into(),
+                    total: n,
+                    in_scope: checked,
+                });
             }
         }
     }
+    (rows, scope, failures)
+}
+
+/// Per family and formulation: queries, checked (margin > bound), disagreements; and enough
+/// queries checked in every family and formulation ([`HIT_MISS_MINIMA`]).
+fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
+    let (rows, scope, failures) = hit_miss_table::<R>(st::scaled(1200), &verdict::<R>);
     println!(
         "hit/miss against the oracle where margin > bound, {}\n{}",
         R::NAME,
@@ -933,11 +955,80 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
         "disagreements with a clear margin:\n{}",
         failures.join("\n")
     );
+    assert_scope("extremes hit/miss", R::NAME, &scope, HIT_MISS_MINIMA);
+}
+
+/// Minimum fraction of queries checked (margin > bound) per family and formulation, per
+/// precision [f32, f64, mp53, mp256]: half the measured fraction, rounded down to 3 decimals
+/// (measured with `cargo test --release --test extremes -- --nocapture`, beside each row). A
+/// margin or bound that voids every query (a scope filter that drops everything) fails them
+/// (`hit_miss_minima_catch_a_verdict_that_decides_nothing`). Rows measured at 0 keep a minimum
+/// of 0 — nothing there is decidable in that precision, so no minimum can be set: the tiny
+/// triangles and slivers in f32 (edge 10⁻⁶: `κ·γ` exceeds every margin), the triangles near
+/// MAX/MIN_POSITIVE in f32, f64 and mp53, and the spheres there in f32 and f64 (the bounds'
+/// range assumptions fail by construction).
+const HIT_MISS_MINIMA: &[ScopeMin] = &[
+    ("grazing 1e-1..1e-7 rad", "plane/hesse", [0.267, 0.5, 0.5, 0.5]), // measured 0.534 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "plane/point-normal", [0.267, 0.5, 0.5, 0.5]), // measured 0.534 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "disc/hesse", [0.142, 0.5, 0.5, 0.5]), // measured 0.285 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "disc/point-normal", [0.142, 0.5, 0.5, 0.5]), // measured 0.285 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "triangle/plane-based", [0.005, 0.329, 0.329, 0.5]), // measured 0.012 0.658 0.658 1.000
+    ("grazing 1e-1..1e-7 rad", "triangle/edge-based", [0.167, 0.5, 0.5, 0.5]), // measured 0.335 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "triangle/moller-trumbore", [0.167, 0.5, 0.5, 0.5]), // measured 0.335 1.000 1.000 1.000
+    ("grazing 1e-1..1e-7 rad", "triangle/watertight", [0.159, 0.5, 0.5, 0.5]), // measured 0.318 1.000 1.000 1.000
+    ("near-tangent sphere", "sphere/algebraic", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
+    ("near-tangent sphere", "sphere/geometric", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
+    ("near-tangent sphere", "sphere/haines", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
+    ("ground sphere r=1e6", "sphere/algebraic", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
+    ("ground sphere r=1e6", "sphere/geometric", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
+    ("ground sphere r=1e6", "sphere/haines", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
+    ("tiny triangles and slivers", "triangle/plane-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
+    ("tiny triangles and slivers", "triangle/edge-based", [0.0, 0.333, 0.333, 0.5]), // measured 0.000 0.667 0.667 1.000
+    ("tiny triangles and slivers", "triangle/moller-trumbore", [0.0, 0.333, 0.333, 0.5]), // measured 0.000 0.667 0.667 1.000
+    ("tiny triangles and slivers", "triangle/watertight", [0.0, 0.319, 0.319, 0.5]), // measured 0.000 0.638 0.638 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "sphere/algebraic", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "sphere/geometric", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "sphere/haines", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "triangle/plane-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "triangle/edge-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "triangle/moller-trumbore", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "triangle/watertight", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
+    ("near MAX, MIN_POSITIVE, subnormal", "box/slabs", [0.1, 0.1, 0.488, 0.488]), // measured 0.200 0.200 0.977 0.977
+    ("near MAX, MIN_POSITIVE, subnormal", "box/robust-slabs", [0.1, 0.1, 0.488, 0.488]), // measured 0.200 0.200 0.977 0.977
+    ("zero direction components", "sphere/algebraic", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
+    ("zero direction components", "sphere/geometric", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
+    ("zero direction components", "sphere/haines", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
+    ("zero direction components", "plane/hesse", [0.25, 0.25, 0.25, 0.25]), // measured 0.500 0.500 0.500 0.500
+    ("zero direction components", "plane/point-normal", [0.25, 0.25, 0.25, 0.25]), // measured 0.500 0.500 0.500 0.500
+    ("zero direction components", "disc/hesse", [0.166, 0.166, 0.166, 0.166]), // measured 0.333 0.333 0.333 0.333
+    ("zero direction components", "disc/point-normal", [0.166, 0.166, 0.166, 0.166]), // measured 0.333 0.333 0.333 0.333
+    ("zero direction components", "triangle/plane-based", [0.395, 0.404, 0.404, 0.404]), // measured 0.790 0.808 0.808 0.808
+    ("zero direction components", "triangle/edge-based", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
+    ("zero direction components", "triangle/moller-trumbore", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
+    ("zero direction components", "triangle/watertight", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
+    ("zero direction components", "quadric/clipped", [0.497, 0.499, 0.499, 0.499]), // measured 0.996 0.998 0.998 0.998
+    ("zero direction components", "quadric/object", [0.497, 0.499, 0.499, 0.499]), // measured 0.996 0.998 0.998 0.998
+    ("zero direction components", "box/slabs", [0.499, 0.499, 0.499, 0.499]), // measured 0.999 0.999 0.999 0.999
+    ("zero direction components", "box/robust-slabs", [0.499, 0.499, 0.499, 0.499]), // measured 0.999 0.999 0.999 0.999
+];
+
+/// The broken variant (issue 11, 3c): a verdict that finds every margin too small. The suite would
+/// then compare nothing and pass; the minima report every row that has a positive minimum.
+fn hit_miss_minima_catch_a_verdict_that_decides_nothing<R: Real>() {
+    let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| Verdict::Undecided;
+    let (_, scope, failures) = hit_miss_table::<R>(st::scaled(60), &nothing);
+    assert!(failures.is_empty());
+    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let guarded = HIT_MISS_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+    let short = support::scope_shortfalls(R::NAME, &scope, HIT_MISS_MINIMA);
+    assert_eq!(short.len(), guarded, "{short:#?}");
+    assert!(guarded > 0);
 }
 
 per_precision!(
     nothing_panics_on_hostile_input,
     hit_miss_agrees_where_the_margin_exceeds_the_bound,
+    hit_miss_minima_catch_a_verdict_that_decides_nothing,
 );
 
 /// The margins are not vacuous: on well-conditioned unit-scale queries most are checked.
