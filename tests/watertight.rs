@@ -49,7 +49,10 @@ use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
 use raycheck::shapes::{Shape, Triangle, TriangleMethod};
 use support::strategies::{self as st, mesh_case, pair_spec, MeshSpec, PairSpec};
-use support::{markdown, percent, watertight_delta_t, watertight_delta_t_wide};
+use support::{
+    assert_scope, markdown, percent, watertight_delta_t, watertight_delta_t_wide, ScopeCount,
+    ScopeMin,
+};
 
 /// Every triangle formulation, in table order.
 const METHODS: [TriangleMethod; 4] = [
@@ -137,11 +140,12 @@ fn mesh_ray<R: Real>(
 /// over the mesh's triangles).
 fn watertight_never_leaks_from_inside_a_closed_mesh<R: Real>() {
     let name = "watertight_never_leaks_from_inside_a_closed_mesh";
+    let scope = ScopeTally::default();
     st::check(name, 192, &meshes(), |(spec, aim, seed)| {
         let Some((_, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
             return Err(TestCaseError::reject("no exact inside ray"));
         };
-        if !exit_certified(&tris, &ray) {
+        if !scope.keep(exit_certified(&tris, &ray)) {
             return Err(TestCaseError::reject("exit t not certifiable"));
         }
         prop_assert!(
@@ -152,16 +156,19 @@ fn watertight_never_leaks_from_inside_a_closed_mesh<R: Real>() {
         );
         Ok(())
     });
+    let rows = [scope.count("never leaks, brute force", "exit t certified")];
+    assert_scope(name, R::NAME, &rows, WATERTIGHT_MINIMA);
 }
 
 /// The same through the scene: `Scene::closest` over the mesh finds a hit.
 fn watertight_scene_closest_never_leaks<R: Real>() {
     let name = "watertight_scene_closest_never_leaks";
+    let scope = ScopeTally::default();
     st::check(name, 96, &meshes(), |(spec, aim, seed)| {
         let Some((m, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
             return Err(TestCaseError::reject("no exact inside ray"));
         };
-        if !exit_certified(&tris, &ray) {
+        if !scope.keep(exit_certified(&tris, &ray)) {
             return Err(TestCaseError::reject("exit t not certifiable"));
         }
         let scene = Scene::<R>::build(&m.scene(), IntersectConfig::default());
@@ -174,6 +181,8 @@ fn watertight_scene_closest_never_leaks<R: Real>() {
         );
         Ok(())
     });
+    let rows = [scope.count("never leaks, scene", "exit t certified")];
+    assert_scope(name, R::NAME, &rows, WATERTIGHT_MINIMA);
 }
 
 /// Leak counts per formulation and column: the first `in_scope` columns hold rays in scope of
@@ -227,42 +236,7 @@ impl LeakTable {
 /// exit `t` certified), and in `f32`, where rounding is coarsest, at least one other formulation
 /// leaks somewhere — the suite generates cases that separate the formulations.
 fn leak_rates_through_the_scene<R: Real>() {
-    let mut runner = st::runner("leak_rates", 0);
-    let strategy = meshes();
-    let mut table = LeakTable::new(4);
-    let mut first_leak: Vec<Option<String>> = vec![None; 4];
-    let n = st::scaled(600);
-    let mut done = 0;
-    while done < n {
-        let (spec, aim, seed) = st::draw(&mut runner, &strategy);
-        let Some((m, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
-            continue;
-        };
-        done += 1;
-        let in_scope = exit_certified(&tris, &ray);
-        let ci = if in_scope {
-            Aim::ALL.iter().position(|a| *a == aim).unwrap()
-        } else {
-            4
-        };
-        for (mi, &method) in METHODS.iter().enumerate() {
-            let config = IntersectConfig {
-                triangle: method,
-                ..IntersectConfig::default()
-            };
-            let scene = Scene::<R>::build(&m.scene(), config);
-            table.rays[mi][ci] += 1;
-            if scene
-                .closest(&ray, &R::zero(), &R::infinity(), None)
-                .is_none()
-            {
-                table.leaks[mi][ci] += 1;
-                if in_scope {
-                    first_leak[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
-                }
-            }
-        }
-    }
+    let (table, scope, first_leak, done) = leak_table::<R>(st::scaled(600), &exit_certified::<R>);
     let columns = ["random", "vertex", "edge", "grazing", "t not certified"];
     println!(
         "{}",
@@ -297,6 +271,65 @@ fn leak_rates_through_the_scene<R: Real>() {
             "no non-watertight formulation leaked in f32: the cases do not separate the formulations"
         );
     }
+    assert_scope("leak rates", R::NAME, &scope, WATERTIGHT_MINIMA);
+}
+
+/// A scope filter of the leak table: which rays the "never leaks" assertions cover.
+type ExitFilter<'a, R> = &'a dyn Fn(&[Triangle<R>], &Ray<R>) -> bool;
+
+/// The leak table over `n` rays with scope filter `certified` ([`exit_certified`], or a broken
+/// variant): the table, the in-scope counts per aim, the first in-scope leak per formulation and
+/// the number of rays.
+fn leak_table<R: Real>(
+    n: u64,
+    certified: ExitFilter<'_, R>,
+) -> (LeakTable, Vec<ScopeCount>, Vec<Option<String>>, u64) {
+    let mut runner = st::runner("leak_rates", 0);
+    let strategy = meshes();
+    let mut table = LeakTable::new(4);
+    let mut first_leak: Vec<Option<String>> = vec![None; 4];
+    let mut per_aim = [(0u64, 0u64); 4];
+    let mut done = 0;
+    while done < n {
+        let (spec, aim, seed) = st::draw(&mut runner, &strategy);
+        let Some((m, tris, ray)) = mesh_ray::<R>(&spec, aim, seed) else {
+            continue;
+        };
+        done += 1;
+        let in_scope = certified(&tris, &ray);
+        let ai = Aim::ALL.iter().position(|a| *a == aim).unwrap();
+        per_aim[ai].0 += 1;
+        per_aim[ai].1 += u64::from(in_scope);
+        let ci = if in_scope { ai } else { 4 };
+        for (mi, &method) in METHODS.iter().enumerate() {
+            let config = IntersectConfig {
+                triangle: method,
+                ..IntersectConfig::default()
+            };
+            let scene = Scene::<R>::build(&m.scene(), config);
+            table.rays[mi][ci] += 1;
+            if scene
+                .closest(&ray, &R::zero(), &R::infinity(), None)
+                .is_none()
+            {
+                table.leaks[mi][ci] += 1;
+                if in_scope {
+                    first_leak[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
+                }
+            }
+        }
+    }
+    let scope = ["random", "vertex", "edge", "grazing"]
+        .iter()
+        .zip(per_aim)
+        .map(|(c, (total, in_scope))| ScopeCount {
+            family: "leak rates".into(),
+            column: (*c).into(),
+            total,
+            in_scope,
+        })
+        .collect();
+    (table, scope, first_leak, done)
 }
 
 /// Builds the pair case in `R`: the two triangles, and a ray through a representable point of the
@@ -375,6 +408,7 @@ fn pair_certified<R: Real>(ta: &Triangle<R>, tb: &Triangle<R>, ray: &Ray<R>) -> 
 /// of both triangles.
 fn watertight_pair_has_no_crack<R: Real>() {
     let name = "watertight_pair_has_no_crack";
+    let scope = ScopeTally::default();
     st::check(name, 256, &pair_spec(-3.0, 3.0, 8.0), |spec| {
         let Some((ta, tb, ray)) = pair_ray::<R>(&spec) else {
             return Err(TestCaseError::reject("no exact edge ray"));
@@ -382,7 +416,7 @@ fn watertight_pair_has_no_crack<R: Real>() {
         if !crosses(&ta, &tb, &ray) {
             return Err(TestCaseError::reject("touches a fold"));
         }
-        if !pair_certified(&ta, &tb, &ray) {
+        if !scope.keep(pair_certified(&ta, &tb, &ray)) {
             return Err(TestCaseError::reject("t not certifiable"));
         }
         let (sa, sb) = (Shape::Triangle(ta.clone()), Shape::Triangle(tb.clone()));
@@ -404,44 +438,15 @@ fn watertight_pair_has_no_crack<R: Real>() {
         );
         Ok(())
     });
+    let rows = [scope.count("no crack, pair", "t and projection certified")];
+    assert_scope(name, R::NAME, &rows, WATERTIGHT_MINIMA);
 }
 
 /// The same pairs, every formulation: crack rates for random and grazing directions (in scope)
 /// and for rays whose `t` is not certified on both triangles, printed; watertight asserted zero in
 /// scope, and in `f32` at least one other formulation must crack.
 fn pair_crack_rates<R: Real>() {
-    let mut runner = st::runner("pair_crack_rates", 0);
-    let strategy = pair_spec(-3.0, 3.0, 8.0);
-    let mut table = LeakTable::new(2);
-    let mut first: Vec<Option<String>> = vec![None; 4];
-    let n = st::scaled(3000);
-    let mut done = 0;
-    while done < n {
-        let spec = st::draw(&mut runner, &strategy);
-        let Some((ta, tb, ray)) = pair_ray::<R>(&spec) else {
-            continue;
-        };
-        if !crosses(&ta, &tb, &ray) {
-            continue;
-        }
-        done += 1;
-        let in_scope = pair_certified(&ta, &tb, &ray);
-        let ci = match (in_scope, spec.grazing.is_some()) {
-            (false, _) => 2,
-            (true, false) => 0,
-            (true, true) => 1,
-        };
-        let pair = [ta, tb];
-        for (mi, &m) in METHODS.iter().enumerate() {
-            table.rays[mi][ci] += 1;
-            if !mesh_hit(&pair, m, &ray) {
-                table.leaks[mi][ci] += 1;
-                if in_scope {
-                    first[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
-                }
-            }
-        }
-    }
+    let (table, scope, first, done) = pair_table::<R>(st::scaled(3000), &pair_certified::<R>);
     println!(
         "{}",
         table.render(
@@ -478,7 +483,145 @@ fn pair_crack_rates<R: Real>() {
             "no formulation cracked at an exact shared-edge point in f32"
         );
     }
+    assert_scope("crack rates", R::NAME, &scope, WATERTIGHT_MINIMA);
 }
+
+/// A scope filter of the pair table ([`pair_certified`], or a broken variant).
+type PairFilter<'a, R> = &'a dyn Fn(&Triangle<R>, &Triangle<R>, &Ray<R>) -> bool;
+
+/// The crack table over `n` crossing rays with scope filter `certified`: the table, the in-scope
+/// counts per direction kind, the first in-scope crack per formulation and the number of rays.
+fn pair_table<R: Real>(
+    n: u64,
+    certified: PairFilter<'_, R>,
+) -> (LeakTable, Vec<ScopeCount>, Vec<Option<String>>, u64) {
+    let mut runner = st::runner("pair_crack_rates", 0);
+    let strategy = pair_spec(-3.0, 3.0, 8.0);
+    let mut table = LeakTable::new(2);
+    let mut first: Vec<Option<String>> = vec![None; 4];
+    let mut per_kind = [(0u64, 0u64); 2];
+    let mut done = 0;
+    while done < n {
+        let spec = st::draw(&mut runner, &strategy);
+        let Some((ta, tb, ray)) = pair_ray::<R>(&spec) else {
+            continue;
+        };
+        if !crosses(&ta, &tb, &ray) {
+            continue;
+        }
+        done += 1;
+        let in_scope = certified(&ta, &tb, &ray);
+        let ki = usize::from(spec.grazing.is_some());
+        per_kind[ki].0 += 1;
+        per_kind[ki].1 += u64::from(in_scope);
+        let ci = match (in_scope, spec.grazing.is_some()) {
+            (false, _) => 2,
+            (true, false) => 0,
+            (true, true) => 1,
+        };
+        let pair = [ta, tb];
+        for (mi, &m) in METHODS.iter().enumerate() {
+            table.rays[mi][ci] += 1;
+            if !mesh_hit(&pair, m, &ray) {
+                table.leaks[mi][ci] += 1;
+                if in_scope {
+                    first[mi].get_or_insert_with(|| format!("{spec:?}, ray {ray:?}"));
+                }
+            }
+        }
+    }
+    let scope = ["random direction", "grazing"]
+        .iter()
+        .zip(per_kind)
+        .map(|(c, (total, in_scope))| ScopeCount {
+            family: "crack rates".into(),
+            column: (*c).into(),
+            total,
+            in_scope,
+        })
+        .collect();
+    (table, scope, first, done)
+}
+
+/// The broken variant (issue 11, 3c): scope filters that drop every ray. The leak and crack
+/// tables then assert nothing (no ray in scope, so no in-scope leak); the minima report every
+/// column. The properties' tallies go through the same check: a tally that kept nothing is
+/// reported too.
+fn watertight_minima_catch_a_filter_that_drops_everything<R: Real>() {
+    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let guarded = |family: &str| {
+        WATERTIGHT_MINIMA
+            .iter()
+            .filter(|m| m.0 == family && m.2[pi] > 0.0)
+            .count()
+    };
+    let drop_exit = |_: &[Triangle<R>], _: &Ray<R>| false;
+    let (table, scope, _, _) = leak_table::<R>(st::scaled(24), &drop_exit);
+    assert_eq!(table.in_scope_leaks(3), 0);
+    let short = support::scope_shortfalls(R::NAME, &scope, WATERTIGHT_MINIMA);
+    // Rows of the other families are "missing" here; count this family's shortfalls only.
+    let mine = short.iter().filter(|m| m.contains("leak rates /")).count();
+    assert_eq!(mine, guarded("leak rates"), "{short:#?}");
+    let drop_pair = |_: &Triangle<R>, _: &Triangle<R>, _: &Ray<R>| false;
+    let (_, scope, _, _) = pair_table::<R>(st::scaled(24), &drop_pair);
+    let short = support::scope_shortfalls(R::NAME, &scope, WATERTIGHT_MINIMA);
+    let mine = short.iter().filter(|m| m.contains("crack rates /")).count();
+    assert_eq!(mine, guarded("crack rates"), "{short:#?}");
+    for (family, column) in [
+        ("never leaks, brute force", "exit t certified"),
+        ("never leaks, scene", "exit t certified"),
+        ("no crack, pair", "t and projection certified"),
+    ] {
+        let tally = ScopeTally::default();
+        for _ in 0..100 {
+            tally.keep(false);
+        }
+        let short = support::scope_shortfalls(R::NAME, &[tally.count(family, column)], WATERTIGHT_MINIMA);
+        let mine = short.iter().filter(|m| m.contains("in scope")).count();
+        assert_eq!(mine, guarded(family), "{short:#?}");
+    }
+}
+
+/// Counts a property's scope decisions (kept or rejected as out of scope).
+#[derive(Default)]
+struct ScopeTally {
+    seen: std::cell::Cell<u64>,
+    kept: std::cell::Cell<u64>,
+}
+
+impl ScopeTally {
+    /// Records one decision and returns it.
+    fn keep(&self, in_scope: bool) -> bool {
+        self.seen.set(self.seen.get() + 1);
+        self.kept.set(self.kept.get() + u64::from(in_scope));
+        in_scope
+    }
+    /// The tally as a row of an in-scope table.
+    fn count(&self, family: &str, column: &str) -> ScopeCount {
+        ScopeCount {
+            family: family.into(),
+            column: column.into(),
+            total: self.seen.get(),
+            in_scope: self.kept.get(),
+        }
+    }
+}
+
+/// Minimum in-scope fractions of the watertight suites, per precision [f32, f64, mp53, mp256]:
+/// half the measured fraction, rounded down to 3 decimals (measured with `cargo test --release
+/// --test watertight -- --nocapture`, beside each row). The properties' rows count only the
+/// scope decision (rays with an exact inside or edge ray that cross), not generation failures.
+const WATERTIGHT_MINIMA: &[ScopeMin] = &[
+    ("leak rates", "random", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("leak rates", "vertex", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("leak rates", "edge", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("leak rates", "grazing", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("crack rates", "random direction", [0.499, 0.5, 0.5, 0.5]), // measured 0.999 1.000 1.000 1.000
+    ("crack rates", "grazing", [0.372, 0.5, 0.5, 0.5]), // measured 0.744 1.000 1.000 1.000
+    ("never leaks, brute force", "exit t certified", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("never leaks, scene", "exit t certified", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("no crack, pair", "t and projection certified", [0.463, 0.5, 0.5, 0.5]), // measured 0.928 1.000 1.000 1.000
+];
 
 /// Quantiles (median, p99) of sorted |ULP errors|.
 fn median_p99(v: &mut [f64]) -> (f64, f64) {
@@ -577,6 +720,7 @@ per_precision!(
     leak_rates_through_the_scene,
     watertight_pair_has_no_crack,
     pair_crack_rates,
+    watertight_minima_catch_a_filter_that_drops_everything,
     watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles,
 );
 

@@ -160,7 +160,8 @@ pub type ScopeMin = (&'static str, &'static str, [f64; 4]);
 
 /// Every way `counts` falls short of `minima` in precision `name`: a row whose in-scope fraction is
 /// below its minimum, a row with no minimum at all (so no new row escapes the check), and a
-/// minimum with no row (so a family that vanishes is noticed). Empty when all is well.
+/// minimum with no row in a family that has rows (so a column that vanishes is noticed). Empty
+/// when all is well.
 pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) -> Vec<String> {
     let Some(pi) = PRECISIONS.iter().position(|p| *p == name) else {
         return vec![format!("unknown precision {name}")];
@@ -186,7 +187,8 @@ pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) 
             ));
         }
     }
-    for m in minima {
+    // Minima of the families present (a table may hold several suites' minima).
+    for m in minima.iter().filter(|m| counts.iter().any(|c| c.family == m.0)) {
         if !counts
             .iter()
             .any(|c| c.family == m.0 && c.column == m.1)
