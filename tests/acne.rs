@@ -34,13 +34,13 @@ use proptest::prelude::*;
 use rand::Rng;
 use raycheck::geometry::{Ray, Vec3};
 use raycheck::offset::OffsetStrategy;
-use raycheck::probe::experiments::{depart, gap_blocked, respawn, Respawn};
+use raycheck::probe::experiments::{depart, gap_blocked, respawn, Departure, Respawn};
 use raycheck::probe::mesh::{self, random_rotation};
 use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::shapes::{Formulation, Shape, ShapeKind, Triangle, TriangleMethod};
 use support::strategies::{self as st, extreme_query};
-use support::{markdown, percent};
+use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 
 /// Spawned rays per hit: this many random directions and as many shadow rays to points.
 const DIRECTIONS: usize = 12;
@@ -154,51 +154,11 @@ fn count_rehits<R: Real>(
 /// failure), whose runs also fill the table printed at the end; then the `none` evidence and the
 /// known re-hits are asserted on the totals.
 fn reintersection<R: Real>(kind: ShapeKind, cases: u32) {
-    let formulations: Vec<Formulation> = Formulation::ALL
-        .into_iter()
-        .filter(|f| f.kind() == kind)
-        .collect();
-    let table: RefCell<BTreeMap<(Formulation, String), Cell>> = RefCell::new(BTreeMap::new());
-    let departures = RefCell::new((0u64, 0u64));
-    // The same cases in every precision (the seed comes from the name), so the tables compare.
-    let name = format!("reintersection/{kind:?}");
-    let strategy = (extreme_query(kind), any::<u64>());
-    st::check(&name, cases, &strategy, |((shape64, ray64), seed)| {
-        let shape: Shape<R> = shape64.cast();
-        let first: Ray<R> = ray64.cast();
-        for &f in &formulations {
-            // Step 1: the first hit, and the side secondary rays leave on.
-            departures.borrow_mut().0 += 1;
-            let Some(dep) = depart(&shape, f, &first) else {
-                continue;
-            };
-            departures.borrow_mut().1 += 1;
-            // Step 2: spawn from it with every strategy, the same directions for all.
-            let dirs = directions(seed);
-            for s in OffsetStrategy::ALL {
-                let (spawned, rehits, confirmed) = count_rehits(&shape, f, &dep, &dirs, s);
-                let mut t = table.borrow_mut();
-                let cell = t.entry((f, s.to_string())).or_default();
-                cell.spawned += spawned;
-                cell.rehits += rehits;
-                cell.confirmed += confirmed;
-                if rehits > 0 && cell.first.is_none() {
-                    cell.first = Some(format!("{shape64:?}, first ray {ray64:?}, seed {seed}"));
-                }
-                // Step 3: the property.
-                prop_assert!(
-                    !must_be_clean(f, s) || rehits == 0,
-                    "{f} in {} with {s}: {rehits} re-hits of {spawned} spawned rays\n shape {shape:?}\n first ray {first:?}\n hit {:?}",
-                    R::NAME,
-                    dep.hit
-                );
-            }
-        }
-        Ok(())
-    });
+    let (table, departures) = reintersection_run::<R>(kind, cases, &depart::<R>);
+    let (tried, hit) = departures
+        .values()
+        .fold((0, 0), |(a, b), (t, h)| (a + t, b + h));
     // The table.
-    let table = table.into_inner();
-    let (tried, hit) = departures.into_inner();
     let rows: Vec<Vec<String>> = table
         .iter()
         .map(|((f, s), c)| {
@@ -242,6 +202,169 @@ fn reintersection<R: Real>(kind: ShapeKind, cases: u32) {
             "{kind:?} in {}: no re-hit without an offset: the experiment cannot fail",
             R::NAME
         );
+    }
+    // Enough first rays depart, and enough spawned rays are provably outgoing.
+    assert_scope(
+        "re-intersection",
+        R::NAME,
+        &reintersection_scope(kind, &table, &departures),
+        REINTERSECTION_MINIMA,
+    );
+}
+
+/// How a case departs from its first hit: [`depart`], or a broken variant of it.
+type DepartFn<'a, R> = &'a dyn Fn(&Shape<R>, Formulation, &Ray<R>) -> Option<Departure<R>>;
+
+/// The re-hit table of one kind, and per formulation (first rays tried, departing hits).
+type Reintersection = (
+    BTreeMap<(Formulation, String), Cell>,
+    BTreeMap<Formulation, (u64, u64)>,
+);
+
+/// The re-intersection property over `cases` random extreme primitives of `kind`, departing with
+/// `leave` ([`depart`] in the suite): no re-hit for the must-be-clean strategies (shrinking to
+/// the minimal primitive on failure); returns the table and the departures.
+fn reintersection_run<R: Real>(kind: ShapeKind, cases: u32, leave: DepartFn<'_, R>) -> Reintersection {
+    let formulations: Vec<Formulation> = Formulation::ALL
+        .into_iter()
+        .filter(|f| f.kind() == kind)
+        .collect();
+    let table: RefCell<BTreeMap<(Formulation, String), Cell>> = RefCell::new(BTreeMap::new());
+    let departures: RefCell<BTreeMap<Formulation, (u64, u64)>> = RefCell::new(BTreeMap::new());
+    // The same cases in every precision (the seed comes from the name), so the tables compare.
+    let name = format!("reintersection/{kind:?}");
+    let strategy = (extreme_query(kind), any::<u64>());
+    st::check(&name, cases, &strategy, |((shape64, ray64), seed)| {
+        let shape: Shape<R> = shape64.cast();
+        let first: Ray<R> = ray64.cast();
+        for &f in &formulations {
+            // Step 1: the first hit, and the side secondary rays leave on.
+            departures.borrow_mut().entry(f).or_default().0 += 1;
+            let Some(dep) = leave(&shape, f, &first) else {
+                continue;
+            };
+            departures.borrow_mut().entry(f).or_default().1 += 1;
+            // Step 2: spawn from it with every strategy, the same directions for all.
+            let dirs = directions(seed);
+            for s in OffsetStrategy::ALL {
+                let (spawned, rehits, confirmed) = count_rehits(&shape, f, &dep, &dirs, s);
+                let mut t = table.borrow_mut();
+                let cell = t.entry((f, s.to_string())).or_default();
+                cell.spawned += spawned;
+                cell.rehits += rehits;
+                cell.confirmed += confirmed;
+                if rehits > 0 && cell.first.is_none() {
+                    cell.first = Some(format!("{shape64:?}, first ray {ray64:?}, seed {seed}"));
+                }
+                // Step 3: the property.
+                prop_assert!(
+                    !must_be_clean(f, s) || rehits == 0,
+                    "{f} in {} with {s}: {rehits} re-hits of {spawned} spawned rays\n shape {shape:?}\n first ray {first:?}\n hit {:?}",
+                    R::NAME,
+                    dep.hit
+                );
+            }
+        }
+        Ok(())
+    });
+    (table.into_inner(), departures.into_inner())
+}
+
+/// The in-scope rows of one kind: per formulation, the first rays that depart (the rest miss,
+/// hit a convex shape from inside, or have an error box as large as the shape), and the spawned
+/// rays that are provably outgoing (`respawn`'s exclusions: within the cone of the normal's
+/// uncertainty, or a target too close to the surface) — counted with `none`; the exclusions
+/// come before the strategy acts, so they are the same for all.
+fn reintersection_scope(
+    kind: ShapeKind,
+    table: &BTreeMap<(Formulation, String), Cell>,
+    departures: &BTreeMap<Formulation, (u64, u64)>,
+) -> Vec<ScopeCount> {
+    let mut out = Vec::new();
+    for (f, &(tried, hit)) in departures {
+        out.push(ScopeCount {
+            family: format!("{kind:?}"),
+            column: format!("{f} departs"),
+            total: tried,
+            in_scope: hit,
+        });
+        let spawned = table.get(&(*f, "none".to_string())).map_or(0, |c| c.spawned);
+        out.push(ScopeCount {
+            family: format!("{kind:?}"),
+            column: format!("{f} spawns"),
+            total: hit * 2 * DIRECTIONS as u64,
+            in_scope: spawned,
+        });
+    }
+    out
+}
+
+/// Minimum in-scope fractions of the re-intersection experiment, per precision [f32, f64, mp53,
+/// mp256]: half the measured fraction, rounded down to 3 decimals (measured with `cargo test
+/// --release --test acne -- --nocapture`, beside each row). A `depart` that lets nothing depart,
+/// or a cone that excludes every direction, fails them
+/// (`reintersection_minima_catch_a_departure_that_drops_everything`).
+const REINTERSECTION_MINIMA: &[ScopeMin] = &[
+    ("Box", "box/slabs departs", [0.478, 0.496, 0.496, 0.496]), // measured 0.957 0.992 0.992 0.992
+    ("Box", "box/slabs spawns", [0.396, 0.496, 0.496, 0.5]), // measured 0.792 0.994 0.994 1.000
+    ("Box", "box/robust-slabs departs", [0.496, 0.496, 0.496, 0.496]), // measured 0.992 0.992 0.992 0.992
+    ("Box", "box/robust-slabs spawns", [0.395, 0.496, 0.496, 0.5]), // measured 0.791 0.994 0.994 1.000
+    ("Disc", "disc/hesse departs", [0.367, 0.5, 0.5, 0.5]), // measured 0.734 1.000 1.000 1.000
+    ("Disc", "disc/hesse spawns", [0.383, 0.494, 0.494, 0.5]), // measured 0.767 0.989 0.989 1.000
+    ("Disc", "disc/point-normal departs", [0.388, 0.5, 0.5, 0.5]), // measured 0.777 1.000 1.000 1.000
+    ("Disc", "disc/point-normal spawns", [0.383, 0.494, 0.494, 0.5]), // measured 0.766 0.989 0.989 1.000
+    ("Plane", "plane/hesse departs", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("Plane", "plane/hesse spawns", [0.382, 0.494, 0.494, 0.5]), // measured 0.764 0.988 0.988 1.000
+    ("Plane", "plane/point-normal departs", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
+    ("Plane", "plane/point-normal spawns", [0.382, 0.494, 0.494, 0.5]), // measured 0.765 0.988 0.988 1.000
+    ("Quadric", "quadric/clipped departs", [0.057, 0.3, 0.3, 0.403]), // measured 0.115 0.602 0.602 0.807
+    ("Quadric", "quadric/clipped spawns", [0.338, 0.428, 0.428, 0.5]), // measured 0.677 0.857 0.857 1.000
+    ("Quadric", "quadric/object departs", [0.057, 0.3, 0.3, 0.403]), // measured 0.115 0.602 0.602 0.807
+    ("Quadric", "quadric/object spawns", [0.338, 0.428, 0.428, 0.5]), // measured 0.677 0.857 0.857 1.000
+    ("Sphere", "sphere/algebraic departs", [0.073, 0.321, 0.321, 0.477]), // measured 0.146 0.643 0.643 0.955
+    ("Sphere", "sphere/algebraic spawns", [0.348, 0.424, 0.424, 0.5]), // measured 0.697 0.848 0.848 1.000
+    ("Sphere", "sphere/geometric departs", [0.116, 0.342, 0.342, 0.477]), // measured 0.232 0.686 0.686 0.955
+    ("Sphere", "sphere/geometric spawns", [0.309, 0.42, 0.42, 0.5]), // measured 0.619 0.840 0.840 1.000
+    ("Sphere", "sphere/haines departs", [0.301, 0.477, 0.477, 0.477]), // measured 0.604 0.955 0.955 0.955
+    ("Sphere", "sphere/haines spawns", [0.384, 0.495, 0.495, 0.5]), // measured 0.769 0.991 0.991 1.000
+    ("Triangle", "triangle/plane-based departs", [0.483, 0.5, 0.5, 0.5]), // measured 0.967 1.000 1.000 1.000
+    ("Triangle", "triangle/plane-based spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.757 0.994 0.994 1.000
+    ("Triangle", "triangle/edge-based departs", [0.491, 0.5, 0.5, 0.5]), // measured 0.982 1.000 1.000 1.000
+    ("Triangle", "triangle/edge-based spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
+    ("Triangle", "triangle/moller-trumbore departs", [0.494, 0.5, 0.5, 0.5]), // measured 0.988 1.000 1.000 1.000
+    ("Triangle", "triangle/moller-trumbore spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
+    ("Triangle", "triangle/watertight departs", [0.493, 0.5, 0.5, 0.5]), // measured 0.986 1.000 1.000 1.000
+    ("Triangle", "triangle/watertight spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
+];
+
+/// The broken variants (issue 11, 3c): a departure that drops every first hit, and one whose
+/// excluded cone leaves no direction provably outgoing. The property then checks nothing and
+/// passes; the minima report every guarded row of the kind (run on a few cases per kind).
+fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
+    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| None;
+    let no_cone = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
+        depart(s, f, r).map(|mut d| {
+            d.min_cos = 1.0 - 1e-300;
+            d
+        })
+    };
+    for kind in support::KINDS {
+        for (what, leave, suffix) in [
+            ("nothing departs", &nothing as DepartFn<'_, R>, " departs"),
+            ("no direction outgoing", &no_cone as DepartFn<'_, R>, " spawns"),
+        ] {
+            let (table, departures) = reintersection_run::<R>(kind, 8, leave);
+            let rows = reintersection_scope(kind, &table, &departures);
+            let short = support::scope_shortfalls(R::NAME, &rows, REINTERSECTION_MINIMA);
+            let guarded = REINTERSECTION_MINIMA
+                .iter()
+                .filter(|m| m.0 == format!("{kind:?}") && m.1.ends_with(suffix) && m.2[pi] > 0.0)
+                .count();
+            let caught = short.iter().filter(|m| m.contains(suffix) && m.contains("in scope")).count();
+            assert!(guarded > 0, "{kind:?}: no guarded{suffix} row");
+            assert_eq!(caught, guarded, "{kind:?}, {what}: {short:#?}");
+        }
     }
 }
 
@@ -405,6 +528,7 @@ fn error_bound_needs_a_conservative_t_test() {
 }
 
 per_precision!(
+    reintersection_minima_catch_a_departure_that_drops_everything,
     sphere_reintersection,
     plane_reintersection,
     disc_reintersection,
