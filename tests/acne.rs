@@ -20,6 +20,10 @@
 //! `none`: its conservative `t` test alone rejects the self-hits, as pbrt-v4 intends; the other
 //! triangle formulations re-hit.)
 //!
+//! The first rays that do not depart and the spawned rays not provably outgoing (both judged
+//! with the library's own error bounds) are out of scope; `REINTERSECTION_MINIMA` sets a minimum
+//! in-scope fraction per kind and formulation, half the measured one.
+//!
 //! **Light leaks**: a shadow ray from one of two parallel triangles a gap `g` apart must be
 //! blocked by the other; per strategy, precision and distance from the origin the table gives
 //! the smallest gap handled.
@@ -224,7 +228,11 @@ type Reintersection = (
 /// The re-intersection property over `cases` random extreme primitives of `kind`, departing with
 /// `leave` ([`depart`] in the suite): no re-hit for the must-be-clean strategies (shrinking to
 /// the minimal primitive on failure); returns the table and the departures.
-fn reintersection_run<R: Real>(kind: ShapeKind, cases: u32, leave: DepartFn<'_, R>) -> Reintersection {
+fn reintersection_run<R: Real>(
+    kind: ShapeKind,
+    cases: u32,
+    leave: DepartFn<'_, R>,
+) -> Reintersection {
     let formulations: Vec<Formulation> = Formulation::ALL
         .into_iter()
         .filter(|f| f.kind() == kind)
@@ -288,7 +296,9 @@ fn reintersection_scope(
             total: tried,
             in_scope: hit,
         });
-        let spawned = table.get(&(*f, "none".to_string())).map_or(0, |c| c.spawned);
+        let spawned = table
+            .get(&(*f, "none".to_string()))
+            .map_or(0, |c| c.spawned);
         out.push(ScopeCount {
             family: format!("{kind:?}"),
             column: format!("{f} spawns"),
@@ -305,43 +315,156 @@ fn reintersection_scope(
 /// or a cone that excludes every direction, fails them
 /// (`reintersection_minima_catch_a_departure_that_drops_everything`).
 const REINTERSECTION_MINIMA: &[ScopeMin] = &[
-    ("Box", "box/slabs departs", [0.478, 0.496, 0.496, 0.496]), // measured 0.957 0.992 0.992 0.992
-    ("Box", "box/slabs spawns", [0.396, 0.496, 0.496, 0.5]), // measured 0.792 0.994 0.994 1.000
-    ("Box", "box/robust-slabs departs", [0.496, 0.496, 0.496, 0.496]), // measured 0.992 0.992 0.992 0.992
-    ("Box", "box/robust-slabs spawns", [0.395, 0.496, 0.496, 0.5]), // measured 0.791 0.994 0.994 1.000
-    ("Disc", "disc/hesse departs", [0.367, 0.5, 0.5, 0.5]), // measured 0.734 1.000 1.000 1.000
-    ("Disc", "disc/hesse spawns", [0.383, 0.494, 0.494, 0.5]), // measured 0.767 0.989 0.989 1.000
-    ("Disc", "disc/point-normal departs", [0.388, 0.5, 0.5, 0.5]), // measured 0.777 1.000 1.000 1.000
-    ("Disc", "disc/point-normal spawns", [0.383, 0.494, 0.494, 0.5]), // measured 0.766 0.989 0.989 1.000
-    ("Plane", "plane/hesse departs", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("Plane", "plane/hesse spawns", [0.382, 0.494, 0.494, 0.5]), // measured 0.764 0.988 0.988 1.000
-    ("Plane", "plane/point-normal departs", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("Plane", "plane/point-normal spawns", [0.382, 0.494, 0.494, 0.5]), // measured 0.765 0.988 0.988 1.000
-    ("Quadric", "quadric/clipped departs", [0.057, 0.3, 0.3, 0.403]), // measured 0.115 0.602 0.602 0.807
-    ("Quadric", "quadric/clipped spawns", [0.338, 0.428, 0.428, 0.5]), // measured 0.677 0.857 0.857 1.000
-    ("Quadric", "quadric/object departs", [0.057, 0.3, 0.3, 0.403]), // measured 0.115 0.602 0.602 0.807
-    ("Quadric", "quadric/object spawns", [0.338, 0.428, 0.428, 0.5]), // measured 0.677 0.857 0.857 1.000
-    ("Sphere", "sphere/algebraic departs", [0.073, 0.321, 0.321, 0.477]), // measured 0.146 0.643 0.643 0.955
-    ("Sphere", "sphere/algebraic spawns", [0.348, 0.424, 0.424, 0.5]), // measured 0.697 0.848 0.848 1.000
-    ("Sphere", "sphere/geometric departs", [0.116, 0.342, 0.342, 0.477]), // measured 0.232 0.686 0.686 0.955
-    ("Sphere", "sphere/geometric spawns", [0.309, 0.42, 0.42, 0.5]), // measured 0.619 0.840 0.840 1.000
-    ("Sphere", "sphere/haines departs", [0.301, 0.477, 0.477, 0.477]), // measured 0.604 0.955 0.955 0.955
-    ("Sphere", "sphere/haines spawns", [0.384, 0.495, 0.495, 0.5]), // measured 0.769 0.991 0.991 1.000
-    ("Triangle", "triangle/plane-based departs", [0.483, 0.5, 0.5, 0.5]), // measured 0.967 1.000 1.000 1.000
-    ("Triangle", "triangle/plane-based spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.757 0.994 0.994 1.000
-    ("Triangle", "triangle/edge-based departs", [0.491, 0.5, 0.5, 0.5]), // measured 0.982 1.000 1.000 1.000
-    ("Triangle", "triangle/edge-based spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
-    ("Triangle", "triangle/moller-trumbore departs", [0.494, 0.5, 0.5, 0.5]), // measured 0.988 1.000 1.000 1.000
-    ("Triangle", "triangle/moller-trumbore spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
-    ("Triangle", "triangle/watertight departs", [0.493, 0.5, 0.5, 0.5]), // measured 0.986 1.000 1.000 1.000
-    ("Triangle", "triangle/watertight spawns", [0.378, 0.496, 0.496, 0.5]), // measured 0.758 0.994 0.994 1.000
+    // measured f32 0.957, f64 0.992, mp53 0.992, mp256 0.992
+    ("Box", "box/slabs departs", [0.478, 0.496, 0.496, 0.496]),
+    // measured f32 0.792, f64 0.994, mp53 0.994, mp256 1.000
+    ("Box", "box/slabs spawns", [0.396, 0.496, 0.496, 0.5]),
+    // measured f32 0.992, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "Box",
+        "box/robust-slabs departs",
+        [0.496, 0.496, 0.496, 0.496],
+    ),
+    // measured f32 0.791, f64 0.994, mp53 0.994, mp256 1.000
+    ("Box", "box/robust-slabs spawns", [0.395, 0.496, 0.496, 0.5]),
+    // measured f32 0.734, f64 1.000, mp53 1.000, mp256 1.000
+    ("Disc", "disc/hesse departs", [0.367, 0.5, 0.5, 0.5]),
+    // measured f32 0.767, f64 0.989, mp53 0.989, mp256 1.000
+    ("Disc", "disc/hesse spawns", [0.383, 0.494, 0.494, 0.5]),
+    // measured f32 0.777, f64 1.000, mp53 1.000, mp256 1.000
+    ("Disc", "disc/point-normal departs", [0.388, 0.5, 0.5, 0.5]),
+    // measured f32 0.766, f64 0.989, mp53 0.989, mp256 1.000
+    (
+        "Disc",
+        "disc/point-normal spawns",
+        [0.383, 0.494, 0.494, 0.5],
+    ),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("Plane", "plane/hesse departs", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.764, f64 0.988, mp53 0.988, mp256 1.000
+    ("Plane", "plane/hesse spawns", [0.382, 0.494, 0.494, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("Plane", "plane/point-normal departs", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.765, f64 0.988, mp53 0.988, mp256 1.000
+    (
+        "Plane",
+        "plane/point-normal spawns",
+        [0.382, 0.494, 0.494, 0.5],
+    ),
+    // measured f32 0.115, f64 0.602, mp53 0.602, mp256 0.807
+    (
+        "Quadric",
+        "quadric/clipped departs",
+        [0.057, 0.3, 0.3, 0.403],
+    ),
+    // measured f32 0.677, f64 0.857, mp53 0.857, mp256 1.000
+    (
+        "Quadric",
+        "quadric/clipped spawns",
+        [0.338, 0.428, 0.428, 0.5],
+    ),
+    // measured f32 0.115, f64 0.602, mp53 0.602, mp256 0.807
+    (
+        "Quadric",
+        "quadric/object departs",
+        [0.057, 0.3, 0.3, 0.403],
+    ),
+    // measured f32 0.677, f64 0.857, mp53 0.857, mp256 1.000
+    (
+        "Quadric",
+        "quadric/object spawns",
+        [0.338, 0.428, 0.428, 0.5],
+    ),
+    // measured f32 0.146, f64 0.643, mp53 0.643, mp256 0.955
+    (
+        "Sphere",
+        "sphere/algebraic departs",
+        [0.073, 0.321, 0.321, 0.477],
+    ),
+    // measured f32 0.697, f64 0.848, mp53 0.848, mp256 1.000
+    (
+        "Sphere",
+        "sphere/algebraic spawns",
+        [0.348, 0.424, 0.424, 0.5],
+    ),
+    // measured f32 0.232, f64 0.686, mp53 0.686, mp256 0.955
+    (
+        "Sphere",
+        "sphere/geometric departs",
+        [0.116, 0.342, 0.342, 0.477],
+    ),
+    // measured f32 0.619, f64 0.840, mp53 0.840, mp256 1.000
+    (
+        "Sphere",
+        "sphere/geometric spawns",
+        [0.309, 0.42, 0.42, 0.5],
+    ),
+    // measured f32 0.604, f64 0.955, mp53 0.955, mp256 0.955
+    (
+        "Sphere",
+        "sphere/haines departs",
+        [0.301, 0.477, 0.477, 0.477],
+    ),
+    // measured f32 0.769, f64 0.991, mp53 0.991, mp256 1.000
+    ("Sphere", "sphere/haines spawns", [0.384, 0.495, 0.495, 0.5]),
+    // measured f32 0.967, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "Triangle",
+        "triangle/plane-based departs",
+        [0.483, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.757, f64 0.994, mp53 0.994, mp256 1.000
+    (
+        "Triangle",
+        "triangle/plane-based spawns",
+        [0.378, 0.496, 0.496, 0.5],
+    ),
+    // measured f32 0.982, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "Triangle",
+        "triangle/edge-based departs",
+        [0.491, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.758, f64 0.994, mp53 0.994, mp256 1.000
+    (
+        "Triangle",
+        "triangle/edge-based spawns",
+        [0.378, 0.496, 0.496, 0.5],
+    ),
+    // measured f32 0.988, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "Triangle",
+        "triangle/moller-trumbore departs",
+        [0.494, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.758, f64 0.994, mp53 0.994, mp256 1.000
+    (
+        "Triangle",
+        "triangle/moller-trumbore spawns",
+        [0.378, 0.496, 0.496, 0.5],
+    ),
+    // measured f32 0.986, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "Triangle",
+        "triangle/watertight departs",
+        [0.493, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.758, f64 0.994, mp53 0.994, mp256 1.000
+    (
+        "Triangle",
+        "triangle/watertight spawns",
+        [0.378, 0.496, 0.496, 0.5],
+    ),
 ];
 
 /// The broken variants (issue 11, 3c): a departure that drops every first hit, and one whose
 /// excluded cone leaves no direction provably outgoing. The property then checks nothing and
 /// passes; the minima report every guarded row of the kind (run on a few cases per kind).
 fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
-    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let pi = support::PRECISIONS
+        .iter()
+        .position(|p| *p == R::NAME)
+        .unwrap();
     let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| None;
     let no_cone = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
         depart(s, f, r).map(|mut d| {
@@ -352,7 +475,11 @@ fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
     for kind in support::KINDS {
         for (what, leave, suffix) in [
             ("nothing departs", &nothing as DepartFn<'_, R>, " departs"),
-            ("no direction outgoing", &no_cone as DepartFn<'_, R>, " spawns"),
+            (
+                "no direction outgoing",
+                &no_cone as DepartFn<'_, R>,
+                " spawns",
+            ),
         ] {
             let (table, departures) = reintersection_run::<R>(kind, 8, leave);
             let rows = reintersection_scope(kind, &table, &departures);
@@ -361,7 +488,10 @@ fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
                 .iter()
                 .filter(|m| m.0 == format!("{kind:?}") && m.1.ends_with(suffix) && m.2[pi] > 0.0)
                 .count();
-            let caught = short.iter().filter(|m| m.contains(suffix) && m.contains("in scope")).count();
+            let caught = short
+                .iter()
+                .filter(|m| m.contains(suffix) && m.contains("in scope"))
+                .count();
             assert!(guarded > 0, "{kind:?}: no guarded{suffix} row");
             assert_eq!(caught, guarded, "{kind:?}, {what}: {short:#?}");
         }

@@ -5,7 +5,12 @@
 //! 2. every intersector's hit-point bound: the box `[p − p_error, p + p_error]` contains a point
 //!    of the exact surface, decided exactly (`probe::experiments::error_box_meets_surface`), for
 //!    every formulation that claims a bound (a quadric's is certified by a proven sign change;
-//!    an infinite bound claims nothing);
+//!    an infinite bound claims nothing). Whether it contains the exact hit point `o + t_exact·d`
+//!    is decided exactly too (`error_box_contains_exact_hit`) and printed; the library promises
+//!    it for no formulation, so it is asserted for none and the finding is pinned
+//!    (`POINT_CONTAINED`). Broken intersectors show both checks firing (a zero bound; the hit of
+//!    a neighbouring ray), and a minimum in-scope fraction per query family and formulation
+//!    (`BOUND_MINIMA`) catches a variant whose bounds all claim nothing;
 //! 3. the watertight triangle's conservative `t` test never rejects a true hit whose exact `t`
 //!    exceeds its bound `δt` by a factor 2 (and a barycentric margin), and never accepts a hit
 //!    whose exact `t` is not positive.
@@ -263,7 +268,8 @@ const BOUND_FAMILIES: [&str; 5] = ["at 1", "at 1e3", "at 1e6", "at 1e8", "extrem
 /// `±10^U(−8, 8)`), including far quadrics written about their centres. Returns the counts per
 /// family (index into [`BOUND_FAMILIES`]) and formulation (index into `Formulation::ALL`).
 fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<BoundCount>> {
-    let mut counts = vec![vec![BoundCount::default(); Formulation::ALL.len()]; BOUND_FAMILIES.len()];
+    let mut counts =
+        vec![vec![BoundCount::default(); Formulation::ALL.len()]; BOUND_FAMILIES.len()];
     let mut check = |fam: usize, shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
         let (s, r): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());
         for (fi, f) in Formulation::ALL.iter().enumerate() {
@@ -359,81 +365,212 @@ fn bound_scope(counts: &[Vec<BoundCount>]) -> Vec<ScopeCount> {
 /// measured fraction is 0 (quadric/clipped at 10⁸ in f32: every hit there leaves the clipping
 /// box's certified region), the minimum is 0 and only the other rows guard that column.
 const BOUND_MINIMA: &[ScopeMin] = &[
-    ("at 1", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1", "sphere/haines", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("at 1", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("at 1", "disc/hesse", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
-    ("at 1", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
-    ("at 1", "triangle/plane-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1", "triangle/edge-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1", "triangle/moller-trumbore", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1", "triangle/watertight", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1", "quadric/clipped", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
-    ("at 1", "quadric/object", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
-    ("at 1", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
-    ("at 1", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
-    ("at 1e3", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1e3", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1e3", "sphere/haines", [0.458, 0.458, 0.458, 0.458]), // measured 0.916 0.916 0.916 0.916
-    ("at 1e3", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("at 1e3", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("at 1e3", "disc/hesse", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
-    ("at 1e3", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]), // measured 0.915 0.915 0.915 0.915
-    ("at 1e3", "triangle/plane-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1e3", "triangle/edge-based", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1e3", "triangle/moller-trumbore", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1e3", "triangle/watertight", [0.261, 0.261, 0.261, 0.261]), // measured 0.524 0.524 0.524 0.524
-    ("at 1e3", "quadric/clipped", [0.387, 0.399, 0.399, 0.399]), // measured 0.775 0.799 0.799 0.799
-    ("at 1e3", "quadric/object", [0.399, 0.399, 0.399, 0.399]), // measured 0.799 0.799 0.799 0.799
-    ("at 1e3", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
-    ("at 1e3", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.993 0.993 0.993 0.993
-    ("at 1e6", "sphere/algebraic", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
-    ("at 1e6", "sphere/geometric", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
-    ("at 1e6", "sphere/haines", [0.455, 0.458, 0.458, 0.458]), // measured 0.911 0.916 0.916 0.916
-    ("at 1e6", "plane/hesse", [0.498, 0.5, 0.5, 0.5]), // measured 0.998 1.000 1.000 1.000
-    ("at 1e6", "plane/point-normal", [0.499, 0.5, 0.5, 0.5]), // measured 0.999 1.000 1.000 1.000
-    ("at 1e6", "disc/hesse", [0.43, 0.457, 0.457, 0.457]), // measured 0.860 0.915 0.915 0.915
-    ("at 1e6", "disc/point-normal", [0.448, 0.457, 0.457, 0.457]), // measured 0.897 0.915 0.915 0.915
-    ("at 1e6", "triangle/plane-based", [0.239, 0.261, 0.261, 0.261]), // measured 0.479 0.524 0.524 0.524
-    ("at 1e6", "triangle/edge-based", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
-    ("at 1e6", "triangle/moller-trumbore", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
-    ("at 1e6", "triangle/watertight", [0.241, 0.261, 0.261, 0.261]), // measured 0.482 0.524 0.524 0.524
-    ("at 1e6", "quadric/clipped", [0.041, 0.399, 0.399, 0.399]), // measured 0.083 0.799 0.799 0.799
-    ("at 1e6", "quadric/object", [0.396, 0.399, 0.399, 0.399]), // measured 0.792 0.799 0.799 0.799
-    ("at 1e6", "box/slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.994 0.993 0.993 0.993
-    ("at 1e6", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]), // measured 0.994 0.993 0.993 0.993
-    ("at 1e8", "sphere/algebraic", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
-    ("at 1e8", "sphere/geometric", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
-    ("at 1e8", "sphere/haines", [0.078, 0.458, 0.458, 0.458]), // measured 0.158 0.916 0.916 0.916
-    ("at 1e8", "plane/hesse", [0.268, 0.5, 0.5, 0.5]), // measured 0.536 1.000 1.000 1.000
-    ("at 1e8", "plane/point-normal", [0.411, 0.5, 0.5, 0.5]), // measured 0.824 1.000 1.000 1.000
-    ("at 1e8", "disc/hesse", [0.057, 0.457, 0.457, 0.457]), // measured 0.115 0.915 0.915 0.915
-    ("at 1e8", "disc/point-normal", [0.136, 0.457, 0.457, 0.457]), // measured 0.273 0.915 0.915 0.915
-    ("at 1e8", "triangle/plane-based", [0.015, 0.261, 0.261, 0.261]), // measured 0.030 0.524 0.524 0.524
-    ("at 1e8", "triangle/edge-based", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
-    ("at 1e8", "triangle/moller-trumbore", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
-    ("at 1e8", "triangle/watertight", [0.009, 0.261, 0.261, 0.261]), // measured 0.019 0.524 0.524 0.524
-    ("at 1e8", "quadric/clipped", [0.0, 0.243, 0.243, 0.399]), // measured 0.000 0.486 0.486 0.799
-    ("at 1e8", "quadric/object", [0.016, 0.399, 0.399, 0.399]), // measured 0.034 0.799 0.799 0.799
-    ("at 1e8", "box/slabs", [0.044, 0.496, 0.496, 0.496]), // measured 0.089 0.993 0.993 0.993
-    ("at 1e8", "box/robust-slabs", [0.044, 0.496, 0.496, 0.496]), // measured 0.089 0.993 0.993 0.993
-    ("extreme", "sphere/algebraic", [0.393, 0.467, 0.467, 0.5]), // measured 0.787 0.935 0.935 1.000
-    ("extreme", "sphere/geometric", [0.39, 0.463, 0.463, 0.5]), // measured 0.780 0.926 0.926 1.000
-    ("extreme", "sphere/haines", [0.435, 0.5, 0.5, 0.5]), // measured 0.870 1.000 1.000 1.000
-    ("extreme", "plane/hesse", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("extreme", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("extreme", "disc/hesse", [0.387, 0.5, 0.5, 0.5]), // measured 0.775 1.000 1.000 1.000
-    ("extreme", "disc/point-normal", [0.403, 0.5, 0.5, 0.5]), // measured 0.806 1.000 1.000 1.000
-    ("extreme", "triangle/plane-based", [0.481, 0.5, 0.5, 0.5]), // measured 0.964 1.000 1.000 1.000
-    ("extreme", "triangle/edge-based", [0.491, 0.5, 0.5, 0.5]), // measured 0.984 1.000 1.000 1.000
-    ("extreme", "triangle/moller-trumbore", [0.488, 0.5, 0.5, 0.5]), // measured 0.978 1.000 1.000 1.000
-    ("extreme", "triangle/watertight", [0.49, 0.5, 0.5, 0.5]), // measured 0.981 1.000 1.000 1.000
-    ("extreme", "quadric/clipped", [0.134, 0.368, 0.368, 0.428]), // measured 0.269 0.738 0.738 0.856
-    ("extreme", "quadric/object", [0.134, 0.368, 0.368, 0.428]), // measured 0.269 0.738 0.738 0.856
-    ("extreme", "box/slabs", [0.464, 0.5, 0.5, 0.5]), // measured 0.929 1.000 1.000 1.000
-    ("extreme", "box/robust-slabs", [0.465, 0.5, 0.5, 0.5]), // measured 0.931 1.000 1.000 1.000
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1", "sphere/haines", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1", "plane/hesse", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1", "disc/hesse", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    ("at 1", "triangle/plane-based", [0.261, 0.261, 0.261, 0.261]),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    ("at 1", "triangle/edge-based", [0.261, 0.261, 0.261, 0.261]),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1",
+        "triangle/moller-trumbore",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    ("at 1", "triangle/watertight", [0.261, 0.261, 0.261, 0.261]),
+    // measured f32 0.799, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1", "quadric/clipped", [0.399, 0.399, 0.399, 0.399]),
+    // measured f32 0.799, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1", "quadric/object", [0.399, 0.399, 0.399, 0.399]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1", "box/slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e3", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e3", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e3", "sphere/haines", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e3", "plane/hesse", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e3", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e3", "disc/hesse", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e3", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e3",
+        "triangle/plane-based",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e3",
+        "triangle/edge-based",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e3",
+        "triangle/moller-trumbore",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e3",
+        "triangle/watertight",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.775, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e3", "quadric/clipped", [0.387, 0.399, 0.399, 0.399]),
+    // measured f32 0.799, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e3", "quadric/object", [0.399, 0.399, 0.399, 0.399]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e3", "box/slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e3", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.911, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e6", "sphere/algebraic", [0.455, 0.458, 0.458, 0.458]),
+    // measured f32 0.911, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e6", "sphere/geometric", [0.455, 0.458, 0.458, 0.458]),
+    // measured f32 0.911, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e6", "sphere/haines", [0.455, 0.458, 0.458, 0.458]),
+    // measured f32 0.998, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e6", "plane/hesse", [0.498, 0.5, 0.5, 0.5]),
+    // measured f32 0.999, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e6", "plane/point-normal", [0.499, 0.5, 0.5, 0.5]),
+    // measured f32 0.860, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e6", "disc/hesse", [0.43, 0.457, 0.457, 0.457]),
+    // measured f32 0.897, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e6", "disc/point-normal", [0.448, 0.457, 0.457, 0.457]),
+    // measured f32 0.479, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e6",
+        "triangle/plane-based",
+        [0.239, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.482, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e6",
+        "triangle/edge-based",
+        [0.241, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.482, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e6",
+        "triangle/moller-trumbore",
+        [0.241, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.482, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e6",
+        "triangle/watertight",
+        [0.241, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.083, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e6", "quadric/clipped", [0.041, 0.399, 0.399, 0.399]),
+    // measured f32 0.792, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e6", "quadric/object", [0.396, 0.399, 0.399, 0.399]),
+    // measured f32 0.994, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e6", "box/slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.994, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e6", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.158, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e8", "sphere/algebraic", [0.078, 0.458, 0.458, 0.458]),
+    // measured f32 0.158, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e8", "sphere/geometric", [0.078, 0.458, 0.458, 0.458]),
+    // measured f32 0.158, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e8", "sphere/haines", [0.078, 0.458, 0.458, 0.458]),
+    // measured f32 0.536, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e8", "plane/hesse", [0.268, 0.5, 0.5, 0.5]),
+    // measured f32 0.824, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e8", "plane/point-normal", [0.411, 0.5, 0.5, 0.5]),
+    // measured f32 0.115, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e8", "disc/hesse", [0.057, 0.457, 0.457, 0.457]),
+    // measured f32 0.273, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e8", "disc/point-normal", [0.136, 0.457, 0.457, 0.457]),
+    // measured f32 0.030, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e8",
+        "triangle/plane-based",
+        [0.015, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.019, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e8",
+        "triangle/edge-based",
+        [0.009, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.019, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e8",
+        "triangle/moller-trumbore",
+        [0.009, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.019, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e8",
+        "triangle/watertight",
+        [0.009, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.000, f64 0.486, mp53 0.486, mp256 0.799
+    ("at 1e8", "quadric/clipped", [0.0, 0.243, 0.243, 0.399]),
+    // measured f32 0.034, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e8", "quadric/object", [0.016, 0.399, 0.399, 0.399]),
+    // measured f32 0.089, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e8", "box/slabs", [0.044, 0.496, 0.496, 0.496]),
+    // measured f32 0.089, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e8", "box/robust-slabs", [0.044, 0.496, 0.496, 0.496]),
+    // measured f32 0.787, f64 0.935, mp53 0.935, mp256 1.000
+    ("extreme", "sphere/algebraic", [0.393, 0.467, 0.467, 0.5]),
+    // measured f32 0.780, f64 0.926, mp53 0.926, mp256 1.000
+    ("extreme", "sphere/geometric", [0.39, 0.463, 0.463, 0.5]),
+    // measured f32 0.870, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "sphere/haines", [0.435, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "plane/hesse", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.775, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "disc/hesse", [0.387, 0.5, 0.5, 0.5]),
+    // measured f32 0.806, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "disc/point-normal", [0.403, 0.5, 0.5, 0.5]),
+    // measured f32 0.964, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "triangle/plane-based", [0.481, 0.5, 0.5, 0.5]),
+    // measured f32 0.984, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "triangle/edge-based", [0.491, 0.5, 0.5, 0.5]),
+    // measured f32 0.978, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "extreme",
+        "triangle/moller-trumbore",
+        [0.488, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.981, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "triangle/watertight", [0.49, 0.5, 0.5, 0.5]),
+    // measured f32 0.269, f64 0.738, mp53 0.738, mp256 0.856
+    ("extreme", "quadric/clipped", [0.134, 0.368, 0.368, 0.428]),
+    // measured f32 0.269, f64 0.738, mp53 0.738, mp256 0.856
+    ("extreme", "quadric/object", [0.134, 0.368, 0.368, 0.428]),
+    // measured f32 0.929, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "box/slabs", [0.464, 0.5, 0.5, 0.5]),
+    // measured f32 0.931, f64 1.000, mp53 1.000, mp256 1.000
+    ("extreme", "box/robust-slabs", [0.465, 0.5, 0.5, 0.5]),
 ];
 
 /// The formulations whose `p_error` box is asserted to contain the exact hit point
@@ -455,11 +592,11 @@ const POINT_CONTAINED: &[&str] = &[];
 /// ([`POINT_CONTAINED`]); enough rays are in scope in every family and formulation
 /// ([`BOUND_MINIMA`]).
 fn hit_point_bounds_contain_the_surface<R: Real>() {
-    let lib = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
-        s.intersect(f, r, &R::zero(), &R::infinity())
-    };
+    let lib =
+        |s: &Shape<R>, f: Formulation, r: &Ray<R>| s.intersect(f, r, &R::zero(), &R::infinity());
     let counts = bound_counts::<R>(st::scaled(800), &lib);
-    let total = |fi: usize, g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
+    let total =
+        |fi: usize, g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
     let rows: Vec<Vec<String>> = Formulation::ALL
         .iter()
         .enumerate()
@@ -489,15 +626,27 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
             let c = &row[fi];
             for (what, first) in [("surface", &c.first), ("exact point", &c.first_point)] {
                 if let Some(first) = first {
-                    println!("first {f} {what} violation in {} ({}): {first}", R::NAME, BOUND_FAMILIES[fam]);
+                    println!(
+                        "first {f} {what} violation in {} ({}): {first}",
+                        R::NAME,
+                        BOUND_FAMILIES[fam]
+                    );
                 }
             }
         }
     }
-    assert_scope("hit-point bounds", R::NAME, &bound_scope(&counts), BOUND_MINIMA);
+    assert_scope(
+        "hit-point bounds",
+        R::NAME,
+        &bound_scope(&counts),
+        BOUND_MINIMA,
+    );
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let first = |g: fn(&BoundCount) -> &Option<String>| {
-            counts.iter().find_map(|r| g(&r[fi]).clone()).unwrap_or_default()
+            counts
+                .iter()
+                .find_map(|r| g(&r[fi]).clone())
+                .unwrap_or_default()
         };
         assert_eq!(
             total(fi, |c| c.violations),
@@ -602,7 +751,10 @@ fn box_hit_error_box_meets_the_face_but_not_the_exact_hit_point() {
             .intersect(Formulation::Box(m), &ray, &0.0, &f32::INFINITY)
             .expect("the ray hits the box");
         assert_eq!(h.p_error, Vec3::zero(), "{m:?}");
-        assert_eq!(error_box_meets_surface(&b, &h.p, &h.p_error), BoxVerdict::Meets);
+        assert_eq!(
+            error_box_meets_surface(&b, &h.p, &h.p_error),
+            BoxVerdict::Meets
+        );
         assert_eq!(
             error_box_contains_exact_hit(&b, &ray, &0.0, &f32::INFINITY, &h.p, &h.p_error),
             PointVerdict::Excludes,
@@ -636,11 +788,26 @@ fn zero_error_bound_is_reported<R: Real>() {
     let counts = bound_counts::<R>(st::scaled(60), &zero);
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (hits, v, pv) = (sum(|c| c.hits), sum(|c| c.violations), sum(|c| c.point_violations));
-        println!("zero bound, {f} in {}: {v} surface and {pv} exact-point violations of {hits} hits", R::NAME);
-        assert!(pv > 0, "{f} in {}: a zero box on {hits} hits not reported", R::NAME);
+        let (hits, v, pv) = (
+            sum(|c| c.hits),
+            sum(|c| c.violations),
+            sum(|c| c.point_violations),
+        );
+        println!(
+            "zero bound, {f} in {}: {v} surface and {pv} exact-point violations of {hits} hits",
+            R::NAME
+        );
+        assert!(
+            pv > 0,
+            "{f} in {}: a zero box on {hits} hits not reported",
+            R::NAME
+        );
         if f.kind() != ShapeKind::Box {
-            assert!(v > 0, "{f} in {}: the surface check accepts a zero box", R::NAME);
+            assert!(
+                v > 0,
+                "{f} in {}: the surface check accepts a zero box",
+                R::NAME
+            );
         } else {
             assert_eq!(v, 0, "{f} in {}: a box hit is not on the face", R::NAME);
         }
@@ -662,9 +829,18 @@ fn neighbouring_hit_is_reported<R: Real>() {
     let counts = bound_counts::<R>(st::scaled(60), &neighbour);
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (n, v, pv) = (sum(|c| c.in_scope), sum(|c| c.violations), sum(|c| c.point_violations));
+        let (n, v, pv) = (
+            sum(|c| c.in_scope),
+            sum(|c| c.violations),
+            sum(|c| c.point_violations),
+        );
         println!("neighbouring hit, {f} in {}: {v} surface and {pv} exact-point violations of {n} hits in scope", R::NAME);
-        assert_eq!(v, 0, "{f} in {}: the neighbour's own bound is unsound", R::NAME);
+        assert_eq!(
+            v,
+            0,
+            "{f} in {}: the neighbour's own bound is unsound",
+            R::NAME
+        );
         assert!(
             2 * pv > n,
             "{f} in {}: only {pv} of {n} misplaced hits reported",
@@ -686,7 +862,10 @@ fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
     let counts = bound_counts::<R>(st::scaled(20), &infinite);
     let rows = bound_scope(&counts);
     assert!(rows.iter().all(|r| r.in_scope == 0));
-    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let pi = support::PRECISIONS
+        .iter()
+        .position(|p| *p == R::NAME)
+        .unwrap();
     let guarded = BOUND_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
     let short = support::scope_shortfalls(R::NAME, &rows, BOUND_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");
@@ -833,7 +1012,12 @@ fn conservative_t_test_rejects_only_uncertain_hits<R: Real>() {
         total: n,
         in_scope: in_scope + wide_scope + negatives,
     }];
-    assert_scope("conservative t test", R::NAME, &scope, CONSERVATIVE_T_MINIMA);
+    assert_scope(
+        "conservative t test",
+        R::NAME,
+        &scope,
+        CONSERVATIVE_T_MINIMA,
+    );
     assert!(in_scope > n / 4, "too few clear hits: {in_scope}");
     if R::MANTISSA_BITS <= 53 {
         // At 10⁻¹² of the triangle's size, f32 and f64 cannot certify some hits by themselves.

@@ -55,7 +55,9 @@
 //! exponent range is never reached here.
 //!
 //! The table (`cargo test --release --test extremes -- --nocapture`) gives per category and
-//! formulation how many queries were checked and how many had too small a margin.
+//! formulation how many queries were checked and how many had too small a margin; a minimum
+//! checked fraction per family and formulation and precision (`HIT_MISS_MINIMA`, half the
+//! measured) keeps a margin or bound that voids every query from passing vacuously.
 
 #[macro_use]
 mod support;
@@ -968,48 +970,258 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
 /// MAX/MIN_POSITIVE in f32, f64 and mp53, and the spheres there in f32 and f64 (the bounds'
 /// range assumptions fail by construction).
 const HIT_MISS_MINIMA: &[ScopeMin] = &[
-    ("grazing 1e-1..1e-7 rad", "plane/hesse", [0.267, 0.5, 0.5, 0.5]), // measured 0.534 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "plane/point-normal", [0.267, 0.5, 0.5, 0.5]), // measured 0.534 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "disc/hesse", [0.142, 0.5, 0.5, 0.5]), // measured 0.285 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "disc/point-normal", [0.142, 0.5, 0.5, 0.5]), // measured 0.285 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "triangle/plane-based", [0.005, 0.329, 0.329, 0.5]), // measured 0.012 0.658 0.658 1.000
-    ("grazing 1e-1..1e-7 rad", "triangle/edge-based", [0.167, 0.5, 0.5, 0.5]), // measured 0.335 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "triangle/moller-trumbore", [0.167, 0.5, 0.5, 0.5]), // measured 0.335 1.000 1.000 1.000
-    ("grazing 1e-1..1e-7 rad", "triangle/watertight", [0.159, 0.5, 0.5, 0.5]), // measured 0.318 1.000 1.000 1.000
-    ("near-tangent sphere", "sphere/algebraic", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
-    ("near-tangent sphere", "sphere/geometric", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
-    ("near-tangent sphere", "sphere/haines", [0.203, 0.45, 0.45, 0.5]), // measured 0.407 0.902 0.902 1.000
-    ("ground sphere r=1e6", "sphere/algebraic", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
-    ("ground sphere r=1e6", "sphere/geometric", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
-    ("ground sphere r=1e6", "sphere/haines", [0.092, 0.47, 0.47, 0.5]), // measured 0.186 0.942 0.942 1.000
-    ("tiny triangles and slivers", "triangle/plane-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
-    ("tiny triangles and slivers", "triangle/edge-based", [0.0, 0.333, 0.333, 0.5]), // measured 0.000 0.667 0.667 1.000
-    ("tiny triangles and slivers", "triangle/moller-trumbore", [0.0, 0.333, 0.333, 0.5]), // measured 0.000 0.667 0.667 1.000
-    ("tiny triangles and slivers", "triangle/watertight", [0.0, 0.319, 0.319, 0.5]), // measured 0.000 0.638 0.638 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "sphere/algebraic", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "sphere/geometric", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "sphere/haines", [0.0, 0.0, 0.5, 0.5]), // measured 0.000 0.000 1.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "triangle/plane-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "triangle/edge-based", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "triangle/moller-trumbore", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "triangle/watertight", [0.0, 0.0, 0.0, 0.5]), // measured 0.000 0.000 0.000 1.000
-    ("near MAX, MIN_POSITIVE, subnormal", "box/slabs", [0.1, 0.1, 0.488, 0.488]), // measured 0.200 0.200 0.977 0.977
-    ("near MAX, MIN_POSITIVE, subnormal", "box/robust-slabs", [0.1, 0.1, 0.488, 0.488]), // measured 0.200 0.200 0.977 0.977
-    ("zero direction components", "sphere/algebraic", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
-    ("zero direction components", "sphere/geometric", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
-    ("zero direction components", "sphere/haines", [0.495, 0.495, 0.495, 0.495]), // measured 0.991 0.992 0.992 0.992
-    ("zero direction components", "plane/hesse", [0.25, 0.25, 0.25, 0.25]), // measured 0.500 0.500 0.500 0.500
-    ("zero direction components", "plane/point-normal", [0.25, 0.25, 0.25, 0.25]), // measured 0.500 0.500 0.500 0.500
-    ("zero direction components", "disc/hesse", [0.166, 0.166, 0.166, 0.166]), // measured 0.333 0.333 0.333 0.333
-    ("zero direction components", "disc/point-normal", [0.166, 0.166, 0.166, 0.166]), // measured 0.333 0.333 0.333 0.333
-    ("zero direction components", "triangle/plane-based", [0.395, 0.404, 0.404, 0.404]), // measured 0.790 0.808 0.808 0.808
-    ("zero direction components", "triangle/edge-based", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
-    ("zero direction components", "triangle/moller-trumbore", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
-    ("zero direction components", "triangle/watertight", [0.404, 0.404, 0.404, 0.404]), // measured 0.808 0.808 0.808 0.808
-    ("zero direction components", "quadric/clipped", [0.497, 0.499, 0.499, 0.499]), // measured 0.996 0.998 0.998 0.998
-    ("zero direction components", "quadric/object", [0.497, 0.499, 0.499, 0.499]), // measured 0.996 0.998 0.998 0.998
-    ("zero direction components", "box/slabs", [0.499, 0.499, 0.499, 0.499]), // measured 0.999 0.999 0.999 0.999
-    ("zero direction components", "box/robust-slabs", [0.499, 0.499, 0.499, 0.499]), // measured 0.999 0.999 0.999 0.999
+    // measured f32 0.534, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "plane/hesse",
+        [0.267, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.534, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "plane/point-normal",
+        [0.267, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.285, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "disc/hesse",
+        [0.142, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.285, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "disc/point-normal",
+        [0.142, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.012, f64 0.658, mp53 0.658, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/plane-based",
+        [0.005, 0.329, 0.329, 0.5],
+    ),
+    // measured f32 0.335, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/edge-based",
+        [0.167, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.335, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/moller-trumbore",
+        [0.167, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.318, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/watertight",
+        [0.159, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/algebraic",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/geometric",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/haines",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/algebraic",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/geometric",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/haines",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/plane-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.667, mp53 0.667, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/edge-based",
+        [0.0, 0.333, 0.333, 0.5],
+    ),
+    // measured f32 0.000, f64 0.667, mp53 0.667, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/moller-trumbore",
+        [0.0, 0.333, 0.333, 0.5],
+    ),
+    // measured f32 0.000, f64 0.638, mp53 0.638, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/watertight",
+        [0.0, 0.319, 0.319, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/algebraic",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/geometric",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/haines",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/plane-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/edge-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/moller-trumbore",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/watertight",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.200, f64 0.200, mp53 0.977, mp256 0.977
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "box/slabs",
+        [0.1, 0.1, 0.488, 0.488],
+    ),
+    // measured f32 0.200, f64 0.200, mp53 0.977, mp256 0.977
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "box/robust-slabs",
+        [0.1, 0.1, 0.488, 0.488],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/algebraic",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/geometric",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/haines",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.500, f64 0.500, mp53 0.500, mp256 0.500
+    (
+        "zero direction components",
+        "plane/hesse",
+        [0.25, 0.25, 0.25, 0.25],
+    ),
+    // measured f32 0.500, f64 0.500, mp53 0.500, mp256 0.500
+    (
+        "zero direction components",
+        "plane/point-normal",
+        [0.25, 0.25, 0.25, 0.25],
+    ),
+    // measured f32 0.333, f64 0.333, mp53 0.333, mp256 0.333
+    (
+        "zero direction components",
+        "disc/hesse",
+        [0.166, 0.166, 0.166, 0.166],
+    ),
+    // measured f32 0.333, f64 0.333, mp53 0.333, mp256 0.333
+    (
+        "zero direction components",
+        "disc/point-normal",
+        [0.166, 0.166, 0.166, 0.166],
+    ),
+    // measured f32 0.790, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/plane-based",
+        [0.395, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/edge-based",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/moller-trumbore",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/watertight",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.996, f64 0.998, mp53 0.998, mp256 0.998
+    (
+        "zero direction components",
+        "quadric/clipped",
+        [0.497, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.996, f64 0.998, mp53 0.998, mp256 0.998
+    (
+        "zero direction components",
+        "quadric/object",
+        [0.497, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.999, f64 0.999, mp53 0.999, mp256 0.999
+    (
+        "zero direction components",
+        "box/slabs",
+        [0.499, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.999, f64 0.999, mp53 0.999, mp256 0.999
+    (
+        "zero direction components",
+        "box/robust-slabs",
+        [0.499, 0.499, 0.499, 0.499],
+    ),
 ];
 
 /// The broken variant (issue 11, 3c): a verdict that finds every margin too small. The suite would
@@ -1018,7 +1230,10 @@ fn hit_miss_minima_catch_a_verdict_that_decides_nothing<R: Real>() {
     let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| Verdict::Undecided;
     let (_, scope, failures) = hit_miss_table::<R>(st::scaled(60), &nothing);
     assert!(failures.is_empty());
-    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let pi = support::PRECISIONS
+        .iter()
+        .position(|p| *p == R::NAME)
+        .unwrap();
     let guarded = HIT_MISS_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
     let short = support::scope_shortfalls(R::NAME, &scope, HIT_MISS_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");

@@ -30,6 +30,10 @@
 //! `watertight_f32_hits_a_grazed_edge_through_the_wide_certification` pins the case that leaked
 //! before the second certification existed).
 //!
+//! The rays the properties and tables drop as out of scope (by the library's own `δt` and
+//! barycentric bounds) are counted: `WATERTIGHT_MINIMA` sets a minimum in-scope fraction per
+//! table column and property, half the measured one.
+//!
 //! Both are checked for a brute-force loop over the triangles and through the scene
 //! (`Scene::closest`, which goes through `accel::Bvh` and its conservative traversal: a leak
 //! there that the brute-force loop does not show is a traversal bug).
@@ -548,7 +552,10 @@ fn pair_table<R: Real>(
 /// column. The properties' tallies go through the same check: a tally that kept nothing is
 /// reported too.
 fn watertight_minima_catch_a_filter_that_drops_everything<R: Real>() {
-    let pi = support::PRECISIONS.iter().position(|p| *p == R::NAME).unwrap();
+    let pi = support::PRECISIONS
+        .iter()
+        .position(|p| *p == R::NAME)
+        .unwrap();
     let guarded = |family: &str| {
         WATERTIGHT_MINIMA
             .iter()
@@ -576,7 +583,8 @@ fn watertight_minima_catch_a_filter_that_drops_everything<R: Real>() {
         for _ in 0..100 {
             tally.keep(false);
         }
-        let short = support::scope_shortfalls(R::NAME, &[tally.count(family, column)], WATERTIGHT_MINIMA);
+        let short =
+            support::scope_shortfalls(R::NAME, &[tally.count(family, column)], WATERTIGHT_MINIMA);
         let mine = short.iter().filter(|m| m.contains("in scope")).count();
         assert_eq!(mine, guarded(family), "{short:#?}");
     }
@@ -612,15 +620,36 @@ impl ScopeTally {
 /// --test watertight -- --nocapture`, beside each row). The properties' rows count only the
 /// scope decision (rays with an exact inside or edge ray that cross), not generation failures.
 const WATERTIGHT_MINIMA: &[ScopeMin] = &[
-    ("leak rates", "random", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("leak rates", "vertex", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("leak rates", "edge", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("leak rates", "grazing", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("crack rates", "random direction", [0.499, 0.5, 0.5, 0.5]), // measured 0.999 1.000 1.000 1.000
-    ("crack rates", "grazing", [0.372, 0.5, 0.5, 0.5]), // measured 0.744 1.000 1.000 1.000
-    ("never leaks, brute force", "exit t certified", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("never leaks, scene", "exit t certified", [0.5, 0.5, 0.5, 0.5]), // measured 1.000 1.000 1.000 1.000
-    ("no crack, pair", "t and projection certified", [0.463, 0.5, 0.5, 0.5]), // measured 0.928 1.000 1.000 1.000
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("leak rates", "random", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("leak rates", "vertex", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("leak rates", "edge", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("leak rates", "grazing", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.999, f64 1.000, mp53 1.000, mp256 1.000
+    ("crack rates", "random direction", [0.499, 0.5, 0.5, 0.5]),
+    // measured f32 0.744, f64 1.000, mp53 1.000, mp256 1.000
+    ("crack rates", "grazing", [0.372, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "never leaks, brute force",
+        "exit t certified",
+        [0.5, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "never leaks, scene",
+        "exit t certified",
+        [0.5, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.928, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "no crack, pair",
+        "t and projection certified",
+        [0.463, 0.5, 0.5, 0.5],
+    ),
 ];
 
 /// Quantiles (median, p99) of sorted |ULP errors|.

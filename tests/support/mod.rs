@@ -168,11 +168,11 @@ pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) 
     };
     let mut out = Vec::new();
     for c in counts {
-        let Some(m) = minima
-            .iter()
-            .find(|m| m.0 == c.family && m.1 == c.column)
-        else {
-            out.push(format!("{name}: no minimum for {} / {}", c.family, c.column));
+        let Some(m) = minima.iter().find(|m| m.0 == c.family && m.1 == c.column) else {
+            out.push(format!(
+                "{name}: no minimum for {} / {}",
+                c.family, c.column
+            ));
             continue;
         };
         let frac = if c.total == 0 {
@@ -188,11 +188,11 @@ pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) 
         }
     }
     // Minima of the families present (a table may hold several suites' minima).
-    for m in minima.iter().filter(|m| counts.iter().any(|c| c.family == m.0)) {
-        if !counts
-            .iter()
-            .any(|c| c.family == m.0 && c.column == m.1)
-        {
+    for m in minima
+        .iter()
+        .filter(|m| counts.iter().any(|c| c.family == m.0))
+    {
+        if !counts.iter().any(|c| c.family == m.0 && c.column == m.1) {
             out.push(format!("{name}: no cases for {} / {}", m.0, m.1));
         }
     }
