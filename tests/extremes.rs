@@ -55,7 +55,9 @@
 //! exponent range is never reached here.
 //!
 //! The table (`cargo test --release --test extremes -- --nocapture`) gives per category and
-//! formulation how many queries were checked and how many had too small a margin.
+//! formulation how many queries were checked and how many had too small a margin; a minimum
+//! checked fraction per family and formulation and precision (`HIT_MISS_MINIMA`, half the
+//! measured) keeps a margin or bound that voids every query from passing vacuously.
 
 #[macro_use]
 mod support;
@@ -78,7 +80,7 @@ use raycheck::shapes::{
 };
 use rug::Rational;
 use support::strategies::{self as st, ellipsoid};
-use support::{markdown, percent};
+use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 
 /// The constant of the max-norm estimates.
 const C: f64 = 16.0;
@@ -875,11 +877,20 @@ fn nothing_panics_on_hostile_input<R: Real>() {
     }
 }
 
-/// Per family and formulation: queries, checked (margin > bound), disagreements.
-fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
+/// A verdict function: the oracle's [`verdict`], or a broken variant of it.
+type VerdictFn<'a, R> = &'a dyn Fn(&Shape<R>, Formulation, &Ray<R>) -> Verdict;
+
+/// Runs the hit/miss comparison over the families of `n` queries with `judge`: returns the rows
+/// printed (family, formulation, queries, checked, disagree), the in-scope counts per family and
+/// formulation (checked = margin > bound), and the first disagreements.
+fn hit_miss_table<R: Real>(
+    n: u64,
+    judge: VerdictFn<'_, R>,
+) -> (Vec<Vec<String>>, Vec<ScopeCount>, Vec<String>) {
     let mut rows = Vec::new();
+    let mut scope = Vec::new();
     let mut failures = Vec::new();
-    for fam in families::<R>(st::scaled(1200)) {
+    for fam in families::<R>(n) {
         for form in Formulation::ALL {
             let mut n = 0u64;
             let mut checked = 0u64;
@@ -891,7 +902,7 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
                 n += 1;
                 let shape: Shape<R> = s64.cast();
                 let ray: Ray<R> = r64.cast();
-                let Verdict::Decided { hit, margin, bound } = verdict(&shape, form, &ray) else {
+                let Verdict::Decided { hit, margin, bound } = judge(&shape, form, &ray) else {
                     continue;
                 };
                 checked += 1;
@@ -917,9 +928,22 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
                     format!("{checked} ({})", percent(checked, n)),
                     wrong.to_string(),
                 ]);
+                scope.push(ScopeCount {
+                    family: fam.name.into(),
+                    column: form.name().into(),
+                    total: n,
+                    in_scope: checked,
+                });
             }
         }
     }
+    (rows, scope, failures)
+}
+
+/// Per family and formulation: queries, checked (margin > bound), disagreements; and enough
+/// queries checked in every family and formulation ([`HIT_MISS_MINIMA`]).
+fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
+    let (rows, scope, failures) = hit_miss_table::<R>(st::scaled(1200), &verdict::<R>);
     println!(
         "hit/miss against the oracle where margin > bound, {}\n{}",
         R::NAME,
@@ -933,11 +957,293 @@ fn hit_miss_agrees_where_the_margin_exceeds_the_bound<R: Real>() {
         "disagreements with a clear margin:\n{}",
         failures.join("\n")
     );
+    assert_scope("extremes hit/miss", R::NAME, &scope, HIT_MISS_MINIMA);
+}
+
+/// Minimum fraction of queries checked (margin > bound) per family and formulation, per
+/// precision [f32, f64, mp53, mp256]: half the measured fraction, rounded down to 3 decimals
+/// (measured with `cargo test --release --test extremes -- --nocapture`, beside each row). A
+/// margin or bound that voids every query (a scope filter that drops everything) fails them
+/// (`hit_miss_minima_catch_a_verdict_that_decides_nothing`). Rows measured at 0 keep a minimum
+/// of 0 — nothing there is decidable in that precision, so no minimum can be set: the tiny
+/// triangles and slivers in f32 (edge 10⁻⁶: `κ·γ` exceeds every margin), the triangles near
+/// MAX/MIN_POSITIVE in f32, f64 and mp53, and the spheres there in f32 and f64 (the bounds'
+/// range assumptions fail by construction).
+const HIT_MISS_MINIMA: &[ScopeMin] = &[
+    // measured f32 0.534, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "plane/hesse",
+        [0.267, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.534, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "plane/point-normal",
+        [0.267, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.285, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "disc/hesse",
+        [0.142, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.285, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "disc/point-normal",
+        [0.142, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.012, f64 0.658, mp53 0.658, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/plane-based",
+        [0.005, 0.329, 0.329, 0.5],
+    ),
+    // measured f32 0.335, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/edge-based",
+        [0.167, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.335, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/moller-trumbore",
+        [0.167, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.318, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing 1e-1..1e-7 rad",
+        "triangle/watertight",
+        [0.159, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/algebraic",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/geometric",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.407, f64 0.902, mp53 0.902, mp256 1.000
+    (
+        "near-tangent sphere",
+        "sphere/haines",
+        [0.203, 0.45, 0.45, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/algebraic",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/geometric",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.186, f64 0.942, mp53 0.942, mp256 1.000
+    (
+        "ground sphere r=1e6",
+        "sphere/haines",
+        [0.092, 0.47, 0.47, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/plane-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.667, mp53 0.667, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/edge-based",
+        [0.0, 0.333, 0.333, 0.5],
+    ),
+    // measured f32 0.000, f64 0.667, mp53 0.667, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/moller-trumbore",
+        [0.0, 0.333, 0.333, 0.5],
+    ),
+    // measured f32 0.000, f64 0.638, mp53 0.638, mp256 1.000
+    (
+        "tiny triangles and slivers",
+        "triangle/watertight",
+        [0.0, 0.319, 0.319, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/algebraic",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/geometric",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 1.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "sphere/haines",
+        [0.0, 0.0, 0.5, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/plane-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/edge-based",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/moller-trumbore",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.000, f64 0.000, mp53 0.000, mp256 1.000
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "triangle/watertight",
+        [0.0, 0.0, 0.0, 0.5],
+    ),
+    // measured f32 0.200, f64 0.200, mp53 0.977, mp256 0.977
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "box/slabs",
+        [0.1, 0.1, 0.488, 0.488],
+    ),
+    // measured f32 0.200, f64 0.200, mp53 0.977, mp256 0.977
+    (
+        "near MAX, MIN_POSITIVE, subnormal",
+        "box/robust-slabs",
+        [0.1, 0.1, 0.488, 0.488],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/algebraic",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/geometric",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.991, f64 0.992, mp53 0.992, mp256 0.992
+    (
+        "zero direction components",
+        "sphere/haines",
+        [0.495, 0.495, 0.495, 0.495],
+    ),
+    // measured f32 0.500, f64 0.500, mp53 0.500, mp256 0.500
+    (
+        "zero direction components",
+        "plane/hesse",
+        [0.25, 0.25, 0.25, 0.25],
+    ),
+    // measured f32 0.500, f64 0.500, mp53 0.500, mp256 0.500
+    (
+        "zero direction components",
+        "plane/point-normal",
+        [0.25, 0.25, 0.25, 0.25],
+    ),
+    // measured f32 0.333, f64 0.333, mp53 0.333, mp256 0.333
+    (
+        "zero direction components",
+        "disc/hesse",
+        [0.166, 0.166, 0.166, 0.166],
+    ),
+    // measured f32 0.333, f64 0.333, mp53 0.333, mp256 0.333
+    (
+        "zero direction components",
+        "disc/point-normal",
+        [0.166, 0.166, 0.166, 0.166],
+    ),
+    // measured f32 0.790, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/plane-based",
+        [0.395, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/edge-based",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/moller-trumbore",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.808, f64 0.808, mp53 0.808, mp256 0.808
+    (
+        "zero direction components",
+        "triangle/watertight",
+        [0.404, 0.404, 0.404, 0.404],
+    ),
+    // measured f32 0.996, f64 0.998, mp53 0.998, mp256 0.998
+    (
+        "zero direction components",
+        "quadric/clipped",
+        [0.497, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.996, f64 0.998, mp53 0.998, mp256 0.998
+    (
+        "zero direction components",
+        "quadric/object",
+        [0.497, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.999, f64 0.999, mp53 0.999, mp256 0.999
+    (
+        "zero direction components",
+        "box/slabs",
+        [0.499, 0.499, 0.499, 0.499],
+    ),
+    // measured f32 0.999, f64 0.999, mp53 0.999, mp256 0.999
+    (
+        "zero direction components",
+        "box/robust-slabs",
+        [0.499, 0.499, 0.499, 0.499],
+    ),
+];
+
+/// The broken variant (issue 11, 3c): a verdict that finds every margin too small. The suite would
+/// then compare nothing and pass; the minima report every row that has a positive minimum.
+fn hit_miss_minima_catch_a_verdict_that_decides_nothing<R: Real>() {
+    let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| Verdict::Undecided;
+    let (_, scope, failures) = hit_miss_table::<R>(st::scaled(60), &nothing);
+    assert!(failures.is_empty());
+    let pi = support::PRECISIONS
+        .iter()
+        .position(|p| *p == R::NAME)
+        .unwrap();
+    let guarded = HIT_MISS_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+    let short = support::scope_shortfalls(R::NAME, &scope, HIT_MISS_MINIMA);
+    assert_eq!(short.len(), guarded, "{short:#?}");
+    assert!(guarded > 0);
 }
 
 per_precision!(
     nothing_panics_on_hostile_input,
     hit_miss_agrees_where_the_margin_exceeds_the_bound,
+    hit_miss_minima_catch_a_verdict_that_decides_nothing,
 );
 
 /// The margins are not vacuous: on well-conditioned unit-scale queries most are checked.
