@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod image;
 pub mod metrics;
 pub mod offset;
+pub mod options;
 pub mod oracle;
 pub mod probe;
 pub mod real;

@@ -610,7 +610,7 @@ fn sampled_directions_and_emitter_points_are_computed_in_r() {
     use rand::rngs::SmallRng;
     use rand::{Rng, SeedableRng};
     use raycheck::render::bsdf::sample;
-    use raycheck::render::sampling::sample_emitter;
+    use raycheck::render::lights::sample_emitter;
     use raycheck::scene::Material;
 
     let bound = pow2(-240);

@@ -15,7 +15,10 @@ use crate::offset::{OffsetStrategy, Spawn};
 use crate::real::Real;
 use crate::scene::{Material, Scene, SceneHit};
 
-use super::{Counters, Integrator, RenderOptions};
+use super::bsdf::relative_eta;
+use super::counters::Counters;
+use super::pixel::Integrator;
+use crate::options::RenderOptions;
 
 /// Snell's law as a chain step uses it: `(d, n, η) ↦` refraction, with `n` facing `d`'s side and
 /// `η = η_i/η_t` ([`refract`] is the one the renderer uses; tests substitute deliberately weak
@@ -68,11 +71,8 @@ pub fn specular_direction<R: Real>(
             // Entering when the ray meets the outward normal's front side; then the normal that
             // faces the ray is n itself, else −n.
             let front = n.dot(d) < R::zero();
-            let (nf, eta) = if front {
-                (n.clone(), R::one() / R::lit(*ior))
-            } else {
-                (-n, R::lit(*ior))
-            };
+            let nf = if front { n.clone() } else { -n };
+            let eta = relative_eta::<R>(*ior, front);
             match refract_fn(d, &nf, &eta) {
                 Refraction::Transmitted { dir, .. } => Some(dir),
                 Refraction::TotalInternal { .. } => Some(reflect(d, &nf).normalize()),
@@ -119,8 +119,7 @@ pub fn trace_chain_with<R: Real>(
             };
         };
         let done = hits.len() == bounces as usize;
-        let shape = scene.origin_of(sh.prim).0 as usize;
-        let material = &scene.spec.materials[scene.spec.shapes[shape].material].1;
+        let material = scene.material(sh.prim);
         let next = (!done)
             .then(|| specular_direction(material, &sp.ray.d, &sh.hit.n, refract_fn))
             .flatten();

@@ -1,4 +1,6 @@
-//! BSDFs with Mitsuba 3's semantics, for the `direct` and `path` integrators: BSDF values and
+//! The BSDFs of every integrator, with Mitsuba 3's semantics: diffuse, Phong and Blinn–Phong
+//! values ([`brdf`], which `whitted` evaluates directly), their cosine-weighted sampling, the
+//! mirror and the glass lobes with their Fresnel weight ([`fresnel_weight`]). BSDF values and
 //! weights in `f64`, sampled directions in the render's precision.
 //!
 //! Directions are unit vectors pointing *away* from the surface: `wo` towards the viewer, `wi`
@@ -13,10 +15,44 @@ use glam::DVec3;
 use rand::Rng;
 
 use super::sampling::basis;
-use super::whitted::fresnel_weight;
 use crate::geometry::{reflect, refract, Refraction, Vec3};
 use crate::real::Real;
 use crate::scene::Material;
+
+/// Unpolarised Fresnel reflectance of a smooth dielectric, from the cosines of the incidence and
+/// transmission angles (`cos_i` from the medium of index `eta_i`, `cos_t` into `eta_t`):
+/// `½(r_s² + r_p²)`. A weight (radiometry), so `f64`; the cosines come from the geometry in `R`.
+#[must_use]
+pub fn fresnel_reflectance(cos_i: f64, cos_t: f64, eta_i: f64, eta_t: f64) -> f64 {
+    let rs = (eta_i * cos_i - eta_t * cos_t) / (eta_i * cos_i + eta_t * cos_t);
+    let rp = (eta_t * cos_i - eta_i * cos_t) / (eta_t * cos_i + eta_i * cos_t);
+    0.5 * (rs * rs + rp * rp)
+}
+
+/// The Fresnel weight of a refraction computed in `R`: 1 under total internal reflection (decided
+/// in `R` by [`refract`]), else [`fresnel_reflectance`] of its cosines for the indices
+/// `eta_i → eta_t` (only their ratio matters mathematically; callers pass them as they have them,
+/// which fixes the rounding).
+#[must_use]
+pub fn fresnel_weight<R: Real>(r: &Refraction<R>, eta_i: f64, eta_t: f64) -> f64 {
+    match r {
+        Refraction::TotalInternal { .. } => 1.0,
+        Refraction::Transmitted { cos_i, cos_t, .. } => {
+            fresnel_reflectance(cos_i.to_f64(), cos_t.to_f64(), eta_i, eta_t)
+        }
+    }
+}
+
+/// The relative index `η = η_i/η_t` in `R` of a ray meeting glass of index `ior` (the ambient
+/// index being 1): `1/ior` when entering, `ior` when leaving.
+#[must_use]
+pub fn relative_eta<R: Real>(ior: f64, entering: bool) -> R {
+    if entering {
+        R::one() / R::lit(ior)
+    } else {
+        R::lit(ior)
+    }
+}
 
 /// A sampled scattering direction: the direction in the render's precision `R`, the weights in
 /// `f64` (radiometry).
@@ -180,8 +216,7 @@ pub fn sample<R: Real>(
                 (1.0 / ior, -n)
             };
             // η = η_i/η_t of the incoming side over the far side, in R.
-            let ior_r = R::lit(*ior);
-            let eta = if entering { R::one() / ior_r } else { ior_r };
+            let eta = relative_eta::<R>(*ior, entering);
             let d = -wo;
             let refr = refract(&d, &nn, &eta);
             let f = fresnel_weight(&refr, 1.0, eta_it);

@@ -1,5 +1,11 @@
 //! Integrators and the parallel tile renderer.
 //!
+//! Module graph (no cycles): [`sampling`] (random numbers, frames) ← [`bsdf`] (every BSDF and
+//! the Fresnel weight), [`lights`] (delta-light evaluation, emitter sampling, light densities);
+//! [`shadow`] (visibility rays); [`pixel`] (the camera-sample loop of the radiance integrators);
+//! the integrators [`whitted`], [`path`] (also `direct`) and [`aov`] build on those and plug into
+//! the tile loop here. The options they read are [`crate::options`], shared with the scene loader.
+//!
 //! Geometry — camera rays, intersections, hit points, normals, spawned rays — runs in the render's
 //! precision `R`; radiometry (colours, BRDF values, light sums) is accumulated in `f64` for every
 //! precision, since it is not what the precision study is about and `f64` keeps it out of the way.
@@ -9,171 +15,26 @@
 
 pub mod aov;
 pub mod bsdf;
+mod counters;
+pub mod lights;
 pub mod path;
+mod pixel;
 pub mod sampling;
+pub mod shadow;
 pub mod whitted;
 
-use std::fmt;
-use std::str::FromStr;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
 use crate::image::Image;
-use crate::offset::OffsetStrategy;
+pub use crate::options::{IntegratorKind, RenderOptions};
 use crate::real::Real;
 use crate::scene::Scene;
 
-/// The integrators.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum IntegratorKind {
-    /// The seed's recursive ray tracer: shadow rays, diffuse + Phong + ambient, mirror and
-    /// Fresnel-weighted refraction.
-    Whitted,
-    /// Geometric AOVs at pixel centres: mask, t, position, normal, shape and primitive index.
-    Aov,
-    /// Mitsuba 3's `direct`: emitters seen directly plus direct light with MIS.
-    Direct,
-    /// Mitsuba 3's `path`: unidirectional path tracing with NEE, MIS and Russian roulette.
-    Path,
-}
-
-impl IntegratorKind {
-    /// The command-line name.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            IntegratorKind::Whitted => "whitted",
-            IntegratorKind::Aov => "aov",
-            IntegratorKind::Direct => "direct",
-            IntegratorKind::Path => "path",
-        }
-    }
-}
-
-impl fmt::Display for IntegratorKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for IntegratorKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "whitted" => Ok(IntegratorKind::Whitted),
-            "aov" => Ok(IntegratorKind::Aov),
-            "direct" => Ok(IntegratorKind::Direct),
-            "path" => Ok(IntegratorKind::Path),
-            _ => Err(format!(
-                "unknown integrator `{s}`; expected whitted, aov, direct or path"
-            )),
-        }
-    }
-}
-
-/// How to render.
-#[derive(Clone, Debug)]
-pub struct RenderOptions {
-    /// Integrator.
-    pub integrator: IntegratorKind,
-    /// Samples per pixel (1 = the pixel centre exactly; more = stratified jitter).
-    pub spp: u32,
-    /// Maximum depth. Whitted: reflection/refraction bounces. Path: path vertices, as Mitsuba's
-    /// `max_depth` (1 = emitters seen directly, 2 = direct light; `u32::MAX` = unlimited).
-    pub max_depth: u32,
-    /// Offset strategy for every secondary ray.
-    pub offset: OffsetStrategy,
-    /// Seed of the per-pixel random numbers.
-    pub seed: u64,
-    /// `aov` only: report the hit after exactly this many specular interactions (mirror
-    /// reflections, glass refractions or total internal reflections; 0 = the camera ray's hit).
-    pub bounces: u32,
-    /// Draw a progress bar (on a terminal).
-    pub progress: bool,
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        RenderOptions {
-            integrator: IntegratorKind::Whitted,
-            spp: 1,
-            max_depth: 8,
-            offset: OffsetStrategy::ErrorBound,
-            seed: 0,
-            bounces: 0,
-            progress: false,
-        }
-    }
-}
-
-/// Counters gathered while rendering (summed over threads).
-#[derive(Debug, Default)]
-pub struct Counters {
-    /// Camera rays.
-    pub primary: AtomicU64,
-    /// Reflection/refraction/bounce rays.
-    pub secondary: AtomicU64,
-    /// Shadow rays.
-    pub shadow: AtomicU64,
-    /// Shadow rays that hit the primitive they start on where exact geometry rules that out
-    /// (self-intersection, "acne"; see `whitted::visible` for which cases count).
-    pub shadow_self_hits: AtomicU64,
-}
-
-impl Counters {
-    fn add(c: &AtomicU64, n: u64) {
-        c.fetch_add(n, Ordering::Relaxed);
-    }
-    /// Counts a camera ray.
-    pub fn primary(&self) {
-        Self::add(&self.primary, 1);
-    }
-    /// Counts a secondary ray.
-    pub fn secondary(&self) {
-        Self::add(&self.secondary, 1);
-    }
-    /// Counts a shadow ray, and whether it hit its own primitive.
-    pub fn shadow(&self, self_hit: bool) {
-        Self::add(&self.shadow, 1);
-        if self_hit {
-            Self::add(&self.shadow_self_hits, 1);
-        }
-    }
-}
-
-/// What a render measured.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RenderStats {
-    /// Camera rays.
-    pub primary_rays: u64,
-    /// Secondary rays.
-    pub secondary_rays: u64,
-    /// Shadow rays.
-    pub shadow_rays: u64,
-    /// Shadow rays hitting their own primitive.
-    pub shadow_self_hits: u64,
-    /// Wall time of the pixel loop (BVH build excluded).
-    pub wall: Duration,
-}
-
-impl RenderStats {
-    /// All rays traced.
-    #[must_use]
-    pub fn rays(&self) -> u64 {
-        self.primary_rays + self.secondary_rays + self.shadow_rays
-    }
-    /// Fraction of shadow rays that hit their own primitive (0 when there were none).
-    #[must_use]
-    pub fn self_hit_fraction(&self) -> f64 {
-        if self.shadow_rays == 0 {
-            0.0
-        } else {
-            self.shadow_self_hits as f64 / self.shadow_rays as f64
-        }
-    }
-}
+pub use counters::{Counters, RenderStats};
+use pixel::{Integrator, Pixels};
 
 /// A rendered image and its statistics.
 #[derive(Clone, Debug)]
@@ -186,14 +47,6 @@ pub struct RenderOutput {
     pub stats: RenderStats,
 }
 
-/// Per-pixel values an integrator produces: one value per output channel.
-pub(crate) trait Integrator<R: Real>: Sync {
-    /// Output channel names.
-    fn channels(&self) -> Vec<&'static str>;
-    /// The values of pixel `(x, y)`.
-    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters) -> Vec<f64>;
-}
-
 const TILE: u32 = 16;
 
 /// A rendered tile: its corner and its pixels' channel values, row by row.
@@ -203,10 +56,19 @@ type TileResult = ((u32, u32), Vec<Vec<f64>>);
 #[must_use]
 pub fn render<R: Real>(scene: &Scene<R>, options: &RenderOptions) -> RenderOutput {
     match options.integrator {
-        IntegratorKind::Whitted => run(scene, &whitted::Whitted::new(options), options),
+        IntegratorKind::Whitted => {
+            let integ = Pixels::new(whitted::Whitted::new(options), options, false);
+            run(scene, &integ, options)
+        }
         IntegratorKind::Aov => run(scene, &aov::Aov::new(options), options),
-        IntegratorKind::Direct => run(scene, &path::PathTracer::direct(options), options),
-        IntegratorKind::Path => run(scene, &path::PathTracer::path(options), options),
+        IntegratorKind::Direct => {
+            let integ = Pixels::new(path::PathTracer::direct(options), options, true);
+            run(scene, &integ, options)
+        }
+        IntegratorKind::Path => {
+            let integ = Pixels::new(path::PathTracer::path(options), options, true);
+            run(scene, &integ, options)
+        }
     }
 }
 

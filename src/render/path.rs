@@ -18,33 +18,34 @@
 //! sample points, and the side tests that decide whether a ray is cast. Random numbers, BSDF
 //! values, densities, MIS weights and radiance sums are `f64`.
 //!
-//! Pixel sampling: with one sample per pixel the ray goes through the exact pixel centre (so scenes
-//! lit only by delta lights render deterministically); with more, positions are uniform in the
-//! pixel (Mitsuba's `independent` sampler with a `box` filter). The integrator also returns the
-//! per-pixel variance of the mean, for Mitsuba-style Z-tests.
+//! Pixel sampling is the shared loop of [`super::pixel::Pixels`] (the pixel centre for one sample,
+//! uniform positions in the pixel for more), which also returns the per-pixel variance of the
+//! mean, for Mitsuba-style Z-tests.
 
 use glam::DVec3;
+use rand::rngs::SmallRng;
 use rand::Rng;
 
 use crate::geometry::{Ray, Vec3};
 use crate::offset::{OffsetStrategy, Spawn};
 use crate::real::Real;
-use crate::scene::{Geometry, LightSpec, Scene, SceneHit};
+use crate::scene::{Light, Material, Scene, SceneHit};
 
 use super::bsdf::{eval, is_smooth, sample};
-use super::sampling::{pixel_rng, sample_emitter};
-use super::whitted::{emitted, light_direction, unit_and_r2, visible};
-use super::{Counters, Integrator, RenderOptions};
+use super::counters::Counters;
+use super::lights::{area_light_pdf, delta_light, sample_area_light};
+use super::pixel::Radiance;
+use super::shadow::visible;
+use crate::options::RenderOptions;
 
 /// Mitsuba's default `rr_depth`.
 pub const RR_DEPTH: u32 = 5;
 
-/// The `path` (or, with `direct = true`, the `direct`) integrator.
+/// The `path` (or, with `direct = true`, the `direct`) integrator (its pixel loop is
+/// [`super::pixel::Pixels`]).
 pub struct PathTracer {
     max_depth: u32,
     offset: OffsetStrategy,
-    spp: u32,
-    seed: u64,
     direct: bool,
 }
 
@@ -55,8 +56,6 @@ impl PathTracer {
         PathTracer {
             max_depth: o.max_depth,
             offset: o.offset,
-            spp: o.spp.max(1),
-            seed: o.seed,
             direct: false,
         }
     }
@@ -71,10 +70,6 @@ impl PathTracer {
     }
 }
 
-fn dv<R: Real>(v: &Vec3<R>) -> DVec3 {
-    DVec3::new(v.x.to_f64(), v.y.to_f64(), v.z.to_f64())
-}
-
 /// Power heuristic (β = 2), 0 when not finite (as Mitsuba's `mis_weight`).
 fn mis(a: f64, b: f64) -> f64 {
     let (a2, b2) = (a * a, b * b);
@@ -86,71 +81,16 @@ fn mis(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Total area of an emitter shape (spheres, discs, triangle meshes).
-fn emitter_area(g: &Geometry) -> f64 {
-    match g {
-        Geometry::Sphere { radius, .. } => 4.0 * std::f64::consts::PI * radius * radius,
-        Geometry::Disc { radius, .. } => std::f64::consts::PI * radius * radius,
-        Geometry::Triangles(t) => t
-            .iter()
-            .map(|[a, b, c]| {
-                let (a, b, c) = (
-                    DVec3::from_array(*a),
-                    DVec3::from_array(*b),
-                    DVec3::from_array(*c),
-                );
-                (b - a).cross(c - a).length() * 0.5
-            })
-            .sum(),
-        _ => 0.0,
-    }
-}
-
-/// The area lights of the scene: `(shape index, radiance)`.
-fn area_lights<R: Real>(scene: &Scene<R>) -> Vec<(usize, DVec3)> {
-    scene
-        .spec
-        .lights
-        .iter()
-        .filter_map(|l| match l {
-            LightSpec::Area {
-                shape, radiance, ..
-            } => Some((*shape, DVec3::from_array(*radiance))),
-            _ => None,
-        })
-        .collect()
-}
-
 impl PathTracer {
-    /// The solid-angle density with which light sampling from `p` would pick the point `q`
-    /// (normal `nq`) on area light `shape`: selection `1/N` times `pdf_A·r²/|cos θ_l|`.
-    fn light_pdf<R: Real>(
-        scene: &Scene<R>,
-        shape: usize,
-        n_area: usize,
-        p: DVec3,
-        q: DVec3,
-        nq: DVec3,
-    ) -> f64 {
-        let area = emitter_area(&scene.spec.shapes[shape].geometry);
-        let to = q - p;
-        let r2 = to.length_squared();
-        let cos_l = nq.dot(-to / r2.sqrt()).abs();
-        if area <= 0.0 || cos_l <= 0.0 {
-            return 0.0;
-        }
-        r2 / (cos_l * area * n_area as f64)
-    }
-
     /// One path from a camera ray; returns its radiance estimate.
-    fn li<R: Real>(
+    fn trace<R: Real>(
         &self,
         scene: &Scene<R>,
         camera: Ray<R>,
-        rng: &mut impl Rng,
+        rng: &mut SmallRng,
         c: &Counters,
     ) -> DVec3 {
-        let areas = area_lights(scene);
+        let n_area = scene.area_light_count();
         let mut sp = Spawn {
             ray: camera,
             t_min: R::zero(),
@@ -165,17 +105,16 @@ impl PathTracer {
         let mut eta = 1.0;
         let mut depth = 1u32;
         // Directly visible emitter (front side only).
-        result += self.emission(scene, &sh, &sp.ray.d).unwrap_or(DVec3::ZERO);
+        result += Self::emission(scene, &sh, &sp.ray.d).unwrap_or(DVec3::ZERO);
         while depth < self.max_depth {
-            let shape = scene.origin_of(sh.prim).0 as usize;
-            let material = &scene.spec.materials[scene.spec.shapes[shape].material].1;
+            let material = scene.material(sh.prim);
             // The vertex's geometry in R; f64 copies for the radiometry.
             let wo_r = -sp.ray.d.normalize();
-            let n = dv(&sh.hit.n);
-            let wo = dv(&wo_r);
-            let p = dv(&sh.hit.p);
+            let n = sh.hit.n.to_dvec3();
+            let wo = wo_r.to_dvec3();
+            let p = sh.hit.p.to_dvec3();
             if is_smooth(material) {
-                result += throughput * self.next_event(scene, &sh, material, n, wo, &areas, rng, c);
+                result += throughput * self.next_event(scene, &sh, material, n, wo, rng, c);
             }
             let Some(bs) = sample(material, &sh.hit.n, &wo_r, rng) else {
                 break;
@@ -191,14 +130,15 @@ impl PathTracer {
                 break;
             };
             // Emitter hit by the BSDF-sampled ray: MIS against light sampling.
-            if let Some(le) = self.emission(scene, &next, &sp.ray.d) {
-                let next_shape = scene.origin_of(next.prim).0 as usize;
+            if let Some(le) = Self::emission(scene, &next, &sp.ray.d) {
                 let w_mis = if bs.delta {
                     1.0
                 } else {
-                    let q = dv(&next.hit.p);
-                    let pdf_l =
-                        Self::light_pdf(scene, next_shape, areas.len(), p, q, dv(&next.hit.n));
+                    let area = scene
+                        .emitter_of(scene.origin_of(next.prim).0)
+                        .map_or(0.0, |a| a.emitter.area());
+                    let q = next.hit.p.to_dvec3();
+                    let pdf_l = area_light_pdf(area, n_area, p, q, next.hit.n.to_dvec3());
                     mis(bs.pdf, pdf_l)
                 };
                 result += throughput * le * w_mis;
@@ -221,9 +161,8 @@ impl PathTracer {
 
     /// The radiance the hit shape emits towards the ray's origin, if it is an area light seen
     /// from its front side.
-    fn emission<R: Real>(&self, scene: &Scene<R>, sh: &SceneHit<R>, d: &Vec3<R>) -> Option<DVec3> {
-        let (shape, _) = scene.origin_of(sh.prim);
-        let le = emitted(scene, shape)?;
+    fn emission<R: Real>(scene: &Scene<R>, sh: &SceneHit<R>, d: &Vec3<R>) -> Option<DVec3> {
+        let le = scene.emission(scene.origin_of(sh.prim).0)?;
         (sh.hit.n.dot(d) < R::zero()).then_some(le)
     }
 
@@ -234,115 +173,59 @@ impl PathTracer {
         &self,
         scene: &Scene<R>,
         sh: &SceneHit<R>,
-        material: &crate::scene::Material,
+        material: &Material,
         n: DVec3,
         wo: DVec3,
-        areas: &[(usize, DVec3)],
-        rng: &mut impl Rng,
+        rng: &mut SmallRng,
         c: &Counters,
     ) -> DVec3 {
         let mut l = DVec3::ZERO;
-        for light in &scene.spec.lights {
-            match light {
-                LightSpec::Point {
-                    position,
-                    intensity,
-                } => {
-                    // Segment to the light and the side test in R (the one-sided BSDF is zero
-                    // below the surface); its direction and length in f64 for the BSDF.
-                    let target = Vec3::<R>::from_f64(*position);
-                    let to = &target - &sh.hit.p;
-                    if sh.hit.n.dot(&to) <= R::zero() {
-                        continue;
-                    }
-                    let (wi, r2) = unit_and_r2(&to);
-                    let (f, _) = eval(material, n, wo, wi);
-                    if f.max_element() <= 0.0 {
-                        continue;
-                    }
-                    let sp = self.offset.spawn_to(&sh.hit, sh.prim, &target);
-                    if visible(scene, &sp, sh, c) {
-                        l += f * DVec3::from_array(*intensity) / r2;
-                    }
-                }
-                LightSpec::Directional {
-                    direction,
-                    irradiance,
-                } => {
-                    let w = light_direction::<R>(direction);
-                    if sh.hit.n.dot(&w) <= R::zero() {
-                        continue;
-                    }
-                    let (f, _) = eval(material, n, wo, dv(&w));
-                    if f.max_element() <= 0.0 {
-                        continue;
-                    }
-                    let sp = self.offset.spawn(&sh.hit, sh.prim, &w);
-                    if visible(scene, &sp, sh, c) {
-                        l += f * DVec3::from_array(*irradiance);
-                    }
-                }
-                LightSpec::Area { .. } => {}
+        for light in &scene.lights {
+            if let Light::Area(_) = light {
+                continue;
+            }
+            // The side test against the geometric normal in R (the one-sided BSDF is zero below
+            // the surface); direction and length in f64 for the BSDF.
+            let Some(ls) = delta_light(light, &sh.hit.p, &sh.hit.n) else {
+                continue;
+            };
+            let (f, _) = eval(material, n, wo, ls.wi);
+            if f.max_element() <= 0.0 {
+                continue;
+            }
+            let sp = ls.shadow_ray(self.offset, &sh.hit, sh.prim);
+            if visible(scene, &sp, sh, c) {
+                l += f * ls.power / ls.r2;
             }
         }
-        if areas.is_empty() {
+        let n_area = scene.area_light_count();
+        if n_area == 0 {
             return l;
         }
-        let k = rng.random_range(0..areas.len());
-        let (shape, le) = areas[k];
-        // The sample point and the emitter-side test in R; densities and BSDF in f64.
-        let s = sample_emitter(scene, shape, rng);
-        let to = &s.p - &sh.hit.p;
-        if s.n.dot(&to) >= R::zero() || sh.hit.n.dot(&to) <= R::zero() {
+        let k = rng.random_range(0..n_area);
+        let light = scene.area_light(k);
+        // The sample point and both side tests in R; densities and BSDF in f64.
+        let Some(s) = sample_area_light(light, &sh.hit.p, &sh.hit.n, rng) else {
+            return l;
+        };
+        if s.cos_l <= 0.0 {
             return l;
         }
-        let (wi, r2) = unit_and_r2(&to);
-        let cos_l = -dv(&s.n).dot(wi);
-        if cos_l <= 0.0 {
-            return l;
-        }
-        let (f, pdf_b) = eval(material, n, wo, wi);
+        let (f, pdf_b) = eval(material, n, wo, s.wi);
         if f.max_element() <= 0.0 {
             return l;
         }
-        let pdf_l = r2 / (cos_l * areas.len() as f64) * s.pdf_area;
+        let pdf_l = s.r2 / (s.cos_l * n_area as f64) * s.pdf_area;
         let sp = self.offset.spawn_to(&sh.hit, sh.prim, &s.p);
         if visible(scene, &sp, sh, c) {
-            l += f * le / pdf_l * mis(pdf_l, pdf_b);
+            l += f * light.radiance / pdf_l * mis(pdf_l, pdf_b);
         }
         l
     }
 }
 
-impl<R: Real> Integrator<R> for PathTracer {
-    fn channels(&self) -> Vec<&'static str> {
-        vec!["R", "G", "B", "R.var", "G.var", "B.var"]
-    }
-
-    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters) -> Vec<f64> {
-        let mut sum = DVec3::ZERO;
-        let mut sum2 = DVec3::ZERO;
-        for s in 0..self.spp {
-            let mut rng = pixel_rng(self.seed, x, y, s);
-            let (jx, jy) = if self.spp == 1 {
-                (0.5, 0.5)
-            } else {
-                (rng.random::<f64>(), rng.random::<f64>())
-            };
-            let ray: Ray<R> = scene.camera.ray(f64::from(x) + jx, f64::from(y) + jy);
-            counters.primary();
-            let v = self.li(scene, ray, &mut rng, counters);
-            sum += v;
-            sum2 += v * v;
-        }
-        let n = f64::from(self.spp);
-        let mean = sum / n;
-        // Variance of the mean: the unbiased sample variance divided by n (0 for one sample).
-        let var = if self.spp > 1 {
-            ((sum2 - sum * mean) / (n - 1.0)).max(DVec3::ZERO) / n
-        } else {
-            DVec3::ZERO
-        };
-        vec![mean.x, mean.y, mean.z, var.x, var.y, var.z]
+impl<R: Real> Radiance<R> for PathTracer {
+    fn li(&self, scene: &Scene<R>, ray: Ray<R>, rng: &mut SmallRng, counters: &Counters) -> DVec3 {
+        self.trace(scene, ray, rng, counters)
     }
 }

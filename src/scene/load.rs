@@ -12,8 +12,8 @@ use super::{
     WhittedDefects,
 };
 use crate::offset::OffsetStrategy;
+use crate::options::IntegratorKind;
 use crate::real::Precision;
-use crate::render::IntegratorKind;
 
 /// The largest accepted image width or height.
 pub const MAX_RESOLUTION: u32 = 16384;

@@ -1,9 +1,10 @@
 //! Scenes: the TOML format ([`desc`]), validation and loading ([`load_scene`]), OBJ meshes
-//! ([`obj`]), the pinhole camera ([`camera`]), and the scene in a precision `R` with its BVH
-//! ([`Scene`]).
+//! ([`obj`]), the pinhole camera ([`camera`]), and the scene in a precision `R` with its BVH, its
+//! materials and its lights ([`Scene`], [`Light`]).
 
 pub mod camera;
 pub mod desc;
+mod light;
 mod load;
 pub mod obj;
 mod runtime;
@@ -11,6 +12,7 @@ mod runtime;
 use std::path::PathBuf;
 
 pub use camera::Camera;
+pub use light::{AreaLight, Emitter, Light};
 pub use load::{
     check_bounces, check_resolution, load_scene, parse_scene, MAX_BOUNCES, MAX_COORDINATE,
     MAX_RESOLUTION,
@@ -18,8 +20,9 @@ pub use load::{
 pub use runtime::{IntersectConfig, Prim, PrimId, Scene, SceneHit};
 
 use crate::offset::OffsetStrategy;
+use crate::options::IntegratorKind;
+pub use crate::options::WhittedDefects;
 use crate::real::Precision;
-use crate::render::IntegratorKind;
 
 /// A material, validated.
 #[derive(Clone, Debug, PartialEq)]
@@ -187,18 +190,6 @@ pub struct RenderDefaults {
     /// Intersection formulations chosen by the scene (at most one per primitive kind), e.g.
     /// `plane/hesse`; kinds not listed keep the default.
     pub formulations: Vec<crate::shapes::Formulation>,
-}
-
-/// Deliberate defects of the Whitted integrator, so tests can show that the external checks catch
-/// them (tests/regress.rs). Never set by a scene file or the CLI.
-#[doc(hidden)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct WhittedDefects {
-    /// Glass: the Fresnel reflectance replaced by its value at normal incidence,
-    /// `((η−1)/(η+1))²`, at every angle (total internal reflection still reflects everything).
-    pub fresnel_constant: bool,
-    /// No shadow rays: every light counts as visible.
-    pub no_shadows: bool,
 }
 
 /// A scene file, parsed and validated, independent of precision.

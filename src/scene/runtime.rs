@@ -1,6 +1,9 @@
-//! The scene in a precision `R`: flat primitives, the BVH over the bounded ones, and queries.
+//! The scene in a precision `R`: flat primitives, the BVH over the bounded ones, and queries;
+//! the materials by shape and the lights in `R`, so integrators never read the file description.
 
 use std::ops::Range;
+
+use glam::DVec3;
 
 use crate::accel::{BuildOptions, Bvh};
 use crate::geometry::{Ray, Vec3};
@@ -10,7 +13,8 @@ use crate::shapes::{
     QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
 };
 
-use super::{Camera, Geometry, LoadedScene};
+use super::light::build_lights;
+use super::{AreaLight, Camera, Geometry, Light, LoadedScene, Material, WhittedDefects};
 
 /// Index of a primitive in [`Scene::prims`].
 pub type PrimId = u32;
@@ -96,8 +100,6 @@ pub struct SceneHit<R> {
 /// The scene in precision `R`.
 #[derive(Debug)]
 pub struct Scene<R: Real> {
-    /// The validated description (materials, lights, f64 geometry).
-    pub spec: LoadedScene,
     /// Camera in `R`.
     pub camera: Camera<R>,
     /// Every primitive, shapes in file order, a mesh's triangles in file order.
@@ -114,6 +116,21 @@ pub struct Scene<R: Real> {
     bvh: Bvh<R>,
     /// Warnings from building in `R` (triangles degenerate after rounding).
     pub warnings: Vec<String>,
+    /// Materials in file order (indexed by [`super::ShapeSpec::material`]).
+    pub materials: Vec<Material>,
+    /// For each `[[shapes]]` entry, the index of its material in `materials`.
+    pub shape_materials: Vec<usize>,
+    /// Lights in file order, in `R`.
+    pub lights: Vec<Light<R>>,
+    /// Indices into `lights` of the area lights, in file order (what light sampling picks from).
+    area_lights: Vec<usize>,
+    /// For each `[[shapes]]` entry, the index into `lights` of the first area light on it.
+    shape_emitter: Vec<Option<usize>>,
+    /// Ambient light for Whitted renders.
+    pub ambient: Option<DVec3>,
+    /// Deliberate defects of the Whitted integrator (tests only).
+    #[doc(hidden)]
+    pub whitted_defects: WhittedDefects,
 }
 
 /// A box containing the primitive as represented in `R` (outward-rounded where it is computed).
@@ -232,8 +249,18 @@ impl<R: Real> Scene<R> {
             }
         }
         let bvh = Bvh::build(&boxes, &BuildOptions::default());
+        let lights = build_lights::<R>(spec);
+        let area_lights: Vec<usize> = (0..lights.len())
+            .filter(|&i| matches!(lights[i], Light::Area(_)))
+            .collect();
+        // The first area light on a shape is the one its emission comes from.
+        let mut shape_emitter = vec![None; spec.shapes.len()];
+        for &i in area_lights.iter().rev() {
+            if let Light::Area(a) = &lights[i] {
+                shape_emitter[a.shape] = Some(i);
+            }
+        }
         Scene {
-            spec: spec.clone(),
             camera: Camera::new(&spec.camera),
             prims,
             shape_prims,
@@ -242,6 +269,56 @@ impl<R: Real> Scene<R> {
             bounded,
             bvh,
             warnings,
+            materials: spec.materials.iter().map(|(_, m)| m.clone()).collect(),
+            shape_materials: spec.shapes.iter().map(|s| s.material).collect(),
+            lights,
+            area_lights,
+            shape_emitter,
+            ambient: spec.ambient.map(DVec3::from_array),
+            whitted_defects: spec.render.whitted_defects,
+        }
+    }
+
+    /// The material of primitive `prim`.
+    #[must_use]
+    pub fn material(&self, prim: PrimId) -> &Material {
+        let shape = self.prims[prim as usize].shape_index as usize;
+        &self.materials[self.shape_materials[shape]]
+    }
+
+    /// The first area light on `[[shapes]]` entry `shape`, if it emits.
+    #[must_use]
+    pub fn emitter_of(&self, shape: u32) -> Option<&AreaLight<R>> {
+        match self.shape_emitter.get(shape as usize).copied().flatten() {
+            Some(i) => match &self.lights[i] {
+                Light::Area(a) => Some(a),
+                _ => None,
+            },
+            None => None,
+        }
+    }
+
+    /// The radiance `[[shapes]]` entry `shape` emits (its first area light's), if any.
+    #[must_use]
+    pub fn emission(&self, shape: u32) -> Option<DVec3> {
+        self.emitter_of(shape).map(|a| a.radiance)
+    }
+
+    /// The number of area lights.
+    #[must_use]
+    pub fn area_light_count(&self) -> usize {
+        self.area_lights.len()
+    }
+
+    /// The `k`-th area light in file order.
+    ///
+    /// # Panics
+    /// When `k >= self.area_light_count()`.
+    #[must_use]
+    pub fn area_light(&self, k: usize) -> &AreaLight<R> {
+        match &self.lights[self.area_lights[k]] {
+            Light::Area(a) => a,
+            _ => unreachable!("area_lights indexes area lights only"),
         }
     }
 
