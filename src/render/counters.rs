@@ -13,7 +13,7 @@ pub struct Counters {
     /// Shadow rays.
     pub shadow: AtomicU64,
     /// Shadow rays that hit the primitive they start on where exact geometry rules that out
-    /// (self-intersection, "acne"; see [`shadow::visible`] for which cases count).
+    /// (self-intersection, "acne"; see [`super::shadow::visible`] for which cases count).
     pub shadow_self_hits: AtomicU64,
 }
 

@@ -2,9 +2,11 @@
 //!
 //! Module graph (no cycles): [`sampling`] (random numbers, frames) ← [`bsdf`] (every BSDF and
 //! the Fresnel weight), [`lights`] (delta-light evaluation, emitter sampling, light densities);
-//! [`shadow`] (visibility rays); [`pixel`] (the camera-sample loop of the radiance integrators);
-//! the integrators [`whitted`], [`path`] (also `direct`) and [`aov`] build on those and plug into
-//! the tile loop here. The options they read are [`crate::options`], shared with the scene loader.
+//! [`shadow`] (visibility rays); `counters` ([`Counters`], [`RenderStats`]); `pixel` (the
+//! `Integrator` trait every integrator implements for the tile loop here, and the one
+//! camera-sample loop of the radiance integrators); the integrators [`whitted`], [`path`] (also
+//! `direct`) and [`aov`] build on those. The options they read are [`crate::options`], shared
+//! with the scene loader, which imports nothing from `render`.
 //!
 //! Geometry — camera rays, intersections, hit points, normals, spawned rays — runs in the render's
 //! precision `R`; radiometry (colours, BRDF values, light sums) is accumulated in `f64` for every

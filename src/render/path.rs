@@ -18,7 +18,7 @@
 //! sample points, and the side tests that decide whether a ray is cast. Random numbers, BSDF
 //! values, densities, MIS weights and radiance sums are `f64`.
 //!
-//! Pixel sampling is the shared loop of [`super::pixel::Pixels`] (the pixel centre for one sample,
+//! Pixel sampling is the shared loop of `pixel::Pixels` (the pixel centre for one sample,
 //! uniform positions in the pixel for more), which also returns the per-pixel variance of the
 //! mean, for Mitsuba-style Z-tests.
 
@@ -42,7 +42,7 @@ use crate::options::RenderOptions;
 pub const RR_DEPTH: u32 = 5;
 
 /// The `path` (or, with `direct = true`, the `direct`) integrator (its pixel loop is
-/// [`super::pixel::Pixels`]).
+/// `pixel::Pixels`).
 pub struct PathTracer {
     max_depth: u32,
     offset: OffsetStrategy,

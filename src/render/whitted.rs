@@ -30,7 +30,7 @@ use super::pixel::Radiance;
 use super::shadow::visible;
 use crate::options::RenderOptions;
 
-/// The Whitted integrator (its pixel loop is [`super::pixel::Pixels`]).
+/// The Whitted integrator (its pixel loop is `pixel::Pixels`).
 pub struct Whitted {
     max_depth: u32,
     offset: OffsetStrategy,
