@@ -27,13 +27,13 @@ use std::cmp::Ordering;
 use std::path::Path;
 
 use raycheck::geometry::{Ray, Vec3};
-use raycheck::oracle::{exact_hit, Feature};
+use raycheck::oracle::{exact_hit, ExactT, Feature};
 use raycheck::real::{Mp, Real};
 use raycheck::shapes::{
-    cast_real, Aabb, BoxMethod, Disc, Formulation, Hit, Plane, Quadric, Shape, ShapeKind, Sphere,
-    Triangle, TriangleMethod,
+    cast_real, Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
+    QuadricMethod, Shape, ShapeKind, Sphere, SphereMethod, Triangle, TriangleMethod,
 };
-use rug::Rational;
+use rug::{Float, Rational};
 
 // ---------------------------------------------------------------------------------------------
 // Decoding
@@ -657,6 +657,12 @@ pub fn check_all<R: Real>(
             hit.as_ref(),
             given_normal_ok,
         );
+        if let Err(msg) = judge_exact(shape, f, &ray, &t_min, &t_max, hit.as_ref()) {
+            panic!(
+                "{msg}\n  formulation: {f} in {}\n  shape: {shape:?}\n  ray: {ray:?}\n  t range: ({t_min:?}, {t_max:?})\n  hit: {hit:?}",
+                R::NAME
+            );
+        }
         hits.push((f, hit));
     }
     if shape.kind() == ShapeKind::Box {
@@ -669,6 +675,37 @@ pub fn check_all<R: Real>(
             .map(|(_, h)| h.is_some())
             .expect("watertight ran");
         check_watertight(tri, &ray, &t_min, &t_max, wt);
+        check_watertight_pair(tri, &ray, &t_min, &t_max, wt);
+    }
+}
+
+/// `watertight-exact-edges` and `watertight-no-leak` ([`judge_watertight_pair`]) for the triangle
+/// and its [`neighbour`] across the edge the ray passes nearest (the smallest exact edge function),
+/// `hit` being the watertight formulation's answer for `tri`.
+pub fn check_watertight_pair<R: Real>(
+    tri: &Triangle<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+    hit: bool,
+) {
+    let Some((_, mags)) = watertight_exact_edges(tri, ray) else {
+        return;
+    };
+    let k = (0..3)
+        .min_by(|&a, &b| mags[a].total_cmp(&mags[b]))
+        .expect("three edges");
+    let result = match neighbour(tri, k) {
+        Some(nb) => {
+            let hit_b = nb
+                .intersect(TriangleMethod::Watertight, ray, t_min, t_max)
+                .is_some();
+            judge_watertight_pair(tri, &nb, ray, t_min, t_max, hit, hit_b)
+        }
+        None => judge_watertight_edges(tri, ray, t_min, t_max, hit),
+    };
+    if let Err(msg) = result {
+        panic!("{msg}\n  triangle: {tri:?}\n  ray: {ray:?}\n  t range: ({t_min:?}, {t_max:?})");
     }
 }
 
@@ -1092,6 +1129,36 @@ pub fn watertight_claim<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> Option<bool> {
+    let parts = watertight_parts(tri, ray, t_min, t_max)?;
+    let (bf, m) = (&parts.b, parts.m);
+    if bf.iter().any(|x| *x <= -m) && m < 0.25 {
+        return Some(false);
+    }
+    if !bf.iter().all(|x| *x >= m) {
+        return None;
+    }
+    parts.t_clear
+}
+
+/// The exact quantities behind [`watertight_claim`], where its magnitude conditions hold.
+struct WatertightParts {
+    /// The exact barycentrics `bₖ = eₖ/det`, in `f64`.
+    b: Vec<f64>,
+    /// The barycentric margin `m`.
+    m: f64,
+    /// `Some(true)` when the exact `t` is inside `(max(t_min, 0), t_max)` by the margin `M`,
+    /// `Some(false)` when outside the range by `M` (or a bound is NaN), `None` in between.
+    t_clear: Option<bool>,
+}
+
+/// [`watertight_claim`]'s exact derivation (and its `exact-sheared-agrees-with-oracle` check);
+/// `None` where a magnitude condition fails.
+fn watertight_parts<R: Real>(
+    tri: &Triangle<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<WatertightParts> {
     if !ray.is_valid() {
         return None;
     }
@@ -1221,28 +1288,26 @@ pub fn watertight_claim<R: Real>(
     let kappa = a_mag * a_mag / det_f;
     let m = (1024.0 * u * kappa).max(1e-3);
     let bf: Vec<f64> = b.iter().map(Rational::to_f64).collect();
-    if bf.iter().any(|x| *x <= -m) && m < 0.25 {
-        return Some(false);
-    }
-    if !bf.iter().all(|x| *x >= m) {
-        return None;
-    }
     let tf = t.to_f64();
     let margin =
         1e-3 * tf.abs() + 4096.0 * u * z_mag * (1.0 + (a_mag * a_mag + a_mag * z_mag) / det_f);
     let lo_t = t_min.to_f64().max(0.0);
     let hi_t = t_max.to_f64();
-    if t_min.is_nan() || t_max.is_nan() {
+    let t_clear = if t_min.is_nan() || t_max.is_nan() {
         // Nothing is inside a range with a NaN end.
-        return Some(false);
-    }
-    if tf - lo_t > margin && hi_t - tf > margin {
-        return Some(true);
-    }
-    if tf < t_min.to_f64() - margin || tf > hi_t + margin {
-        return Some(false);
-    }
-    None
+        Some(false)
+    } else if tf - lo_t > margin && hi_t - tf > margin {
+        Some(true)
+    } else if tf < t_min.to_f64() - margin || tf > hi_t + margin {
+        Some(false)
+    } else {
+        None
+    };
+    Some(WatertightParts {
+        b: bf,
+        m,
+        t_clear,
+    })
 }
 
 /// `watertight-agrees-with-oracle`: wherever [`watertight_claim`] claims an answer, the watertight
@@ -1257,6 +1322,972 @@ pub fn check_watertight<R: Real>(tri: &Triangle<R>, ray: &Ray<R>, t_min: &R, t_m
             if hit { "hit" } else { "miss" },
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Every formulation against the exact answer
+// ---------------------------------------------------------------------------------------------
+//
+// For spheres, planes, discs, quadrics and boxes, [`exact_claim`] derives from the exact answer
+// (the oracle's rational algebra, `raycheck::oracle`) what the formulation *must* report wherever
+// a margin certifies it: its own rounding error, bounded a priori from the magnitudes it works
+// with, cannot move the decision across. [`judge`] then compares the formulation's hit with that
+// claim: hit/miss equal, `t` the nearest exact root within the bound, the hit point within the
+// bound of `o + t·d`, the normal the exact one. Where no margin certifies the answer (tangent
+// rays, hits within the error of a range end, a box edge, magnitudes outside `R`'s range) there
+// is no claim, and only the sanity checks of [`check_hit`] apply.
+//
+// The bounds are Higham's (`γ(n) = n·u/(1 − n·u)`, `u = 2^−BITS`) on the formulation's own
+// sequence of operations, evaluated in `f64` from exact values; `SLACK` absorbs that evaluation.
+// Underflow adds at most `η` (the least subnormal of `R`, 0 for MPFR) per operation, which the
+// bounds add explicitly; overflow is excluded by the magnitude windows.
+
+/// Relative slack on every bound evaluated in `f64` (its own rounding is ~10⁻¹⁶).
+const SLACK: f64 = 1.0 + 1.0 / 1024.0;
+
+/// Higham's `γ(n)` for unit roundoff `u`.
+fn gam(n: f64, u: f64) -> f64 {
+    n * u / (1.0 - n * u)
+}
+
+/// The unit roundoff `u = 2^−BITS` of `R`.
+fn unit<R: Real>() -> f64 {
+    pow2(-(R::MANTISSA_BITS as i32))
+}
+
+/// The least positive (subnormal) value of `R` as an `f64`: the absolute error one underflowing
+/// operation can add (0 for MPFR types, whose exponent range no fuzz input leaves).
+fn eta<R: Real>() -> f64 {
+    if overflow_limit::<R>().is_finite() {
+        R::zero().next_up().to_f64()
+    } else {
+        0.0
+    }
+}
+
+/// The smallest normal value of `R` as an `f64` (0 for MPFR types).
+fn min_normal<R: Real>() -> f64 {
+    let max = overflow_limit::<R>();
+    if !max.is_finite() {
+        return 0.0;
+    }
+    pow2(2 - max.log2().ceil() as i32)
+}
+
+/// The working precision for differences of exact values (far below any bound of `R`).
+fn diff_prec<R: Real>() -> u32 {
+    2 * R::MANTISSA_BITS + 128
+}
+
+fn f3(q: &Q3) -> [f64; 3] {
+    [q[0].to_f64(), q[1].to_f64(), q[2].to_f64()]
+}
+
+fn abs3(v: [f64; 3]) -> [f64; 3] {
+    v.map(f64::abs)
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    dot(v, v).sqrt()
+}
+
+/// `x − q` for an exact `x`, taken at `prec` bits and rounded to `f64`.
+fn exact_minus(x: &ExactT, q: &Rational, prec: u32) -> f64 {
+    match x {
+        ExactT::Rational(t) => Rational::from(t - q).to_f64(),
+        ExactT::Quadratic(_) => {
+            let f = x.to_float(prec);
+            Float::with_val(prec, &f - q).to_f64()
+        }
+    }
+}
+
+/// Where the exact `x` lies relative to the bound `b` of `R`, with margin `tol`: `Greater` when
+/// `x > b + tol`, `Less` when `x < b − tol`, `None` within the margin or for a NaN bound.
+fn side<R: Real>(x: &ExactT, b: &R, tol: f64) -> Option<Ordering> {
+    match b.to_rational() {
+        Some(q) => {
+            let diff = exact_minus(x, &q, diff_prec::<R>());
+            if diff > tol {
+                Some(Ordering::Greater)
+            } else if diff < -tol {
+                Some(Ordering::Less)
+            } else {
+                None
+            }
+        }
+        None if b.is_nan() => None,
+        None if b.is_sign_negative() => Some(Ordering::Greater),
+        None => Some(Ordering::Less),
+    }
+}
+
+/// `Some(true)` when the exact `x` is in `(t_min, t_max)` by the margin `tol`, `Some(false)` when
+/// it is outside by `tol` (or a bound is NaN: every formulation's open-range test then fails),
+/// `None` in between.
+fn range_claim<R: Real>(x: &ExactT, t_min: &R, t_max: &R, tol: f64) -> Option<bool> {
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(false);
+    }
+    match (side(x, t_min, tol), side(x, t_max, tol)) {
+        (Some(Ordering::Greater), Some(Ordering::Less)) => Some(true),
+        (Some(Ordering::Less), _) | (_, Some(Ordering::Greater)) => Some(false),
+        _ => None,
+    }
+}
+
+/// What the normal of a claimed hit must be.
+#[derive(Clone, Debug)]
+pub enum NormalClaim<R> {
+    /// Exactly this vector (planes and discs: the stored normal; boxes: `±eᵢ`).
+    Exact(Vec3<R>),
+    /// Within Euclidean distance `.1` of the unit vector `.0` (spheres).
+    Near([f64; 3], f64),
+    /// No claim (quadrics; box hits near an edge or a corner).
+    Free,
+}
+
+/// A claimed hit: the exact nearest root and the bounds the formulation's answer must meet.
+#[derive(Clone, Debug)]
+pub struct HitClaim<R> {
+    /// The exact `t` of the nearest hit in range.
+    pub t: ExactT,
+    /// Bound on `|t − t_exact|` for the formulation's `t`.
+    pub t_tol: f64,
+    /// Componentwise bound on `|p − (o + t_exact·d)|` for the formulation's point.
+    pub p_tol: [f64; 3],
+    /// The normal.
+    pub normal: NormalClaim<R>,
+}
+
+/// What the exact answer certifies for one formulation on one query.
+#[derive(Clone, Debug)]
+pub enum Claim<R> {
+    /// It must miss.
+    Miss,
+    /// It must hit, as described.
+    Hit(HitClaim<R>),
+}
+
+/// The componentwise bound on the point `o + t·d` as `Ray::at` rounds it (`fl(o + fl(d·t))`:
+/// `u·|t·d|` and `u·|p|`, with `|t| ≤ |t_exact| + t_tol`), plus `t_tol·|d|` from the error of `t`.
+fn ray_point_tol(o: [f64; 3], d: [f64; 3], t_abs: f64, t_tol: f64, u: f64, eta: f64) -> [f64; 3] {
+    std::array::from_fn(|i| {
+        let td = (t_abs + t_tol) * d[i].abs();
+        (t_tol * d[i].abs() + 2.0 * u * (o[i].abs() + 2.0 * td) + 2.0 * eta) * SLACK
+    })
+}
+
+/// What the exact answer certifies for formulation `f` of `shape` on this query (see the section
+/// comment above); `None` for no claim, and always for triangles (judged by
+/// [`check_watertight`] and [`judge_watertight_edges`]).
+#[must_use]
+pub fn exact_claim<R: Real>(
+    shape: &Shape<R>,
+    f: Formulation,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<Claim<R>> {
+    if !ray.is_valid() {
+        // `invalid-ray-misses` covers these.
+        return None;
+    }
+    match (shape, f) {
+        (Shape::Plane(p), Formulation::Plane(m)) => {
+            plane_claim(p, m == PlaneMethod::Hesse, ray, t_min, t_max)
+        }
+        (Shape::Disc(d), Formulation::Disc(m)) => {
+            disc_claim(d, m == DiscMethod::Hesse, ray, t_min, t_max)
+        }
+        (Shape::Sphere(s), Formulation::Sphere(m)) => sphere_claim(s, m, ray, t_min, t_max),
+        (Shape::Quadric(q), Formulation::Quadric(m)) => quadric_claim(q, m, ray, t_min, t_max),
+        (Shape::Box(b), Formulation::Box(_)) => box_claim(b, ray, t_min, t_max),
+        _ => None,
+    }
+}
+
+/// The exact `t = n·(p₀ − o)/(n·d)` of the plane `n·(x − p₀) = 0` and the bound on the `t` a plane
+/// or disc formulation computes for it (`hesse`: `fl(n·p₀) − fl(n·o)`, else `n·fl(p₀ − o)`).
+///
+/// The numerator is off by at most `γ(4)·S` (Hesse: `S = Σ|nᵢ|(|p₀ᵢ| + |oᵢ|)`, the two rounded dot
+/// products and their difference; point-normal: `S = Σ|nᵢ||p₀ᵢ − oᵢ|`, the rounded difference
+/// and the dot product), `n·d` by `γ(3)·Σ|nᵢdᵢ|`, each plus `2η` of underflow: relative errors
+/// `α`, `β` of the exact values, and the quotient rounds once more, so
+/// `|t/t_exact − 1| ≤ (1 + α)(1 + u)/(1 − β) − 1`. No claim when `α` or `β` exceeds `1/8` (the
+/// plane is nearly parallel to the ray or passes nearly through its origin) or a magnitude leaves
+/// `R`'s range.
+fn plane_t<R: Real>(
+    n: &Vec3<R>,
+    p0: &Vec3<R>,
+    hesse: bool,
+    ray: &Ray<R>,
+) -> Option<(Rational, f64)> {
+    let (o, d) = raycheck::oracle::exact_ray(ray)?;
+    let nq = n.to_rational()?;
+    let pq = p0.to_rational()?;
+    let nd = qdot(&nq, &d);
+    let num = qdot(&nq, &qsub(&pq, &o));
+    if nd == 0 || num == 0 {
+        return None;
+    }
+    let t = Rational::from(&num / &nd);
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let (nf, df, of, pf) = (abs3(f3(&nq)), abs3(f3(&d)), abs3(f3(&o)), abs3(f3(&pq)));
+    let (_, hi) = normal_window::<R>();
+    let limit = overflow_limit::<R>();
+    if !in_window::<R>(max_abs(df)) || max_abs(of) > hi || max_abs(pf) > hi {
+        return None;
+    }
+    let s = if hesse {
+        dot(nf, add(pf, of))
+    } else {
+        dot(nf, abs3(f3(&qsub(&pq, &o))))
+    };
+    let alpha = (gam(4.0, u) * s + 2.0 * eta) / num.to_f64().abs();
+    let beta = (gam(3.0, u) * dot(nf, df) + 2.0 * eta) / nd.to_f64().abs();
+    if !(alpha <= 0.125 && beta <= 0.125) {
+        return None;
+    }
+    // (1 + α)(1 + u)/(1 − β) − 1, written so that f64 does not round a tiny `u` (Mp<64>'s 2⁻⁶⁴)
+    // away.
+    let rel = (alpha + u + alpha * u + beta) / (1.0 - beta);
+    let tf = t.to_f64().abs();
+    let tol = rel * tf * SLACK + eta;
+    // t·d and o + t·d stay finite.
+    if !((tf + tol) * max_abs(df) + max_abs(of) <= limit / 16.0) {
+        return None;
+    }
+    Some((t, tol))
+}
+
+/// The claim for a plane formulation: the exact `t` clearly in range (a hit at it, the point on
+/// the ray, the stored normal) or clearly outside (a miss).
+fn plane_claim<R: Real>(
+    p: &Plane<R>,
+    hesse: bool,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<Claim<R>> {
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(Claim::Miss);
+    }
+    let (t, tol) = plane_t(&p.normal, &p.point, hesse, ray)?;
+    let t = ExactT::Rational(t);
+    if !range_claim(&t, t_min, t_max, tol)? {
+        return Some(Claim::Miss);
+    }
+    let tf = t.to_float(64).to_f64().abs();
+    let p_tol = ray_point_tol(
+        ray.o.to_f64(),
+        ray.d.to_f64(),
+        tf,
+        tol,
+        unit::<R>(),
+        eta::<R>(),
+    );
+    Some(Claim::Hit(HitClaim {
+        t,
+        t_tol: tol,
+        p_tol,
+        normal: NormalClaim::Exact(p.normal.clone()),
+    }))
+}
+
+/// The claim for a disc formulation: `t` as for the plane, then the inside test
+/// `|p − c|² ≤ r²` on the computed point. With `δᵢ` the bound on `pᵢ − cᵢ` (the point's bound plus
+/// the rounding of the difference), the computed squared distance is within
+/// `E = Σ(2|pcᵢ|δᵢ + δᵢ²) + γ(3)·Σ(|pcᵢ| + δᵢ)²` of the exact one and `r²` within `u·r²`; the
+/// decision is claimed when `|r² − |p − c|²|` exceeds twice their sum.
+fn disc_claim<R: Real>(
+    dc: &Disc<R>,
+    hesse: bool,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<Claim<R>> {
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(Claim::Miss);
+    }
+    let (t, tol) = plane_t(&dc.normal, &dc.center, hesse, ray)?;
+    let te = ExactT::Rational(t.clone());
+    if !range_claim(&te, t_min, t_max, tol)? {
+        return Some(Claim::Miss);
+    }
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let (o, d) = raycheck::oracle::exact_ray(ray)?;
+    let c = dc.center.to_rational()?;
+    let r = dc.radius.to_rational()?;
+    let pc = qsub(&raycheck::oracle::rational::point_at(&o, &d, &t), &c);
+    let gap = (Rational::from(&r * &r) - qdot(&pc, &pc)).to_f64();
+    let p_tol = ray_point_tol(
+        ray.o.to_f64(),
+        ray.d.to_f64(),
+        t.to_f64().abs(),
+        tol,
+        u,
+        eta,
+    );
+    let pcf = abs3(f3(&pc));
+    let delta: [f64; 3] = std::array::from_fn(|i| p_tol[i] + u * (pcf[i] + p_tol[i]));
+    let spread: [f64; 3] = std::array::from_fn(|i| pcf[i] + delta[i]);
+    let rf = r.to_f64();
+    let e = (0..3)
+        .map(|i| 2.0 * pcf[i] * delta[i] + delta[i] * delta[i])
+        .sum::<f64>()
+        + gam(3.0, u) * dot(spread, spread)
+        + u * rf * rf
+        + 4.0 * eta;
+    let limit = overflow_limit::<R>();
+    if !(dot(spread, spread) <= limit / 16.0 && rf * rf <= limit / 16.0) {
+        return None;
+    }
+    let margin = 2.0 * e * SLACK;
+    if gap < -margin {
+        return Some(Claim::Miss);
+    }
+    if gap <= margin {
+        return None;
+    }
+    Some(Claim::Hit(HitClaim {
+        t: te,
+        t_tol: tol,
+        p_tol,
+        normal: NormalClaim::Exact(dc.normal.clone()),
+    }))
+}
+
+/// The claim for a sphere formulation (one bound for all three: the weakest formulation's).
+///
+/// With `f = o − c`, `L = |f|`, `r`, the exact distance from tangency is
+/// `Δ = r² − h² = ((d·f)² − |d|²(|f|² − r²))/|d|²` (`h` the distance from the centre to the
+/// line). Each formulation's discriminant, in these units, is off by less than
+/// `K·u·(L² + r²)`: the algebraic `b² − 4ac` by `16u(2L² + r²)` (its inputs `a`, `b`, `c` are
+/// off by `γ(3)a`, `γ(4)|b|`, `γ(6)(L² + r²)`), the geometric `r² − (|l|² − t_ca²·|d|²)` by
+/// `28u·L² + u·r²`, Haines's `r − |l|` by `24u(L + r)`, i.e. `48u(L + r)²` in `Δ`. The decision
+/// is claimed when `|Δ| > 256u(L² + r²)`, twice the worst of them. The roots then move by less
+/// than `(9u(L + r) + 32u(L² + r²)/√Δ)/|d|` (first order: the error of the sum `−b ± √disc` and of
+/// `√disc`, divided by `2a`); the claim allows `(32u(L + r) + 128u(L² + r²)/√Δ)/|d|` and only
+/// when that is below half the distance between the roots, so the far root is always outside it.
+/// Every exact root must be clear of both range ends by it (the choice of root is then exact).
+fn sphere_claim<R: Real>(
+    s: &Sphere<R>,
+    m: SphereMethod,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<Claim<R>> {
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(Claim::Miss);
+    }
+    let (o, d) = raycheck::oracle::exact_ray(ray)?;
+    let c = s.center.to_rational()?;
+    let r = s.radius.to_rational()?;
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let f = qsub(&o, &c);
+    let a = qdot(&d, &d);
+    let bp = qdot(&d, &f);
+    let cp = qdot(&f, &f) - Rational::from(&r * &r);
+    let disc = Rational::from(&bp * &bp) - Rational::from(&a * &cp);
+    let (ff, df, of, cf) = (f3(&f), f3(&d), ray.o.to_f64(), s.center.to_f64());
+    let (l, rf, dn) = (norm(ff), r.to_f64(), norm(df));
+    let (_, hi) = normal_window::<R>();
+    let limit = overflow_limit::<R>();
+    let windows = in_window::<R>(max_abs(df))
+        && in_window::<R>(max_abs(ff).max(rf))
+        && in_window::<R>(rf)
+        && max_abs(of) <= hi
+        && max_abs(cf) <= hi
+        && (dn * (l + rf)).powi(2) <= limit / 64.0;
+    if !windows {
+        return None;
+    }
+    let mag2 = l * l + rf * rf;
+    let delta = Rational::from(&disc / &a).to_f64();
+    let k_dec = 256.0 * u * mag2 + 64.0 * eta;
+    if delta < -k_dec {
+        return Some(Claim::Miss);
+    }
+    if delta <= k_dec {
+        return None;
+    }
+    let sq = delta.sqrt();
+    let tol = ((32.0 * u * (l + rf) + 128.0 * u * mag2 / sq) / dn + 8.0 * eta) * SLACK;
+    if tol >= 0.5 * sq / dn {
+        return None;
+    }
+    let b = Rational::from(2) * &bp;
+    let roots = raycheck::oracle::quadratic::roots(&a, &b, &cp)?;
+    let mut chosen = None;
+    for t in roots {
+        if range_claim(&t, t_min, t_max, tol)? {
+            chosen = Some(t);
+            break;
+        }
+    }
+    let Some(t) = chosen else {
+        return Some(Claim::Miss);
+    };
+    let tf = t.to_float(64).to_f64().abs();
+    let on_ray = ray_point_tol(of, df, tf, tol, u, eta);
+    // The exact normal (p − c)/r, from p − c = f + t·d taken at high precision.
+    let prec = diff_prec::<R>();
+    let tq = t.to_float(prec);
+    let local: [f64; 3] = std::array::from_fn(|i| {
+        let x = Float::with_val(prec, &tq * &d[i]);
+        Float::with_val(prec, x + &f[i]).to_f64()
+    });
+    let n_e = scale(local, 1.0 / rf);
+    let n_tol = (2.0 * 3f64.sqrt() * max_abs(on_ray) / rf + 32.0 * u) * SLACK;
+    let normal = if n_tol < 0.25 {
+        NormalClaim::Near(n_e, n_tol)
+    } else {
+        NormalClaim::Free
+    };
+    let p_tol = if m == SphereMethod::Haines {
+        // Re-projected radially: the point on the ray moves by at most its distance to the
+        // sphere (≤ the Euclidean length of its bound), then rounds (pbrt-v4's γ(5)·|p − c|
+        // and γ(1)·|p|).
+        let e = 3f64.sqrt() * max_abs(on_ray);
+        std::array::from_fn(|i| {
+            (2.0 * e + gam(5.0, u) * rf + gam(2.0, u) * (cf[i].abs() + rf) + 4.0 * eta) * SLACK
+        })
+    } else {
+        on_ray
+    };
+    Some(Claim::Hit(HitClaim {
+        t,
+        t_tol: tol,
+        p_tol,
+        normal,
+    }))
+}
+
+/// `Σ|kⱼ|·monomialⱼ(x)` over the ten terms of `Q`, for non-negative `x`: the magnitude every
+/// rounding in an evaluation of `Q` near `x` is relative to.
+fn abs_poly(k: &[f64; 10], x: [f64; 3]) -> f64 {
+    let [a, b, c, d, e, f, g, h, i, j] = k.map(f64::abs);
+    a * x[0] * x[0]
+        + b * x[1] * x[1]
+        + c * x[2] * x[2]
+        + d * x[0] * x[1]
+        + e * x[0] * x[2]
+        + f * x[1] * x[2]
+        + g * x[0]
+        + h * x[1]
+        + i * x[2]
+        + j
+}
+
+/// The claim for a quadric formulation.
+///
+/// Substituting the ray gives `g(t) = a t² + b t + c`. Every rounding of the formulation's
+/// `a, b, c` (and, for the world formulation, of the expanded coefficients: their terms are
+/// bounded by the local polynomial at `|x| + |origin|`) is relative to the magnitudes
+/// `M_a = Σ|k||d|²`, `M_b`, `M_c = Σ|k|·|P|` (`P = |o − origin|`, or `|o| + |origin|` for the
+/// world formulation), so `disc = b² − 4ac` is off by less than `16u(M_b² + 4M_aM_c)`; the
+/// decision is claimed beyond four times that (`64u`). A root moves by
+/// `|δg(t)| / |g′(t)|` with `|g′| = √disc` at either root and `|δg(t)| ≤ 16u·Σ|k|·X(t)`
+/// (`X = P + |t||d|`): the claim allows four times that, only when it is below a quarter of the
+/// roots' distance `√disc/|a|`, and clear of the range ends and of every clip face (by twice the
+/// point's bound). No claim when `|a|` is within its own error of 0 (nearly linear along the ray)
+/// or a magnitude leaves `R`'s range. No normal is claimed.
+fn quadric_claim<R: Real>(
+    q: &Quadric<R>,
+    m: QuadricMethod,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<Claim<R>> {
+    use raycheck::oracle::quadratic::{quadric_coefficients, roots};
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(Claim::Miss);
+    }
+    let (o, d) = raycheck::oracle::exact_ray(ray)?;
+    let k: Vec<Rational> = q.coef.iter().map(Real::to_rational).collect::<Option<_>>()?;
+    let k: [Rational; 10] = k.try_into().ok()?;
+    let c = q.origin.to_rational()?;
+    let ol = qsub(&o, &c);
+    let (a, b, cc) = quadric_coefficients(&k, &ol, &d);
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let kf: [f64; 10] = std::array::from_fn(|i| k[i].to_f64());
+    let df = abs3(f3(&d));
+    let (of, cf) = (abs3(ray.o.to_f64()), abs3(q.origin.to_f64()));
+    let pos = match m {
+        QuadricMethod::Object => abs3(f3(&ol)),
+        QuadricMethod::World => add(of, cf),
+    };
+    let [ka, kb, kc, kd, ke, kff, kg, kh, ki, _] = kf.map(f64::abs);
+    let ma = abs_poly(&[ka, kb, kc, kd, ke, kff, 0.0, 0.0, 0.0, 0.0], df);
+    let mb = 2.0 * (ka * pos[0] * df[0] + kb * pos[1] * df[1] + kc * pos[2] * df[2])
+        + kd * (pos[0] * df[1] + pos[1] * df[0])
+        + ke * (pos[0] * df[2] + pos[2] * df[0])
+        + kff * (pos[1] * df[2] + pos[2] * df[1])
+        + kg * df[0]
+        + kh * df[1]
+        + ki * df[2];
+    let mc = abs_poly(&kf, pos);
+    let (_, hi) = normal_window::<R>();
+    let limit = overflow_limit::<R>();
+    let windows = in_window::<R>(max_abs(df))
+        && max_abs(pos) <= hi
+        && max_abs(of) <= hi
+        && kf.iter().all(|x| x.abs() <= hi)
+        && mb * mb <= limit / 1024.0
+        && ma * mc <= limit / 1024.0;
+    if !windows {
+        return None;
+    }
+    if a.to_f64().abs() <= 64.0 * u * ma + 64.0 * eta {
+        return None;
+    }
+    let e_disc = 64.0 * u * (mb * mb + 4.0 * ma * mc) + 64.0 * eta;
+    let disc = Rational::from(&b * &b) - Rational::from(4) * &a * &cc;
+    let discf = disc.to_f64();
+    if discf < -2.0 * e_disc {
+        return Some(Claim::Miss);
+    }
+    if discf <= 2.0 * e_disc {
+        return None;
+    }
+    let sqd = discf.sqrt();
+    let sep = sqd / a.to_f64().abs();
+    let lo_b = q.bounds.min.to_rational()?;
+    let hi_b = q.bounds.max.to_rational()?;
+    let bf = add(abs3(q.bounds.min.to_f64()), abs3(q.bounds.max.to_f64()));
+    let prec = diff_prec::<R>();
+    for t in roots(&a, &b, &cc)? {
+        let tf = t.to_float(64).to_f64().abs();
+        let x = add(pos, scale(df, tf));
+        let tol = ((64.0 * u * abs_poly(&kf, x) + 64.0 * eta) / sqd + 8.0 * u * tf) * SLACK;
+        if !(tol < sep / 4.0) || !(abs_poly(&kf, x) <= limit / 1024.0) {
+            return None;
+        }
+        if !range_claim(&t, t_min, t_max, tol)? {
+            continue;
+        }
+        // The exact point against each clip face (world coordinates).
+        let p_tol = ray_point_tol(of, df, tf, tol, u, eta);
+        let tq = t.to_float(prec);
+        let mut inside = true;
+        for i in 0..3 {
+            let p = Float::with_val(prec, Float::with_val(prec, &tq * &d[i]) + &o[i]);
+            let margin = 2.0 * (p_tol[i] + 4.0 * u * (cf[i] + bf[i])) * SLACK;
+            let below = Float::with_val(prec, &p - &lo_b[i]).to_f64();
+            let above = Float::with_val(prec, &hi_b[i] - &p).to_f64();
+            if below < -margin || above < -margin {
+                inside = false;
+                break;
+            }
+            if below <= margin || above <= margin {
+                return None;
+            }
+        }
+        if !inside {
+            continue;
+        }
+        return Some(Claim::Hit(HitClaim {
+            t,
+            t_tol: tol,
+            p_tol,
+            normal: NormalClaim::Free,
+        }));
+    }
+    Some(Claim::Miss)
+}
+
+/// The claim for a box formulation (plain and robust slabs alike).
+///
+/// An axis with `dᵢ = 0` is decided exactly (its slab distances are ±∞ or NaN, see
+/// `shapes::aabb`), matching the closed box of the oracle. Every other slab distance
+/// `(bᵢ − oᵢ)·fl(1/dᵢ)` rounds three times: within `γ(3)` of the exact `(bᵢ − oᵢ)/dᵢ`; so the
+/// computed entry `max tᵢ⁰` is within `E_near = γ(3)·max|tᵢ⁰|` of the exact entry, the exit
+/// within `E_far` likewise. Overlap is claimed when exit − entry exceeds `E_near + E_far`; no
+/// overlap when entry − exit exceeds that plus the robust widening `3γ(3)·(|exit| + E_far)`. The
+/// reported `t` (entry, else exit) is claimed when it is clear of the range ends by its own
+/// bound, and the normal (axis and sign) when no other slab's distance comes within twice the
+/// bound of the chosen one (not at an edge or a corner).
+fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Claim<R>> {
+    if t_min.is_nan() || t_max.is_nan() {
+        return Some(Claim::Miss);
+    }
+    let (o, d) = raycheck::oracle::exact_ray(ray)?;
+    let lo = bx.min.to_rational()?;
+    let hi = bx.max.to_rational()?;
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let limit = overflow_limit::<R>();
+    let g3 = gam(3.0, u);
+    // (t at entry plane, t at exit plane, axis, entry plane is max) per axis with dᵢ ≠ 0.
+    let mut slabs = Vec::new();
+    for i in 0..3 {
+        if d[i] == 0 {
+            if o[i] < lo[i] || o[i] > hi[i] {
+                return Some(Claim::Miss);
+            }
+            continue;
+        }
+        if !in_window::<R>(d[i].to_f64().abs()) {
+            return None;
+        }
+        let t0 = Rational::from(&lo[i] - &o[i]) / &d[i];
+        let t1 = Rational::from(&hi[i] - &o[i]) / &d[i];
+        let neg = d[i] < 0;
+        let (near, far) = if neg { (t1, t0) } else { (t0, t1) };
+        if !(near.to_f64().abs() <= limit / 16.0 && far.to_f64().abs() <= limit / 16.0) {
+            return None;
+        }
+        slabs.push((near, far, i, neg));
+    }
+    let e_near = slabs
+        .iter()
+        .map(|s| g3 * s.0.to_f64().abs())
+        .fold(0.0, f64::max)
+        * SLACK
+        + 4.0 * eta;
+    let e_far = slabs
+        .iter()
+        .map(|s| g3 * s.1.to_f64().abs())
+        .fold(0.0, f64::max)
+        * SLACK
+        + 4.0 * eta;
+    let ni = (0..slabs.len()).max_by(|&a, &b| slabs[a].0.cmp(&slabs[b].0))?;
+    let fi = (0..slabs.len()).min_by(|&a, &b| slabs[a].1.cmp(&slabs[b].1))?;
+    let near = slabs[ni].0.clone();
+    let far = slabs[fi].1.clone();
+    let gap = Rational::from(&far - &near).to_f64();
+    if -gap > (e_near + e_far + 3.0 * g3 * (far.to_f64().abs() + e_far)) * SLACK {
+        return Some(Claim::Miss);
+    }
+    if gap <= (e_near + e_far) * SLACK {
+        return None;
+    }
+    let near_t = ExactT::Rational(near.clone());
+    let far_t = ExactT::Rational(far.clone());
+    let (t, tol, pick, entering) = if range_claim(&near_t, t_min, t_max, e_near)? {
+        (near_t, e_near, ni, true)
+    } else if range_claim(&far_t, t_min, t_max, e_far)? {
+        (far_t, e_far, fi, false)
+    } else {
+        return Some(Claim::Miss);
+    };
+    let tq = match &t {
+        ExactT::Rational(q) => q.clone(),
+        ExactT::Quadratic(_) => unreachable!("box distances are rational"),
+    };
+    // The normal when the chosen slab is the only one within twice the bound.
+    let isolated = slabs.iter().enumerate().all(|(j, s)| {
+        j == pick || {
+            let other = if entering { &s.0 } else { &s.1 };
+            Rational::from(&tq - other).to_f64().abs() > 2.0 * tol
+        }
+    });
+    let normal = if isolated {
+        let (_, _, axis, neg) = slabs[pick];
+        let on_max = entering == neg;
+        let mut n = Vec3::<R>::zero();
+        let s = if on_max { R::one() } else { -R::one() };
+        match axis {
+            0 => n.x = s,
+            1 => n.y = s,
+            _ => n.z = s,
+        }
+        NormalClaim::Exact(n)
+    } else {
+        NormalClaim::Free
+    };
+    let p_tol = ray_point_tol(
+        ray.o.to_f64(),
+        ray.d.to_f64(),
+        tq.to_f64().abs(),
+        tol,
+        u,
+        eta,
+    );
+    Some(Claim::Hit(HitClaim {
+        t,
+        t_tol: tol,
+        p_tol,
+        normal,
+    }))
+}
+
+/// Judges a formulation's answer `hit` against `claim` (see [`exact_claim`]); `Err` names the
+/// failed check: `exact-hit-miss`, `exact-t` (the nearest exact root within the bound),
+/// `exact-point`, `exact-normal`.
+///
+/// # Errors
+/// A message describing the first disagreement.
+pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> Result<(), String> {
+    let c = match (claim, hit) {
+        (Claim::Miss, None) => return Ok(()),
+        (Claim::Miss, Some(h)) => {
+            return Err(format!(
+                "check `exact-hit-miss` failed: the exact answer is a clear miss, the formulation hit at t = {:?}",
+                h.t
+            ))
+        }
+        (Claim::Hit(c), None) => {
+            return Err(format!(
+                "check `exact-hit-miss` failed: the exact answer is a clear hit at t ≈ {:e}, the formulation missed",
+                c.t.to_float(64).to_f64()
+            ))
+        }
+        (Claim::Hit(c), Some(_)) => c,
+    };
+    let h = hit.expect("matched above");
+    let prec = diff_prec::<R>();
+    let Some(tq) = h.t.to_rational() else {
+        return Err(format!("check `exact-t` failed: t = {:?}", h.t));
+    };
+    let err = -exact_minus(&c.t, &tq, prec);
+    if !(err.abs() <= c.t_tol) {
+        return Err(format!(
+            "check `exact-t` failed: t = {:?} is {err:e} from the exact nearest root {:e} (bound {:e}, {:.1} ulp off)",
+            h.t,
+            c.t.to_float(64).to_f64(),
+            c.t_tol,
+            raycheck::oracle::ulp_error(&h.t, &c.t)
+        ));
+    }
+    let te = c.t.to_float(prec);
+    let (o, d) = raycheck::oracle::exact_ray(ray).ok_or("invalid ray")?;
+    for i in 0..3 {
+        let Some(pi) = h.p[i].to_rational() else {
+            return Err(format!("check `exact-point` failed: p = {:?}", h.p));
+        };
+        let pe = Float::with_val(prec, Float::with_val(prec, &te * &d[i]) + &o[i]);
+        let diff = Float::with_val(prec, &pe - &pi).to_f64();
+        if !(diff.abs() <= c.p_tol[i]) {
+            return Err(format!(
+                "check `exact-point` failed: p[{i}] = {:?} is {diff:e} from o + t·d at the exact t (bound {:e})",
+                h.p[i], c.p_tol[i]
+            ));
+        }
+    }
+    match &c.normal {
+        NormalClaim::Exact(n) if h.n != *n => Err(format!(
+            "check `exact-normal` failed: n = {:?}, expected exactly {n:?}",
+            h.n
+        )),
+        NormalClaim::Near(n, tol) => {
+            let dist = norm(sub(h.n.to_f64(), *n));
+            if dist <= *tol {
+                Ok(())
+            } else {
+                Err(format!(
+                    "check `exact-normal` failed: n = {:?} is {dist:e} from the exact {n:?} (bound {tol:e})",
+                    h.n
+                ))
+            }
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The exact judgement of one formulation on one query: [`exact_claim`], then [`judge`], and
+/// `exact-claim-agrees-with-oracle`: a claimed hit is the oracle's `exact_hit` (same `t`), a
+/// claimed miss is its miss.
+///
+/// # Errors
+/// The failed check's message.
+pub fn judge_exact<R: Real>(
+    shape: &Shape<R>,
+    f: Formulation,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+    hit: Option<&Hit<R>>,
+) -> Result<(), String> {
+    let Some(claim) = exact_claim(shape, f, ray, t_min, t_max) else {
+        return Ok(());
+    };
+    let oracle = exact_hit(shape, ray, t_min, t_max);
+    let agrees = match (&claim, &oracle) {
+        (Claim::Miss, None) => true,
+        (Claim::Hit(c), Some(h)) => c.t == h.t,
+        _ => false,
+    };
+    assert!(
+        agrees,
+        "check `exact-claim-agrees-with-oracle` failed for {f} in {}: claim {claim:?}, oracle {oracle:?}\n  shape: {shape:?}\n  ray: {ray:?}\n  t range: ({t_min:?}, {t_max:?})",
+        R::NAME
+    );
+    judge(&claim, ray, hit)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The watertight triangle near its edges, decided exactly
+// ---------------------------------------------------------------------------------------------
+
+/// The watertight test's edge decision, exactly: the sheared vertex coordinates are computed in
+/// `R` exactly as the formulation computes them (translate, permute so that `z` is the dominant
+/// axis of `d`, swapping `x` and `y` when `d_z < 0`, shear), and the three 2D edge functions of
+/// those coordinates are then evaluated in rationals. Returns whether they share a sign (zero
+/// counting as either, as the formulation counts it) and their magnitudes, or `None` when the
+/// formulation's own values cannot follow the exact ones: a coordinate or an edge function
+/// that is not finite in `R`, all three exactly 0, or a non-zero one below `R`'s smallest normal
+/// (its wide fallback may round it to 0).
+///
+/// Why the formulation's decision is then exactly this one: `fl(fl(a·b) − fl(c·d))` is never of
+/// the opposite sign to `a·b − c·d` (rounding is monotone), and when it is 0 all three are
+/// recomputed in `R::Wide`, where the products are exact and the difference rounds once. The
+/// float edge functions of this replica are compared with `Triangle::watertight_bounds` (which
+/// reports the formulation's own) so that it cannot silently drift from the formulation.
+#[must_use]
+pub fn watertight_exact_edges<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> Option<(bool, [f64; 3])> {
+    if !ray.is_valid() {
+        return None;
+    }
+    let kz = ray.d.max_abs_axis();
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    if ray.d[kz] < R::zero() {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let d = ray.d.permute(kx, ky, kz);
+    let sz = R::one() / &d.z;
+    let sx = d.x.clone() * &sz;
+    let sy = d.y.clone() * &sz;
+    let xy: Vec<(R, R)> = tri
+        .v
+        .iter()
+        .map(|v| {
+            let p = (v - &ray.o).permute(kx, ky, kz);
+            (
+                p.x.clone() - sx.clone() * &p.z,
+                p.y.clone() - sy.clone() * &p.z,
+            )
+        })
+        .collect();
+    let [(ax, ay), (bx, by), (cx, cy)] = [xy[0].clone(), xy[1].clone(), xy[2].clone()];
+    // The float edge functions, as the formulation computes them (with its wide fallback).
+    let mut e = [
+        cx.clone() * &by - cy.clone() * &bx,
+        ax.clone() * &cy - ay.clone() * &cx,
+        bx.clone() * &ay - by.clone() * &ax,
+    ];
+    if e.iter().any(Real::is_zero) {
+        let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
+            R::from_wide(&(x1.to_wide() * &y1.to_wide() - x2.to_wide() * &y2.to_wide()))
+        };
+        e = [
+            ew(&cx, &by, &cy, &bx),
+            ew(&ax, &cy, &ay, &cx),
+            ew(&bx, &ay, &by, &ax),
+        ];
+    }
+    if !e.iter().all(Real::is_finite) {
+        return None;
+    }
+    if let Some(b) = tri.watertight_bounds(ray) {
+        assert!(
+            b.edge == e,
+            "the exact-edge replica of the watertight shear is out of date: it computes {e:?}, the formulation {:?}",
+            b.edge
+        );
+    }
+    let q: Vec<(Rational, Rational)> = xy
+        .iter()
+        .map(|(x, y)| Some((x.to_rational()?, y.to_rational()?)))
+        .collect::<Option<_>>()?;
+    let ef = |i: usize, j: usize| {
+        // xⱼ·yᵢ − yⱼ·xᵢ, the products in the formulation's order.
+        Rational::from(&q[j].0 * &q[i].1) - Rational::from(&q[j].1 * &q[i].0)
+    };
+    // u = cx·by − cy·bx, v = ax·cy − ay·cx, w = bx·ay − by·ax.
+    let exact = [ef(1, 2), ef(2, 0), ef(0, 1)];
+    if exact.iter().all(|x| *x == 0) {
+        return None;
+    }
+    let tiny = min_normal::<R>();
+    if exact.iter().any(|x| *x != 0 && x.to_f64().abs() < tiny) {
+        return None;
+    }
+    let neg = exact.iter().any(|x| *x < 0);
+    let pos = exact.iter().any(|x| *x > 0);
+    Some((!(neg && pos), exact.map(|x| x.to_f64().abs())))
+}
+
+/// What the watertight formulation must answer by its exact edge decision
+/// ([`watertight_exact_edges`]): a miss when the edge functions of its own sheared coordinates
+/// disagree in sign (at any distance from an edge), a hit when they agree and the exact `t` is
+/// clear of the range by [`watertight_claim`]'s margin (with its magnitude conditions).
+#[must_use]
+pub fn watertight_edge_claim<R: Real>(
+    tri: &Triangle<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<bool> {
+    let (inside, _) = watertight_exact_edges(tri, ray)?;
+    if !inside {
+        return Some(false);
+    }
+    watertight_parts(tri, ray, t_min, t_max)?.t_clear
+}
+
+/// `watertight-exact-edges`: the watertight formulation's hit/miss `hit` against
+/// [`watertight_edge_claim`].
+///
+/// # Errors
+/// The failure message.
+pub fn judge_watertight_edges<R: Real>(
+    tri: &Triangle<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+    hit: bool,
+) -> Result<(), String> {
+    match watertight_edge_claim(tri, ray, t_min, t_max) {
+        Some(claim) if claim != hit => Err(format!(
+            "check `watertight-exact-edges` failed in {}: the exact edge functions of the sheared coordinates say {}, watertight says {}",
+            R::NAME,
+            if claim { "hit" } else { "miss" },
+            if hit { "hit" } else { "miss" },
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The neighbour of `tri` across the edge opposite vertex `k`: the shared edge's vertices in the
+/// opposite order and the opposite vertex reflected through the edge's midpoint (rounded in
+/// `R`), so that the two triangles wind alike and tile a parallelogram. `None` when the
+/// reflected vertex is not finite or the neighbour is degenerate in `R`.
+#[must_use]
+pub fn neighbour<R: Real>(tri: &Triangle<R>, k: usize) -> Option<Triangle<R>> {
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let w = &(&tri.v[i] + &tri.v[j]) - &tri.v[k];
+    Triangle::new(tri.v[j].clone(), tri.v[i].clone(), w).ok()
+}
+
+/// `watertight-no-leak`: for two triangles `a` and `b` sharing an edge, a ray that the exact
+/// edge decision puts inside one of them, with its `t` clear of the range, hits at least one of
+/// them (`hit_a`, `hit_b` are the watertight formulation's answers); and each answer agrees
+/// with its own exact edge decision ([`judge_watertight_edges`]).
+///
+/// # Errors
+/// The failure message.
+pub fn judge_watertight_pair<R: Real>(
+    a: &Triangle<R>,
+    b: &Triangle<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+    hit_a: bool,
+    hit_b: bool,
+) -> Result<(), String> {
+    let must_a = watertight_edge_claim(a, ray, t_min, t_max) == Some(true);
+    let must_b = watertight_edge_claim(b, ray, t_min, t_max) == Some(true);
+    if (must_a || must_b) && !hit_a && !hit_b {
+        return Err(format!(
+            "check `watertight-no-leak` failed in {}: the exact edge decision puts the ray inside {} but neither triangle is hit\n  a: {a:?}\n  b: {b:?}",
+            R::NAME,
+            if must_a { "a" } else { "b" }
+        ));
+    }
+    judge_watertight_edges(a, ray, t_min, t_max, hit_a)?;
+    judge_watertight_edges(b, ray, t_min, t_max, hit_b)
 }
 
 // ---------------------------------------------------------------------------------------------
