@@ -899,3 +899,210 @@ fn watertight_claim_skips_t_below_the_window() {
     let raw = std::fs::read(repo().join("fuzz/corpus/triangle/regression-t-underflow")).unwrap();
     check_bytes("triangle", &raw, &scratch());
 }
+
+// ---------------------------------------------------------------------------------------------
+// The exact judgements catch deliberately broken intersectors
+// ---------------------------------------------------------------------------------------------
+
+mod exact_judge {
+    use super::common::{
+        exact_claim, judge, judge_exact, judge_watertight_edges, judge_watertight_pair,
+        neighbour, watertight_claim, watertight_edge_claim, Claim,
+    };
+    use raycheck::shapes::{
+        Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
+        QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
+    };
+    use raycheck::{Mp, Ray, Real, Vec3};
+
+    fn v<R: Real>(x: [f64; 3]) -> Vec3<R> {
+        Vec3::<f64>::from_f64(x).cast()
+    }
+
+    fn ray<R: Real>(o: [f64; 3], d: [f64; 3]) -> Ray<R> {
+        Ray::<f64>::from_f64(o, d).cast()
+    }
+
+    /// Runs formulation `f`, requires a claimed hit that the real answer passes, and returns it
+    /// (so that each broken variant below is judged where a claim is made).
+    fn claimed_hit<R: Real>(shape: &Shape<R>, f: Formulation, r: &Ray<R>) -> Hit<R> {
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
+        assert!(matches!(claim, Claim::Hit(_)), "{f}: {claim:?}");
+        let h = shape.intersect(f, r, &t_min, &t_max).expect("the formulation hits");
+        judge_exact(shape, f, r, &t_min, &t_max, Some(&h)).expect("the real answer passes");
+        h
+    }
+
+    /// Judges `hit` for `f` and returns the error message (panics when it passes).
+    fn rejected<R: Real>(shape: &Shape<R>, f: Formulation, r: &Ray<R>, hit: Option<&Hit<R>>) -> String {
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
+        judge(&claim, r, hit).expect_err("the broken variant must be rejected")
+    }
+
+    /// The hit moved to `t` along the ray (point and all), as a broken intersector reports it.
+    fn moved<R: Real>(h: &Hit<R>, r: &Ray<R>, t: R) -> Hit<R> {
+        Hit {
+            p: r.at(&t),
+            t,
+            ..h.clone()
+        }
+    }
+
+    /// A sphere that returns its far root (t = 6 instead of 4), every formulation.
+    fn sphere_far_root<R: Real>() {
+        let s = Shape::Sphere(Sphere::new(v::<R>([0.0; 3]), R::one()).unwrap());
+        let r = ray::<R>([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        for m in [SphereMethod::Algebraic, SphereMethod::Geometric, SphereMethod::Haines] {
+            let f = Formulation::Sphere(m);
+            let h = claimed_hit(&s, f, &r);
+            let far = moved(&h, &r, R::lit(6.0));
+            assert!(rejected(&s, f, &r, Some(&far)).contains("`exact-t`"), "{f}");
+            // The right t with the point moved off by 10⁻³, and the normal flipped inwards.
+            let mut off = h.clone();
+            off.p.x = off.p.x.clone() + R::lit(1e-3);
+            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-point`"), "{f}");
+            let inward = Hit { n: -&h.n, ..h.clone() };
+            assert!(rejected(&s, f, &r, Some(&inward)).contains("`exact-normal`"), "{f}");
+            // A sphere that misses where the ray clearly passes through it.
+            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
+        }
+    }
+
+    /// A plane whose t is 10 ulp off (both formulations).
+    fn plane_t_off_by_10_ulp<R: Real>() {
+        let s = Shape::Plane(Plane::new(&v::<R>([0.5, 0.0, -0.25]), &v::<R>([0.0, 1.0, 0.0])).unwrap());
+        let r = ray::<R>([0.3, 4.0, 0.2], [0.0, -1.0, 0.0]);
+        for m in [PlaneMethod::Hesse, PlaneMethod::PointNormal] {
+            let f = Formulation::Plane(m);
+            let h = claimed_hit(&s, f, &r);
+            let off = moved(&h, &r, h.t.step_ulps(10));
+            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-t`"), "{f}");
+            let off = moved(&h, &r, h.t.step_ulps(-10));
+            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-t`"), "{f}");
+        }
+    }
+
+    /// A disc without its rim test: it reports the supporting plane's hit 1.5 radii from the
+    /// centre, where the exact answer is a clear miss; and one that misses in its middle.
+    fn disc_without_rim<R: Real>() {
+        let c = [1.0, 2.0, 3.0];
+        let n = [0.0, 0.0, 1.0];
+        let s = Shape::Disc(Disc::new(v::<R>(c), &v::<R>(n), R::lit(0.5)).unwrap());
+        let wide = Shape::Disc(Disc::new(v::<R>(c), &v::<R>(n), R::lit(2.0)).unwrap());
+        let outside = ray::<R>([1.75, 2.0, 5.0], [0.0, 0.0, -1.0]);
+        let middle = ray::<R>([1.125, 2.0, 5.0], [0.0, 0.0, -1.0]);
+        for m in [DiscMethod::Hesse, DiscMethod::PointNormal] {
+            let f = Formulation::Disc(m);
+            let (t_min, t_max) = (R::zero(), R::infinity());
+            let claim = exact_claim(&s, f, &outside, &t_min, &t_max).expect("a claim");
+            assert!(matches!(claim, Claim::Miss), "{f}: {claim:?}");
+            let plane_hit = wide.intersect(f, &outside, &t_min, &t_max).expect("the wide disc hits");
+            assert!(rejected(&s, f, &outside, Some(&plane_hit)).contains("`exact-hit-miss`"));
+            claimed_hit(&s, f, &middle);
+            assert!(rejected(&s, f, &middle, None).contains("`exact-hit-miss`"));
+        }
+    }
+
+    /// A box that misses on its −x face, and one that reports the +x face's normal there.
+    fn box_missing_a_face<R: Real>() {
+        let s = Shape::Box(Aabb::new(v::<R>([-1.0; 3]), v::<R>([1.0; 3])).unwrap());
+        let r = ray::<R>([-5.0, 0.2, 0.3], [1.0, 0.0, 0.0]);
+        for m in [BoxMethod::Slabs, BoxMethod::RobustSlabs] {
+            let f = Formulation::Box(m);
+            let h = claimed_hit(&s, f, &r);
+            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
+            let wrong = Hit { n: -&h.n, ..h.clone() };
+            assert!(rejected(&s, f, &r, Some(&wrong)).contains("`exact-normal`"), "{f}");
+            // The exit face instead of the entry face.
+            let exit = moved(&h, &r, R::lit(6.0));
+            assert!(rejected(&s, f, &r, Some(&exit)).contains("`exact-t`"), "{f}");
+        }
+    }
+
+    /// A quadric (the unit sphere) that returns its far root, both formulations.
+    fn quadric_far_root<R: Real>() {
+        let coef = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0].map(R::lit);
+        let bounds = Aabb::new(v::<R>([-2.0; 3]), v::<R>([2.0; 3])).unwrap();
+        let s = Shape::Quadric(Quadric::new(coef, bounds).unwrap());
+        let r = ray::<R>([0.25, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        for m in [QuadricMethod::World, QuadricMethod::Object] {
+            let f = Formulation::Quadric(m);
+            let h = claimed_hit(&s, f, &r);
+            let far = moved(&h, &r, h.t.clone() + R::lit(2.0) * R::lit(0.9375f64.sqrt()));
+            assert!(rejected(&s, f, &r, Some(&far)).contains("`exact-t`"), "{f}");
+            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
+        }
+    }
+
+    /// Near an edge, where [`watertight_claim`]'s barycentric margin makes no claim, the exact
+    /// edge functions of the sheared coordinates decide: a variant that hits just outside the
+    /// edge (an epsilon test) or misses just inside it is rejected.
+    fn watertight_near_edge<R: Real>() {
+        let tri = Triangle::new(v::<R>([0.0, 0.0, 0.0]), v::<R>([1.0, 0.0, 0.0]), v::<R>([0.0, 1.0, 0.0])).unwrap();
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let eps = 2f64.powi(-20);
+        let f = TriangleMethod::Watertight;
+        for (y, inside) in [(-eps, false), (eps, true)] {
+            let r = ray::<R>([0.5, y, 1.0], [0.0, 0.0, -1.0]);
+            assert_eq!(watertight_claim(&tri, &r, &t_min, &t_max), None, "no margin near the edge");
+            assert_eq!(watertight_edge_claim(&tri, &r, &t_min, &t_max), Some(inside));
+            let real = tri.intersect(f, &r, &t_min, &t_max).is_some();
+            assert_eq!(real, inside);
+            judge_watertight_edges(&tri, &r, &t_min, &t_max, real).expect("the real answer passes");
+            let err = judge_watertight_edges(&tri, &r, &t_min, &t_max, !inside).expect_err("broken");
+            assert!(err.contains("`watertight-exact-edges`"), "{err}");
+        }
+    }
+
+    /// A ray exactly through the edge two triangles share: a variant that misses both (the leak
+    /// the watertight test exists to prevent) is rejected; the real formulation hits.
+    fn watertight_shared_edge<R: Real>() {
+        let a = Triangle::new(v::<R>([0.0, 0.0, 0.0]), v::<R>([1.0, 0.0, 0.0]), v::<R>([0.0, 1.0, 0.0])).unwrap();
+        // The neighbour across the hypotenuse (opposite v0).
+        let b = neighbour(&a, 0).expect("a neighbour");
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let f = TriangleMethod::Watertight;
+        // Through the point (0.375, 0.625) of the hypotenuse, obliquely.
+        let r = ray::<R>([0.125, 0.375, 2.0], [0.125, 0.125, -1.0]);
+        let (ha, hb) = (
+            a.intersect(f, &r, &t_min, &t_max).is_some(),
+            b.intersect(f, &r, &t_min, &t_max).is_some(),
+        );
+        assert!(ha || hb);
+        judge_watertight_pair(&a, &b, &r, &t_min, &t_max, ha, hb).expect("the real answer passes");
+        let err = judge_watertight_pair(&a, &b, &r, &t_min, &t_max, false, false).expect_err("leak");
+        assert!(err.contains("`watertight-no-leak`"), "{err}");
+    }
+
+    macro_rules! per_precision {
+        ($($name:ident),* $(,)?) => {$(
+            mod $name {
+                use super::*;
+                #[test]
+                fn f32() {
+                    super::$name::<f32>();
+                }
+                #[test]
+                fn f64() {
+                    super::$name::<f64>();
+                }
+                #[test]
+                fn mp64() {
+                    super::$name::<Mp<64>>();
+                }
+            }
+        )*};
+    }
+
+    per_precision!(
+        sphere_far_root,
+        plane_t_off_by_10_ulp,
+        disc_without_rim,
+        box_missing_a_face,
+        quadric_far_root,
+        watertight_near_edge,
+        watertight_shared_edge,
+    );
+}
