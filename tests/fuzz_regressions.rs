@@ -900,6 +900,102 @@ fn watertight_claim_skips_t_below_the_window() {
     check_bytes("triangle", &raw, &scratch());
 }
 
+/// Runs the committed corpus file `fuzz/corpus/<target>/<name>` through its target's checks.
+fn corpus_case(target: &str, name: &str) {
+    let raw = std::fs::read(repo().join("fuzz/corpus").join(target).join(name)).unwrap();
+    check_bytes(target, &raw, &scratch());
+}
+
+/// Found by the `sphere` target once it judged against the exact answer (`Mp<64>`, kept as
+/// `regression-mp-normal-rounded-to-f64`): a correct algebraic hit whose normal is within
+/// `1.4·10⁻¹⁶` of the exact one, compared with the exact normal *rounded to f64* — whose own
+/// rounding is `1.1·10⁻¹⁶` per component. The exact normal is now kept in MPFR and the distance
+/// taken there.
+#[test]
+fn exact_normal_is_compared_at_high_precision() {
+    corpus_case("sphere", "regression-mp-normal-rounded-to-f64");
+}
+
+/// Found by the `plane` target (`Mp<64>`, `regression-mp-subnormal-f64-estimates`): a plane
+/// through a point at 5·10⁻³¹⁵ and a ray along 4·10⁻³¹⁷ — exact in `Mp<64>`, but subnormal as
+/// the `f64` estimates the bound is evaluated from, which then lost most of their bits and gave
+/// a bound of 0.5 ulp for a correct 0.7-ulp answer. Claims now need every magnitude in
+/// `est_window` (R's window intersected with f64's) and every divisor of a bound far from f64's
+/// underflow.
+#[test]
+fn exact_plane_bound_skips_subnormal_f64_estimates() {
+    corpus_case("plane", "regression-mp-subnormal-f64-estimates");
+}
+
+/// The same for the `disc` target (`regression-mp-subnormal-f64-products`): coordinates near
+/// 10⁻³⁰⁷, whose products with a 10⁻¹⁰ normal component are subnormal in `f64`.
+#[test]
+fn exact_disc_bound_skips_subnormal_f64_products() {
+    corpus_case("disc", "regression-mp-subnormal-f64-products");
+}
+
+/// Found by the `quadric` target (`Mp<64>`, `regression-mp-coefficients-beyond-f64-window`):
+/// coefficients from 10⁻³⁸ to 10²⁷⁵ and a ray along 7·10⁻⁴²; the claim of a clear miss was
+/// evaluated from `f64` estimates of products far outside `f64`'s comfortable range, and the
+/// world formulation hit at `t = 1.5·10¹⁹⁰`. Such magnitudes are now outside `est_window`: no
+/// claim. (Not diagnosed further: which of the two, estimate or formulation, was wrong there.)
+#[test]
+fn exact_quadric_claim_skips_coefficients_beyond_the_f64_window() {
+    corpus_case("quadric", "regression-mp-coefficients-beyond-f64-window");
+}
+
+/// Found by the `triangle` target's exact edge judgement (`Mp<64>`,
+/// `regression-mp-margin-underflows-in-f64`): a sliver triangle (two vertices 2·10⁻³⁰⁷ apart) in
+/// the plane x = 0, a ray from x = 3.5·10⁻³¹⁰ through the sliver's vertex. The edge decision is
+/// "inside", and `watertight_claim`'s `t` margin `10⁻³·t + 4096·u·Z·(1 + κ)` should have been
+/// ≈ 2·10⁻¹⁹ ≫ t (κ = A²/|det| ≈ 10³⁰⁶), but `4096·u·Z` underflowed to 0 in `f64` first, so
+/// the margin read 10⁻³·t and claimed a hit that the formulation's conservative `t > δt` test
+/// rightly refuses. The magnitudes are now required in `est_window`.
+#[test]
+fn watertight_margin_underflowing_in_f64_is_no_claim() {
+    corpus_case("triangle", "regression-mp-margin-underflows-in-f64");
+}
+
+/// Found by the `sphere` target (f32, `regression-f32-root-squared-overflows`): a sphere of
+/// radius 4.8·10¹⁸ around the origin's neighbourhood, `|d| = 0.25`: the exact `t ≈ 1.9·10¹⁹` is an
+/// `f32`, but the geometric formulation forms `t_hc² = (r² − d²)/|d|² ≈ 3.6·10³⁸`, beyond
+/// `f32::MAX`, and misses. A precision limit, not a wrong root: the sphere claim now needs
+/// `((L + r)/|d|)²` in range.
+#[test]
+fn exact_sphere_claim_needs_the_squared_root_in_range() {
+    corpus_case("sphere", "regression-f32-root-squared-overflows");
+}
+
+/// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
+/// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
+/// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products
+/// underflow is infinite.
+#[test]
+fn exact_point_bound_skips_t_below_f64() {
+    corpus_case("plane", "regression-mp-t-below-f64");
+}
+
+/// Found by the `quadric` target (f64, `regression-uncertified-root-clipped`): a root clearly in
+/// range whose exact point lies 1.1·10⁻¹³ outside a clip face, with coordinates up to 10¹⁹. The
+/// world formulation cannot bracket its roots there and keeps a root whose *error box*
+/// (±5·10¹⁰) meets the clip box, as documented (`shapes::quadric`, uncertified path). The claim
+/// said "clear miss"; a root in range that the exact answer clips away is now no claim.
+#[test]
+fn quadric_uncertified_root_outside_the_clip_box_is_no_claim() {
+    corpus_case("quadric", "regression-uncertified-root-clipped");
+}
+
+/// Found by the pair judgement of the `triangle` target (f64,
+/// `regression-f64-products-underflow`): a triangle with coordinates of 10⁻¹²⁵ and below, the ray
+/// inside it by its exact edge decision, `t` clear by `watertight_claim`'s margin — but
+/// `T = Σ eᵢ·zᵢ ≈ 10⁻³⁷⁵` underflows to 0 in `f64`, so the formulation misses (as does its
+/// neighbour). The margin conditions now require `|det|` and `u·|det|·Z` well above the smallest
+/// normal.
+#[test]
+fn watertight_claim_skips_underflowing_products() {
+    corpus_case("triangle", "regression-f64-products-underflow");
+}
+
 // ---------------------------------------------------------------------------------------------
 // The exact judgements catch deliberately broken intersectors
 // ---------------------------------------------------------------------------------------------
@@ -1105,4 +1201,16 @@ mod exact_judge {
         watertight_near_edge,
         watertight_shared_edge,
     );
+}
+
+/// Runs one fuzz input through its target's checks, for reproducing an artifact without
+/// cargo-fuzz: `RAYCHECK_FUZZ_CASE=triangle:fuzz/artifacts/triangle/crash-… cargo test --release
+/// --test fuzz_regressions -- --ignored reproduce_fuzz_case --nocapture`.
+#[test]
+#[ignore = "reads the input named by RAYCHECK_FUZZ_CASE"]
+fn reproduce_fuzz_case() {
+    let spec = std::env::var("RAYCHECK_FUZZ_CASE").expect("RAYCHECK_FUZZ_CASE=target:path");
+    let (target, path) = spec.split_once(':').expect("target:path");
+    let data = std::fs::read(repo().join(path)).expect("read the input");
+    check_bytes(target, &data, &scratch());
 }

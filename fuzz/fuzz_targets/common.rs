@@ -643,6 +643,7 @@ pub fn check_all<R: Real>(
     let ray: Ray<R> = ray.cast();
     let (t_min, t_max): (R, R) = (r(t_min), r(t_max));
     let mut hits = Vec::new();
+    let claims = Claims::new(shape, &ray, &t_min, &t_max);
     for f in Formulation::ALL {
         if f.kind() != shape.kind() {
             continue;
@@ -657,7 +658,7 @@ pub fn check_all<R: Real>(
             hit.as_ref(),
             given_normal_ok,
         );
-        if let Err(msg) = judge_exact(shape, f, &ray, &t_min, &t_max, hit.as_ref()) {
+        if let Err(msg) = claims.judge(f, &ray, hit.as_ref()) {
             panic!(
                 "{msg}\n  formulation: {f} in {}\n  shape: {shape:?}\n  ray: {ray:?}\n  t range: ({t_min:?}, {t_max:?})\n  hit: {hit:?}",
                 R::NAME
@@ -751,6 +752,31 @@ fn max_abs(v: [f64; 3]) -> f64 {
 fn in_window<R: Real>(m: f64) -> bool {
     let (lo, hi) = normal_window::<R>();
     m > 0.0 && m >= lo && m <= hi
+}
+
+/// [`normal_window`] of `R` intersected with that of `f64`: the magnitudes whose `f64`
+/// estimates (products of a few of them included) neither underflow nor overflow in `f64`, so
+/// that a bound evaluated in `f64` from them means what it says. Only MPFR types, whose own
+/// window is unbounded, are narrowed by it (a margin `4096·u·Z·κ` of an `Mp<64>` triangle at
+/// 10⁻³¹⁰ underflowed to 0 in `f64`, and claimed a hit that the formulation's conservative test
+/// rightly refused: `watertight_margin_underflow_in_f64_is_no_claim`).
+#[must_use]
+pub fn est_window<R: Real>() -> (f64, f64) {
+    let (lo, hi) = normal_window::<R>();
+    let (lo64, hi64) = normal_window::<f64>();
+    (lo.max(lo64), hi.min(hi64))
+}
+
+/// True when `m` lies in [`est_window`] (and is not 0).
+fn in_est_window<R: Real>(m: f64) -> bool {
+    let (lo, hi) = est_window::<R>();
+    m > 0.0 && m >= lo && m <= hi
+}
+
+/// True when an `f64` estimate that a bound divides by is finite and far from `f64`'s underflow
+/// (its relative error is then `f64`'s own, which `SLACK` covers).
+fn est_ok(x: f64) -> bool {
+    x.is_finite() && x.abs() >= pow2(-900)
 }
 
 /// True when none of the products the triangle formulations form can over- or underflow in `R`:
@@ -1259,7 +1285,7 @@ fn watertight_parts<R: Real>(
     let det_f = det.to_f64().abs();
     let d_mag = max_abs(ray.d.to_f64());
     let limit = overflow_limit::<R>();
-    let (lo, hi) = normal_window::<R>();
+    let (lo, hi) = est_window::<R>();
     // The magnitudes are f64 estimates: for `Mp`, whose exponent range dwarfs f64's, they can
     // overflow to ∞ (then κ below would read 0 and claim a margin that is not there), so an
     // estimate that is not finite makes no claim.
@@ -1278,6 +1304,11 @@ fn watertight_parts<R: Real>(
         && d_mag >= lo
         && d_mag <= hi
         && det_f > 0.0
+        // Nor may the products underflow: `T = Σ eᵢ·zᵢ` (≈ det·t) and the edge functions lose
+        // up to η each there, which the margin covers only while η ≪ u·|det|·Z (an f64 triangle
+        // at 10⁻¹²⁵ has T ≈ 10⁻³⁷⁵, i.e. 0: `watertight_claim_skips_underflowing_products`).
+        && det_f >= 1024.0 * min_normal::<R>()
+        && u * det_f * z_mag >= 1024.0 * min_normal::<R>()
         && a_mag * a_mag * z_mag <= limit / 4096.0
         && [t_min, t_max]
             .iter()
@@ -1441,8 +1472,9 @@ fn range_claim<R: Real>(x: &ExactT, t_min: &R, t_max: &R, tol: f64) -> Option<bo
 pub enum NormalClaim<R> {
     /// Exactly this vector (planes and discs: the stored normal; boxes: `±eᵢ`).
     Exact(Vec3<R>),
-    /// Within Euclidean distance `.1` of the unit vector `.0` (spheres).
-    Near([f64; 3], f64),
+    /// Within Euclidean distance `.1` of the unit vector `.0` (spheres; high precision, so that
+    /// rounding it to `f64` does not eat `Mp<64>`'s bound).
+    Near([Float; 3], f64),
     /// No claim (quadrics; box hits near an edge or a corner).
     Free,
 }
@@ -1456,6 +1488,9 @@ pub struct HitClaim<R> {
     pub t_tol: f64,
     /// Componentwise bound on `|p − (o + t_exact·d)|` for the formulation's point.
     pub p_tol: [f64; 3],
+    /// The bound for the point `o + t·d` as rounded on the ray (equal to `p_tol` except for a
+    /// re-projected sphere point).
+    pub on_ray_tol: [f64; 3],
     /// The normal.
     pub normal: NormalClaim<R>,
 }
@@ -1471,10 +1506,18 @@ pub enum Claim<R> {
 
 /// The componentwise bound on the point `o + t·d` as `Ray::at` rounds it (`fl(o + fl(d·t))`:
 /// `u·|t·d|` and `u·|p|`, with `|t| ≤ |t_exact| + t_tol`), plus `t_tol·|d|` from the error of `t`.
+///
+/// A component whose `f64` products fall below `2^−1000` (where `f64` itself loses bits: an
+/// `Mp<64>` hit at `t = 1.6·10⁻³²⁸`) gets an infinite bound: no claim on it.
 fn ray_point_tol(o: [f64; 3], d: [f64; 3], t_abs: f64, t_tol: f64, u: f64, eta: f64) -> [f64; 3] {
+    let tiny = pow2(-1000);
     std::array::from_fn(|i| {
         let td = (t_abs + t_tol) * d[i].abs();
-        (t_tol * d[i].abs() + 2.0 * u * (o[i].abs() + 2.0 * td) + 2.0 * eta) * SLACK
+        let e = t_tol * d[i].abs();
+        if d[i] != 0.0 && (td < tiny || (t_tol > 0.0 && e < tiny)) {
+            return f64::INFINITY;
+        }
+        (e + 2.0 * u * (o[i].abs() + 2.0 * td) + 2.0 * eta) * SLACK
     })
 }
 
@@ -1534,9 +1577,9 @@ fn plane_t<R: Real>(
     let t = Rational::from(&num / &nd);
     let (u, eta) = (unit::<R>(), eta::<R>());
     let (nf, df, of, pf) = (abs3(f3(&nq)), abs3(f3(&d)), abs3(f3(&o)), abs3(f3(&pq)));
-    let (_, hi) = normal_window::<R>();
+    let (_, hi) = est_window::<R>();
     let limit = overflow_limit::<R>();
-    if !in_window::<R>(max_abs(df)) || max_abs(of) > hi || max_abs(pf) > hi {
+    if !in_est_window::<R>(max_abs(df)) || max_abs(of) > hi || max_abs(pf) > hi {
         return None;
     }
     let s = if hesse {
@@ -1544,6 +1587,9 @@ fn plane_t<R: Real>(
     } else {
         dot(nf, abs3(f3(&qsub(&pq, &o))))
     };
+    if !(est_ok(num.to_f64()) && est_ok(nd.to_f64())) {
+        return None;
+    }
     let alpha = (gam(4.0, u) * s + 2.0 * eta) / num.to_f64().abs();
     let beta = (gam(3.0, u) * dot(nf, df) + 2.0 * eta) / nd.to_f64().abs();
     if !(alpha <= 0.125 && beta <= 0.125) {
@@ -1553,6 +1599,9 @@ fn plane_t<R: Real>(
     // away.
     let rel = (alpha + u + alpha * u + beta) / (1.0 - beta);
     let tf = t.to_f64().abs();
+    if !est_ok(tf) {
+        return None;
+    }
     let tol = rel * tf * SLACK + eta;
     // t·d and o + t·d stay finite.
     if !((tf + tol) * max_abs(df) + max_abs(of) <= limit / 16.0) {
@@ -1591,6 +1640,7 @@ fn plane_claim<R: Real>(
         t,
         t_tol: tol,
         p_tol,
+        on_ray_tol: p_tol,
         normal: NormalClaim::Exact(p.normal.clone()),
     }))
 }
@@ -1654,6 +1704,7 @@ fn disc_claim<R: Real>(
         t: te,
         t_tol: tol,
         p_tol,
+        on_ray_tol: p_tol,
         normal: NormalClaim::Exact(dc.normal.clone()),
     }))
 }
@@ -1692,19 +1743,25 @@ fn sphere_claim<R: Real>(
     let disc = Rational::from(&bp * &bp) - Rational::from(&a * &cp);
     let (ff, df, of, cf) = (f3(&f), f3(&d), ray.o.to_f64(), s.center.to_f64());
     let (l, rf, dn) = (norm(ff), r.to_f64(), norm(df));
-    let (_, hi) = normal_window::<R>();
+    let (_, hi) = est_window::<R>();
     let limit = overflow_limit::<R>();
-    let windows = in_window::<R>(max_abs(df))
-        && in_window::<R>(max_abs(ff).max(rf))
-        && in_window::<R>(rf)
+    let windows = in_est_window::<R>(max_abs(df))
+        && in_est_window::<R>(max_abs(ff).max(rf))
+        && in_est_window::<R>(rf)
         && max_abs(of) <= hi
         && max_abs(cf) <= hi
-        && (dn * (l + rf)).powi(2) <= limit / 64.0;
+        && (dn * (l + rf)).powi(2) <= limit / 64.0
+        // The geometric formulation squares the root's scale, (r² − d²)/|d|²: t² in range.
+        && ((l + rf) / dn).powi(2) <= limit / 64.0
+        && u * ((l + rf) / dn).powi(2) >= min_normal::<R>() * pow2(R::MANTISSA_BITS as i32);
     if !windows {
         return None;
     }
     let mag2 = l * l + rf * rf;
     let delta = Rational::from(&disc / &a).to_f64();
+    if !(est_ok(mag2) && delta.is_finite()) {
+        return None;
+    }
     let k_dec = 256.0 * u * mag2 + 64.0 * eta;
     if delta < -k_dec {
         return Some(Claim::Miss);
@@ -1713,6 +1770,9 @@ fn sphere_claim<R: Real>(
         return None;
     }
     let sq = delta.sqrt();
+    if !est_ok(sq) {
+        return None;
+    }
     let tol = ((32.0 * u * (l + rf) + 128.0 * u * mag2 / sq) / dn + 8.0 * eta) * SLACK;
     if tol >= 0.5 * sq / dn {
         return None;
@@ -1730,15 +1790,17 @@ fn sphere_claim<R: Real>(
         return Some(Claim::Miss);
     };
     let tf = t.to_float(64).to_f64().abs();
+    if !est_ok(tf) {
+        return None;
+    }
     let on_ray = ray_point_tol(of, df, tf, tol, u, eta);
     // The exact normal (p − c)/r, from p − c = f + t·d taken at high precision.
     let prec = diff_prec::<R>();
     let tq = t.to_float(prec);
-    let local: [f64; 3] = std::array::from_fn(|i| {
+    let n_e: [Float; 3] = std::array::from_fn(|i| {
         let x = Float::with_val(prec, &tq * &d[i]);
-        Float::with_val(prec, x + &f[i]).to_f64()
+        Float::with_val(prec, x + &f[i]) / &r
     });
-    let n_e = scale(local, 1.0 / rf);
     let n_tol = (2.0 * 3f64.sqrt() * max_abs(on_ray) / rf + 32.0 * u) * SLACK;
     let normal = if n_tol < 0.25 {
         NormalClaim::Near(n_e, n_tol)
@@ -1746,13 +1808,7 @@ fn sphere_claim<R: Real>(
         NormalClaim::Free
     };
     let p_tol = if m == SphereMethod::Haines {
-        // Re-projected radially: the point on the ray moves by at most its distance to the
-        // sphere (≤ the Euclidean length of its bound), then rounds (pbrt-v4's γ(5)·|p − c|
-        // and γ(1)·|p|).
-        let e = 3f64.sqrt() * max_abs(on_ray);
-        std::array::from_fn(|i| {
-            (2.0 * e + gam(5.0, u) * rf + gam(2.0, u) * (cf[i].abs() + rf) + 4.0 * eta) * SLACK
-        })
+        haines_point_tol::<R>(&on_ray, s)
     } else {
         on_ray
     };
@@ -1760,6 +1816,7 @@ fn sphere_claim<R: Real>(
         t,
         t_tol: tol,
         p_tol,
+        on_ray_tol: on_ray,
         normal,
     }))
 }
@@ -1792,7 +1849,8 @@ fn abs_poly(k: &[f64; 10], x: [f64; 3]) -> f64 {
 /// (`X = P + |t||d|`): the claim allows four times that, only when it is below a quarter of the
 /// roots' distance `√disc/|a|`, and clear of the range ends and of every clip face (by twice the
 /// point's bound). No claim when `|a|` is within its own error of 0 (nearly linear along the ray)
-/// or a magnitude leaves `R`'s range. No normal is claimed.
+/// or a magnitude leaves `R`'s range, nor when a root in range is clipped away (see the body).
+/// No normal is claimed.
 fn quadric_claim<R: Real>(
     q: &Quadric<R>,
     m: QuadricMethod,
@@ -1828,9 +1886,9 @@ fn quadric_claim<R: Real>(
         + kh * df[1]
         + ki * df[2];
     let mc = abs_poly(&kf, pos);
-    let (_, hi) = normal_window::<R>();
+    let (_, hi) = est_window::<R>();
     let limit = overflow_limit::<R>();
-    let windows = in_window::<R>(max_abs(df))
+    let windows = in_est_window::<R>(max_abs(df))
         && max_abs(pos) <= hi
         && max_abs(of) <= hi
         && kf.iter().all(|x| x.abs() <= hi)
@@ -1852,6 +1910,9 @@ fn quadric_claim<R: Real>(
         return None;
     }
     let sqd = discf.sqrt();
+    if !(est_ok(sqd) && est_ok(a.to_f64())) {
+        return None;
+    }
     let sep = sqd / a.to_f64().abs();
     let lo_b = q.bounds.min.to_rational()?;
     let hi_b = q.bounds.max.to_rational()?;
@@ -1859,6 +1920,9 @@ fn quadric_claim<R: Real>(
     let prec = diff_prec::<R>();
     for t in roots(&a, &b, &cc)? {
         let tf = t.to_float(64).to_f64().abs();
+        if !est_ok(tf) {
+            return None;
+        }
         let x = add(pos, scale(df, tf));
         let tol = ((64.0 * u * abs_poly(&kf, x) + 64.0 * eta) / sqd + 8.0 * u * tf) * SLACK;
         if !(tol < sep / 4.0) || !(abs_poly(&kf, x) <= limit / 1024.0) {
@@ -1885,12 +1949,18 @@ fn quadric_claim<R: Real>(
             }
         }
         if !inside {
-            continue;
+            // A root in range whose exact point is clearly clipped away. The certified path
+            // rejects it too, but the uncertified one (roots it cannot bracket) keeps a root
+            // whose *error box* meets the clip box, and that box can be large (an f64 world
+            // quadric at 10¹⁹: `quadric_uncertified_root_outside_the_clip_box_is_no_claim`): no
+            // claim, neither a miss nor a later root.
+            return None;
         }
         return Some(Claim::Hit(HitClaim {
             t,
             t_tol: tol,
             p_tol,
+            on_ray_tol: p_tol,
             normal: NormalClaim::Free,
         }));
     }
@@ -1927,7 +1997,7 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
             }
             continue;
         }
-        if !in_window::<R>(d[i].to_f64().abs()) {
+        if !in_est_window::<R>(d[i].to_f64().abs()) {
             return None;
         }
         let t0 = Rational::from(&lo[i] - &o[i]) / &d[i];
@@ -1975,6 +2045,9 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
         ExactT::Rational(q) => q.clone(),
         ExactT::Quadratic(_) => unreachable!("box distances are rational"),
     };
+    if !est_ok(tq.to_f64()) {
+        return None;
+    }
     // The normal when the chosen slab is the only one within twice the bound.
     let isolated = slabs.iter().enumerate().all(|(j, s)| {
         j == pick || {
@@ -1996,11 +2069,14 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
     } else {
         NormalClaim::Free
     };
+    // Near an edge or a corner the formulation may snap the point onto the other face, whose
+    // distance is within 2·tol of the chosen one: the point's bound then allows 3·tol.
+    let p_t_tol = if isolated { tol } else { 3.0 * tol };
     let p_tol = ray_point_tol(
         ray.o.to_f64(),
         ray.d.to_f64(),
         tq.to_f64().abs(),
-        tol,
+        p_t_tol,
         u,
         eta,
     );
@@ -2008,6 +2084,7 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
         t,
         t_tol: tol,
         p_tol,
+        on_ray_tol: p_tol,
         normal,
     }))
 }
@@ -2071,7 +2148,14 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
             h.n
         )),
         NormalClaim::Near(n, tol) => {
-            let dist = norm(sub(h.n.to_f64(), *n));
+            let diff: Option<Vec<f64>> = (0..3)
+                .map(|i| {
+                    let q = h.n[i].to_rational()?;
+                    Some(Float::with_val(prec, &n[i] - &q).to_f64())
+                })
+                .collect();
+            let dist = diff.map_or(f64::NAN, |v| norm([v[0], v[1], v[2]]));
+            let n: Vec<f64> = n.iter().map(Float::to_f64).collect();
             if dist <= *tol {
                 Ok(())
             } else {
@@ -2083,6 +2167,98 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
         }
         _ => Ok(()),
     }
+}
+
+/// The claims of every formulation of a shape's family on one query, derived once (the oracle
+/// consulted once): the fuzz targets run each query through every formulation, and the exact
+/// arithmetic is the bulk of their cost. Spheres share one claim (only Haines's re-projected
+/// point has its own bound) and the two box formulations another.
+pub struct Claims<R: Real> {
+    claims: Vec<(Formulation, Option<Claim<R>>)>,
+}
+
+impl<R: Real> Claims<R> {
+    /// Derives the claims, and checks `exact-claim-agrees-with-oracle` on them.
+    ///
+    /// # Panics
+    /// When a claim disagrees with the oracle's `exact_hit`.
+    #[must_use]
+    pub fn new(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Self {
+        let mut claims: Vec<(Formulation, Option<Claim<R>>)> = Vec::new();
+        for f in Formulation::ALL {
+            if f.kind() != shape.kind() {
+                continue;
+            }
+            // Reuse the family's shared claim where there is one.
+            let shared = match (shape, claims.first()) {
+                (Shape::Box(_), Some((_, c))) => Some(c.clone()),
+                (Shape::Sphere(s), Some((_, c))) => Some(c.as_ref().map(|c| {
+                    reproject_tol(c, s, f == Formulation::Sphere(SphereMethod::Haines))
+                })),
+                _ => None,
+            };
+            let claim = match shared {
+                Some(c) => c,
+                None => exact_claim(shape, f, ray, t_min, t_max),
+            };
+            claims.push((f, claim));
+        }
+        if claims.iter().any(|(_, c)| c.is_some()) {
+            let oracle = exact_hit(shape, ray, t_min, t_max);
+            for (f, claim) in &claims {
+                let agrees = match (claim, &oracle) {
+                    (None, _) | (Some(Claim::Miss), None) => true,
+                    (Some(Claim::Hit(c)), Some(h)) => c.t == h.t,
+                    _ => false,
+                };
+                assert!(
+                    agrees,
+                    "check `exact-claim-agrees-with-oracle` failed for {f} in {}: claim {claim:?}, oracle {oracle:?}\n  shape: {shape:?}\n  ray: {ray:?}\n  t range: ({t_min:?}, {t_max:?})",
+                    R::NAME
+                );
+            }
+        }
+        Claims { claims }
+    }
+
+    /// [`judge`]s formulation `f`'s answer against its claim (`Ok` without one).
+    ///
+    /// # Errors
+    /// The failed check's message.
+    pub fn judge(&self, f: Formulation, ray: &Ray<R>, hit: Option<&Hit<R>>) -> Result<(), String> {
+        match self.claims.iter().find(|(g, _)| *g == f) {
+            Some((_, Some(claim))) => judge(claim, ray, hit),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The sphere claim of one formulation from another's: the same `t` and normal, and the point's
+/// bound of the on-ray formulations or of Haines's re-projection (see [`sphere_claim`]).
+fn reproject_tol<R: Real>(c: &Claim<R>, s: &Sphere<R>, haines: bool) -> Claim<R> {
+    let Claim::Hit(h) = c else {
+        return Claim::Miss;
+    };
+    let mut h = h.clone();
+    h.p_tol = if haines {
+        haines_point_tol::<R>(&h.on_ray_tol, s)
+    } else {
+        h.on_ray_tol
+    };
+    Claim::Hit(h)
+}
+
+/// The bound on Haines's re-projected point, from the on-ray point's bound: the point on the
+/// ray moves by at most its distance to the sphere (≤ the Euclidean length of its bound), then
+/// rounds (pbrt-v4's `γ(5)·|p − c|` and `γ(1)·|p|`).
+fn haines_point_tol<R: Real>(on_ray: &[f64; 3], s: &Sphere<R>) -> [f64; 3] {
+    let (u, eta) = (unit::<R>(), eta::<R>());
+    let rf = s.radius.to_f64();
+    let cf = s.center.to_f64();
+    let e = 3f64.sqrt() * max_abs(*on_ray);
+    std::array::from_fn(|i| {
+        (2.0 * e + gam(5.0, u) * rf + gam(2.0, u) * (cf[i].abs() + rf) + 4.0 * eta) * SLACK
+    })
 }
 
 /// The exact judgement of one formulation on one query: [`exact_claim`], then [`judge`], and
