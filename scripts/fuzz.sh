@@ -44,15 +44,19 @@ case "${1:-}" in
         ;;
 esac
 # Executions per target in --ci mode: roughly 20 s each at the rates measured on the CI machine
-# (2 cores, no sanitizer, debug assertions on).
+# (2 cores, no sanitizer, debug assertions on). The intersector targets judge every formulation
+# against the exact answer (rational and MPFR arithmetic), which costs 2–5× the earlier checks
+# per execution; their counts were divided by that measured factor to keep the run's length
+# (sphere 600000 → 250000, plane 650000 → 200000, disc 700000 → 150000, triangle 100000 →
+# 50000, quadric 600000 → 300000, box 1000000 → 350000).
 ci_runs() {
     case $1 in
-        sphere) echo 600000 ;;
-        plane) echo 650000 ;;
-        disc) echo 700000 ;;
-        triangle) echo 100000 ;;
-        quadric) echo 600000 ;;
-        box) echo 1000000 ;;
+        sphere) echo 250000 ;;
+        plane) echo 200000 ;;
+        disc) echo 150000 ;;
+        triangle) echo 50000 ;;
+        quadric) echo 300000 ;;
+        box) echo 350000 ;;
         scene) echo 250000 ;;
         obj) echo 900000 ;;
     esac

@@ -966,6 +966,15 @@ fn exact_sphere_claim_needs_the_squared_root_in_range() {
     corpus_case("sphere", "regression-f32-root-squared-overflows");
 }
 
+/// Found by the `sphere` target (f32, `regression-f32-discriminant-underflows`): a sphere of
+/// radius 7·10⁻¹⁵ (the bottom of f32's window) seen along `|d| = 4.5·10⁻⁹`: the algebraic
+/// `b² − 4ac ≈ 4·10⁻⁴⁵` is subnormal in f32 and the root 3·10⁵ ulp off. The sphere claim now needs
+/// `u·|d|²(L + r)²` far above the smallest normal.
+#[test]
+fn exact_sphere_claim_needs_the_discriminant_above_underflow() {
+    corpus_case("sphere", "regression-f32-discriminant-underflows");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products

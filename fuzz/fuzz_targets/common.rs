@@ -1753,7 +1753,11 @@ fn sphere_claim<R: Real>(
         && (dn * (l + rf)).powi(2) <= limit / 64.0
         // The geometric formulation squares the root's scale, (r² − d²)/|d|²: t² in range.
         && ((l + rf) / dn).powi(2) <= limit / 64.0
-        && u * ((l + rf) / dn).powi(2) >= min_normal::<R>() * pow2(R::MANTISSA_BITS as i32);
+        && u * ((l + rf) / dn).powi(2) >= min_normal::<R>() * pow2(R::MANTISSA_BITS as i32)
+        // The algebraic discriminant's scale |d|²(L + r)² far above underflow (an f32 sphere of
+        // radius 7·10⁻¹⁵ seen along |d| = 4·10⁻⁹ has b² − 4ac ≈ 10⁻⁴⁵, subnormal:
+        // `exact_sphere_claim_needs_the_discriminant_above_underflow`).
+        && u * (dn * (l + rf)).powi(2) >= pow2(20) * min_normal::<R>();
     if !windows {
         return None;
     }
@@ -1894,7 +1898,8 @@ fn quadric_claim<R: Real>(
         && kf.iter().all(|x| x.abs() <= hi)
         && mb * mb <= limit / 1024.0
         && ma * mc <= limit / 1024.0;
-    if !windows {
+    // The discriminant's scale far above underflow, as for spheres.
+    if !windows || u * (mb * mb + 4.0 * ma * mc) < pow2(20) * min_normal::<R>() {
         return None;
     }
     if a.to_f64().abs() <= 64.0 * u * ma + 64.0 * eta {
