@@ -975,6 +975,15 @@ fn exact_sphere_claim_needs_the_discriminant_above_underflow() {
     corpus_case("sphere", "regression-f32-discriminant-underflows");
 }
 
+/// Found by the `disc` target (`Mp<64>`, `regression-mp-unbounded-point`): a disc of radius
+/// 7·10⁻³⁰³ and a ray whose point bound is infinite in z (its f64 products underflow); the inside
+/// margin came out as `0·∞ = NaN`, failed both comparisons and fell through to a claimed hit 5
+/// units from the centre. An infinite margin is now no claim.
+#[test]
+fn exact_disc_claim_with_an_unbounded_point_is_no_claim() {
+    corpus_case("disc", "regression-mp-unbounded-point");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products

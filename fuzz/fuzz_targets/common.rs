@@ -1694,6 +1694,12 @@ fn disc_claim<R: Real>(
         return None;
     }
     let margin = 2.0 * e * SLACK;
+    if !margin.is_finite() {
+        // A point bound that is infinite (its f64 products underflow) decides nothing; and
+        // 0·∞ must not turn into a NaN margin that every comparison fails
+        // (`exact_disc_claim_with_an_unbounded_point_is_no_claim`).
+        return None;
+    }
     if gap < -margin {
         return Some(Claim::Miss);
     }
