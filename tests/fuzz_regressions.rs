@@ -1020,8 +1020,8 @@ fn watertight_claim_skips_underflowing_products() {
 
 mod exact_judge {
     use super::common::{
-        exact_claim, judge, judge_exact, judge_watertight_edges, judge_watertight_pair,
-        neighbour, watertight_claim, watertight_edge_claim, Claim,
+        exact_claim, judge, judge_exact, judge_watertight_edges, judge_watertight_pair, neighbour,
+        watertight_claim, watertight_edge_claim, Claim,
     };
     use raycheck::shapes::{
         Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
@@ -1043,13 +1043,20 @@ mod exact_judge {
         let (t_min, t_max) = (R::zero(), R::infinity());
         let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
         assert!(matches!(claim, Claim::Hit(_)), "{f}: {claim:?}");
-        let h = shape.intersect(f, r, &t_min, &t_max).expect("the formulation hits");
+        let h = shape
+            .intersect(f, r, &t_min, &t_max)
+            .expect("the formulation hits");
         judge_exact(shape, f, r, &t_min, &t_max, Some(&h)).expect("the real answer passes");
         h
     }
 
     /// Judges `hit` for `f` and returns the error message (panics when it passes).
-    fn rejected<R: Real>(shape: &Shape<R>, f: Formulation, r: &Ray<R>, hit: Option<&Hit<R>>) -> String {
+    fn rejected<R: Real>(
+        shape: &Shape<R>,
+        f: Formulation,
+        r: &Ray<R>,
+        hit: Option<&Hit<R>>,
+    ) -> String {
         let (t_min, t_max) = (R::zero(), R::infinity());
         let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
         judge(&claim, r, hit).expect_err("the broken variant must be rejected")
@@ -1068,7 +1075,11 @@ mod exact_judge {
     fn sphere_far_root<R: Real>() {
         let s = Shape::Sphere(Sphere::new(v::<R>([0.0; 3]), R::one()).unwrap());
         let r = ray::<R>([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]);
-        for m in [SphereMethod::Algebraic, SphereMethod::Geometric, SphereMethod::Haines] {
+        for m in [
+            SphereMethod::Algebraic,
+            SphereMethod::Geometric,
+            SphereMethod::Haines,
+        ] {
             let f = Formulation::Sphere(m);
             let h = claimed_hit(&s, f, &r);
             let far = moved(&h, &r, R::lit(6.0));
@@ -1076,17 +1087,30 @@ mod exact_judge {
             // The right t with the point moved off by 10⁻³, and the normal flipped inwards.
             let mut off = h.clone();
             off.p.x = off.p.x.clone() + R::lit(1e-3);
-            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-point`"), "{f}");
-            let inward = Hit { n: -&h.n, ..h.clone() };
-            assert!(rejected(&s, f, &r, Some(&inward)).contains("`exact-normal`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, Some(&off)).contains("`exact-point`"),
+                "{f}"
+            );
+            let inward = Hit {
+                n: -&h.n,
+                ..h.clone()
+            };
+            assert!(
+                rejected(&s, f, &r, Some(&inward)).contains("`exact-normal`"),
+                "{f}"
+            );
             // A sphere that misses where the ray clearly passes through it.
-            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
         }
     }
 
     /// A plane whose t is 10 ulp off (both formulations).
     fn plane_t_off_by_10_ulp<R: Real>() {
-        let s = Shape::Plane(Plane::new(&v::<R>([0.5, 0.0, -0.25]), &v::<R>([0.0, 1.0, 0.0])).unwrap());
+        let s =
+            Shape::Plane(Plane::new(&v::<R>([0.5, 0.0, -0.25]), &v::<R>([0.0, 1.0, 0.0])).unwrap());
         let r = ray::<R>([0.3, 4.0, 0.2], [0.0, -1.0, 0.0]);
         for m in [PlaneMethod::Hesse, PlaneMethod::PointNormal] {
             let f = Formulation::Plane(m);
@@ -1112,7 +1136,9 @@ mod exact_judge {
             let (t_min, t_max) = (R::zero(), R::infinity());
             let claim = exact_claim(&s, f, &outside, &t_min, &t_max).expect("a claim");
             assert!(matches!(claim, Claim::Miss), "{f}: {claim:?}");
-            let plane_hit = wide.intersect(f, &outside, &t_min, &t_max).expect("the wide disc hits");
+            let plane_hit = wide
+                .intersect(f, &outside, &t_min, &t_max)
+                .expect("the wide disc hits");
             assert!(rejected(&s, f, &outside, Some(&plane_hit)).contains("`exact-hit-miss`"));
             claimed_hit(&s, f, &middle);
             assert!(rejected(&s, f, &middle, None).contains("`exact-hit-miss`"));
@@ -1126,12 +1152,24 @@ mod exact_judge {
         for m in [BoxMethod::Slabs, BoxMethod::RobustSlabs] {
             let f = Formulation::Box(m);
             let h = claimed_hit(&s, f, &r);
-            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
-            let wrong = Hit { n: -&h.n, ..h.clone() };
-            assert!(rejected(&s, f, &r, Some(&wrong)).contains("`exact-normal`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
+            let wrong = Hit {
+                n: -&h.n,
+                ..h.clone()
+            };
+            assert!(
+                rejected(&s, f, &r, Some(&wrong)).contains("`exact-normal`"),
+                "{f}"
+            );
             // The exit face instead of the entry face.
             let exit = moved(&h, &r, R::lit(6.0));
-            assert!(rejected(&s, f, &r, Some(&exit)).contains("`exact-t`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, Some(&exit)).contains("`exact-t`"),
+                "{f}"
+            );
         }
     }
 
@@ -1146,7 +1184,10 @@ mod exact_judge {
             let h = claimed_hit(&s, f, &r);
             let far = moved(&h, &r, h.t.clone() + R::lit(2.0) * R::lit(0.9375f64.sqrt()));
             assert!(rejected(&s, f, &r, Some(&far)).contains("`exact-t`"), "{f}");
-            assert!(rejected(&s, f, &r, None).contains("`exact-hit-miss`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
         }
     }
 
@@ -1154,18 +1195,31 @@ mod exact_judge {
     /// edge functions of the sheared coordinates decide: a variant that hits just outside the
     /// edge (an epsilon test) or misses just inside it is rejected.
     fn watertight_near_edge<R: Real>() {
-        let tri = Triangle::new(v::<R>([0.0, 0.0, 0.0]), v::<R>([1.0, 0.0, 0.0]), v::<R>([0.0, 1.0, 0.0])).unwrap();
+        let tri = Triangle::new(
+            v::<R>([0.0, 0.0, 0.0]),
+            v::<R>([1.0, 0.0, 0.0]),
+            v::<R>([0.0, 1.0, 0.0]),
+        )
+        .unwrap();
         let (t_min, t_max) = (R::zero(), R::infinity());
         let eps = 2f64.powi(-20);
         let f = TriangleMethod::Watertight;
         for (y, inside) in [(-eps, false), (eps, true)] {
             let r = ray::<R>([0.5, y, 1.0], [0.0, 0.0, -1.0]);
-            assert_eq!(watertight_claim(&tri, &r, &t_min, &t_max), None, "no margin near the edge");
-            assert_eq!(watertight_edge_claim(&tri, &r, &t_min, &t_max), Some(inside));
+            assert_eq!(
+                watertight_claim(&tri, &r, &t_min, &t_max),
+                None,
+                "no margin near the edge"
+            );
+            assert_eq!(
+                watertight_edge_claim(&tri, &r, &t_min, &t_max),
+                Some(inside)
+            );
             let real = tri.intersect(f, &r, &t_min, &t_max).is_some();
             assert_eq!(real, inside);
             judge_watertight_edges(&tri, &r, &t_min, &t_max, real).expect("the real answer passes");
-            let err = judge_watertight_edges(&tri, &r, &t_min, &t_max, !inside).expect_err("broken");
+            let err =
+                judge_watertight_edges(&tri, &r, &t_min, &t_max, !inside).expect_err("broken");
             assert!(err.contains("`watertight-exact-edges`"), "{err}");
         }
     }
@@ -1173,7 +1227,12 @@ mod exact_judge {
     /// A ray exactly through the edge two triangles share: a variant that misses both (the leak
     /// the watertight test exists to prevent) is rejected; the real formulation hits.
     fn watertight_shared_edge<R: Real>() {
-        let a = Triangle::new(v::<R>([0.0, 0.0, 0.0]), v::<R>([1.0, 0.0, 0.0]), v::<R>([0.0, 1.0, 0.0])).unwrap();
+        let a = Triangle::new(
+            v::<R>([0.0, 0.0, 0.0]),
+            v::<R>([1.0, 0.0, 0.0]),
+            v::<R>([0.0, 1.0, 0.0]),
+        )
+        .unwrap();
         // The neighbour across the hypotenuse (opposite v0).
         let b = neighbour(&a, 0).expect("a neighbour");
         let (t_min, t_max) = (R::zero(), R::infinity());
@@ -1186,7 +1245,8 @@ mod exact_judge {
         );
         assert!(ha || hb);
         judge_watertight_pair(&a, &b, &r, &t_min, &t_max, ha, hb).expect("the real answer passes");
-        let err = judge_watertight_pair(&a, &b, &r, &t_min, &t_max, false, false).expect_err("leak");
+        let err =
+            judge_watertight_pair(&a, &b, &r, &t_min, &t_max, false, false).expect_err("leak");
         assert!(err.contains("`watertight-no-leak`"), "{err}");
     }
 

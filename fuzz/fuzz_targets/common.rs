@@ -1334,11 +1334,7 @@ fn watertight_parts<R: Real>(
     } else {
         None
     };
-    Some(WatertightParts {
-        b: bf,
-        m,
-        t_clear,
-    })
+    Some(WatertightParts { b: bf, m, t_clear })
 }
 
 /// `watertight-agrees-with-oracle`: wherever [`watertight_claim`] claims an answer, the watertight
@@ -1372,6 +1368,12 @@ pub fn check_watertight<R: Real>(tri: &Triangle<R>, ray: &Ray<R>, t_min: &R, t_m
 // sequence of operations, evaluated in `f64` from exact values; `SLACK` absorbs that evaluation.
 // Underflow adds at most `η` (the least subnormal of `R`, 0 for MPFR) per operation, which the
 // bounds add explicitly; overflow is excluded by the magnitude windows.
+
+/// `x ≤ bound`, false when either is NaN: every bound test is written this way round, so that
+/// a NaN makes no claim and fails no answer silently.
+fn within(x: f64, bound: f64) -> bool {
+    x <= bound
+}
 
 /// Relative slack on every bound evaluated in `f64` (its own rounding is ~10⁻¹⁶).
 const SLACK: f64 = 1.0 + 1.0 / 1024.0;
@@ -1496,6 +1498,8 @@ pub struct HitClaim<R> {
 }
 
 /// What the exact answer certifies for one formulation on one query.
+// A claim lives for one query (a handful per fuzz input): its size does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Claim<R> {
     /// It must miss.
@@ -1604,7 +1608,7 @@ fn plane_t<R: Real>(
     }
     let tol = rel * tf * SLACK + eta;
     // t·d and o + t·d stay finite.
-    if !((tf + tol) * max_abs(df) + max_abs(of) <= limit / 16.0) {
+    if !within((tf + tol) * max_abs(df) + max_abs(of), limit / 16.0) {
         return None;
     }
     Some((t, tol))
@@ -1873,7 +1877,11 @@ fn quadric_claim<R: Real>(
         return Some(Claim::Miss);
     }
     let (o, d) = raycheck::oracle::exact_ray(ray)?;
-    let k: Vec<Rational> = q.coef.iter().map(Real::to_rational).collect::<Option<_>>()?;
+    let k: Vec<Rational> = q
+        .coef
+        .iter()
+        .map(Real::to_rational)
+        .collect::<Option<_>>()?;
     let k: [Rational; 10] = k.try_into().ok()?;
     let c = q.origin.to_rational()?;
     let ol = qsub(&o, &c);
@@ -1936,7 +1944,7 @@ fn quadric_claim<R: Real>(
         }
         let x = add(pos, scale(df, tf));
         let tol = ((64.0 * u * abs_poly(&kf, x) + 64.0 * eta) / sqd + 8.0 * u * tf) * SLACK;
-        if !(tol < sep / 4.0) || !(abs_poly(&kf, x) <= limit / 1024.0) {
+        if !within(4.0 * tol, sep) || !within(abs_poly(&kf, x), limit / 1024.0) {
             return None;
         }
         if !range_claim(&t, t_min, t_max, tol)? {
@@ -2129,7 +2137,7 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
         return Err(format!("check `exact-t` failed: t = {:?}", h.t));
     };
     let err = -exact_minus(&c.t, &tq, prec);
-    if !(err.abs() <= c.t_tol) {
+    if !within(err.abs(), c.t_tol) {
         return Err(format!(
             "check `exact-t` failed: t = {:?} is {err:e} from the exact nearest root {:e} (bound {:e}, {:.1} ulp off)",
             h.t,
@@ -2146,7 +2154,7 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
         };
         let pe = Float::with_val(prec, Float::with_val(prec, &te * &d[i]) + &o[i]);
         let diff = Float::with_val(prec, &pe - &pi).to_f64();
-        if !(diff.abs() <= c.p_tol[i]) {
+        if !within(diff.abs(), c.p_tol[i]) {
             return Err(format!(
                 "check `exact-point` failed: p[{i}] = {:?} is {diff:e} from o + t·d at the exact t (bound {:e})",
                 h.p[i], c.p_tol[i]
@@ -2201,13 +2209,14 @@ impl<R: Real> Claims<R> {
                 continue;
             }
             // Reuse the family's shared claim where there is one.
-            let shared = match (shape, claims.first()) {
-                (Shape::Box(_), Some((_, c))) => Some(c.clone()),
-                (Shape::Sphere(s), Some((_, c))) => Some(c.as_ref().map(|c| {
-                    reproject_tol(c, s, f == Formulation::Sphere(SphereMethod::Haines))
-                })),
-                _ => None,
-            };
+            let shared =
+                match (shape, claims.first()) {
+                    (Shape::Box(_), Some((_, c))) => Some(c.clone()),
+                    (Shape::Sphere(s), Some((_, c))) => Some(c.as_ref().map(|c| {
+                        reproject_tol(c, s, f == Formulation::Sphere(SphereMethod::Haines))
+                    })),
+                    _ => None,
+                };
             let claim = match shared {
                 Some(c) => c,
                 None => exact_claim(shape, f, ray, t_min, t_max),
@@ -2322,7 +2331,10 @@ pub fn judge_exact<R: Real>(
 /// float edge functions of this replica are compared with `Triangle::watertight_bounds` (which
 /// reports the formulation's own) so that it cannot silently drift from the formulation.
 #[must_use]
-pub fn watertight_exact_edges<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> Option<(bool, [f64; 3])> {
+pub fn watertight_exact_edges<R: Real>(
+    tri: &Triangle<R>,
+    ray: &Ray<R>,
+) -> Option<(bool, [f64; 3])> {
     if !ray.is_valid() {
         return None;
     }
