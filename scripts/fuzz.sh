@@ -45,18 +45,20 @@ case "${1:-}" in
 esac
 # Executions per target in --ci mode: roughly 20 s each at the rates measured on the CI machine
 # (2 cores, no sanitizer, debug assertions on). The intersector targets judge every formulation
-# against the exact answer (rational and MPFR arithmetic), which costs 2–5× the earlier checks
-# per execution; their counts were divided by that measured factor to keep the run's length
-# (sphere 600000 → 250000, plane 650000 → 200000, disc 700000 → 150000, triangle 100000 →
-# 50000, quadric 600000 → 300000, box 1000000 → 350000).
+# against the exact answer (rational and MPFR arithmetic), which costs more per execution: their
+# counts are the earlier ones divided by the measured factor (check time per input over the
+# grown corpus, with and without the exact judgement; quadric over random inputs, its corpus
+# being dominated by the formulations' own slow exact fallbacks), so the run keeps its length:
+# sphere 600000/4.7, plane 650000/2.1, disc 700000/4.5, triangle 100000/2.5, quadric 600000/1.9,
+# box 1000000/2.45.
 ci_runs() {
     case $1 in
-        sphere) echo 250000 ;;
-        plane) echo 200000 ;;
-        disc) echo 150000 ;;
-        triangle) echo 50000 ;;
+        sphere) echo 125000 ;;
+        plane) echo 300000 ;;
+        disc) echo 155000 ;;
+        triangle) echo 40000 ;;
         quadric) echo 300000 ;;
-        box) echo 350000 ;;
+        box) echo 400000 ;;
         scene) echo 250000 ;;
         obj) echo 900000 ;;
     esac

@@ -1424,23 +1424,27 @@ fn norm(v: [f64; 3]) -> f64 {
     dot(v, v).sqrt()
 }
 
-/// `x − q` for an exact `x`, taken at `prec` bits and rounded to `f64`.
-fn exact_minus(x: &ExactT, q: &Rational, prec: u32) -> f64 {
+/// `x − q` for an exact `x`, rounded to `f64`: exactly for a rational `x`, otherwise from
+/// `xf`, its value at high precision ([`high`]; computed once per root, since each costs an
+/// MPFR square root).
+fn exact_minus(x: &ExactT, xf: &Float, q: &Rational) -> f64 {
     match x {
         ExactT::Rational(t) => Rational::from(t - q).to_f64(),
-        ExactT::Quadratic(_) => {
-            let f = x.to_float(prec);
-            Float::with_val(prec, &f - q).to_f64()
-        }
+        ExactT::Quadratic(_) => Float::with_val(xf.prec(), xf - q).to_f64(),
     }
+}
+
+/// `x` at [`diff_prec`] bits (far below any bound of `R`).
+fn high<R: Real>(x: &ExactT) -> Float {
+    x.to_float(diff_prec::<R>())
 }
 
 /// Where the exact `x` lies relative to the bound `b` of `R`, with margin `tol`: `Greater` when
 /// `x > b + tol`, `Less` when `x < b − tol`, `None` within the margin or for a NaN bound.
-fn side<R: Real>(x: &ExactT, b: &R, tol: f64) -> Option<Ordering> {
+fn side<R: Real>(x: &ExactT, xf: &Float, b: &R, tol: f64) -> Option<Ordering> {
     match b.to_rational() {
         Some(q) => {
-            let diff = exact_minus(x, &q, diff_prec::<R>());
+            let diff = exact_minus(x, xf, &q);
             if diff > tol {
                 Some(Ordering::Greater)
             } else if diff < -tol {
@@ -1458,11 +1462,11 @@ fn side<R: Real>(x: &ExactT, b: &R, tol: f64) -> Option<Ordering> {
 /// `Some(true)` when the exact `x` is in `(t_min, t_max)` by the margin `tol`, `Some(false)` when
 /// it is outside by `tol` (or a bound is NaN: every formulation's open-range test then fails),
 /// `None` in between.
-fn range_claim<R: Real>(x: &ExactT, t_min: &R, t_max: &R, tol: f64) -> Option<bool> {
+fn range_claim<R: Real>(x: &ExactT, xf: &Float, t_min: &R, t_max: &R, tol: f64) -> Option<bool> {
     if t_min.is_nan() || t_max.is_nan() {
         return Some(false);
     }
-    match (side(x, t_min, tol), side(x, t_max, tol)) {
+    match (side(x, xf, t_min, tol), side(x, xf, t_max, tol)) {
         (Some(Ordering::Greater), Some(Ordering::Less)) => Some(true),
         (Some(Ordering::Less), _) | (_, Some(Ordering::Greater)) => Some(false),
         _ => None,
@@ -1486,6 +1490,8 @@ pub enum NormalClaim<R> {
 pub struct HitClaim<R> {
     /// The exact `t` of the nearest hit in range.
     pub t: ExactT,
+    /// `t` at high precision ([`high`]).
+    pub t_f: Float,
     /// Bound on `|t − t_exact|` for the formulation's `t`.
     pub t_tol: f64,
     /// Componentwise bound on `|p − (o + t_exact·d)|` for the formulation's point.
@@ -1628,10 +1634,11 @@ fn plane_claim<R: Real>(
     }
     let (t, tol) = plane_t(&p.normal, &p.point, hesse, ray)?;
     let t = ExactT::Rational(t);
-    if !range_claim(&t, t_min, t_max, tol)? {
+    let t_f = high::<R>(&t);
+    if !range_claim(&t, &t_f, t_min, t_max, tol)? {
         return Some(Claim::Miss);
     }
-    let tf = t.to_float(64).to_f64().abs();
+    let tf = t_f.to_f64().abs();
     let p_tol = ray_point_tol(
         ray.o.to_f64(),
         ray.d.to_f64(),
@@ -1642,6 +1649,7 @@ fn plane_claim<R: Real>(
     );
     Some(Claim::Hit(HitClaim {
         t,
+        t_f,
         t_tol: tol,
         p_tol,
         on_ray_tol: p_tol,
@@ -1666,7 +1674,8 @@ fn disc_claim<R: Real>(
     }
     let (t, tol) = plane_t(&dc.normal, &dc.center, hesse, ray)?;
     let te = ExactT::Rational(t.clone());
-    if !range_claim(&te, t_min, t_max, tol)? {
+    let t_f = high::<R>(&te);
+    if !range_claim(&te, &t_f, t_min, t_max, tol)? {
         return Some(Claim::Miss);
     }
     let (u, eta) = (unit::<R>(), eta::<R>());
@@ -1712,6 +1721,7 @@ fn disc_claim<R: Real>(
     }
     Some(Claim::Hit(HitClaim {
         t: te,
+        t_f,
         t_tol: tol,
         p_tol,
         on_ray_tol: p_tol,
@@ -1795,24 +1805,24 @@ fn sphere_claim<R: Real>(
     let roots = raycheck::oracle::quadratic::roots(&a, &b, &cp)?;
     let mut chosen = None;
     for t in roots {
-        if range_claim(&t, t_min, t_max, tol)? {
-            chosen = Some(t);
+        let t_f = high::<R>(&t);
+        if range_claim(&t, &t_f, t_min, t_max, tol)? {
+            chosen = Some((t, t_f));
             break;
         }
     }
-    let Some(t) = chosen else {
+    let Some((t, t_f)) = chosen else {
         return Some(Claim::Miss);
     };
-    let tf = t.to_float(64).to_f64().abs();
+    let tf = t_f.to_f64().abs();
     if !est_ok(tf) {
         return None;
     }
     let on_ray = ray_point_tol(of, df, tf, tol, u, eta);
     // The exact normal (p − c)/r, from p − c = f + t·d taken at high precision.
     let prec = diff_prec::<R>();
-    let tq = t.to_float(prec);
     let n_e: [Float; 3] = std::array::from_fn(|i| {
-        let x = Float::with_val(prec, &tq * &d[i]);
+        let x = Float::with_val(prec, &t_f * &d[i]);
         Float::with_val(prec, x + &f[i]) / &r
     });
     let n_tol = (2.0 * 3f64.sqrt() * max_abs(on_ray) / rf + 32.0 * u) * SLACK;
@@ -1828,6 +1838,7 @@ fn sphere_claim<R: Real>(
     };
     Some(Claim::Hit(HitClaim {
         t,
+        t_f,
         t_tol: tol,
         p_tol,
         on_ray_tol: on_ray,
@@ -1938,7 +1949,8 @@ fn quadric_claim<R: Real>(
     let bf = add(abs3(q.bounds.min.to_f64()), abs3(q.bounds.max.to_f64()));
     let prec = diff_prec::<R>();
     for t in roots(&a, &b, &cc)? {
-        let tf = t.to_float(64).to_f64().abs();
+        let t_f = high::<R>(&t);
+        let tf = t_f.to_f64().abs();
         if !est_ok(tf) {
             return None;
         }
@@ -1947,15 +1959,15 @@ fn quadric_claim<R: Real>(
         if !within(4.0 * tol, sep) || !within(abs_poly(&kf, x), limit / 1024.0) {
             return None;
         }
-        if !range_claim(&t, t_min, t_max, tol)? {
+        if !range_claim(&t, &t_f, t_min, t_max, tol)? {
             continue;
         }
         // The exact point against each clip face (world coordinates).
         let p_tol = ray_point_tol(of, df, tf, tol, u, eta);
-        let tq = t.to_float(prec);
+        let tq = &t_f;
         let mut inside = true;
         for i in 0..3 {
-            let p = Float::with_val(prec, Float::with_val(prec, &tq * &d[i]) + &o[i]);
+            let p = Float::with_val(prec, Float::with_val(prec, tq * &d[i]) + &o[i]);
             let margin = 2.0 * (p_tol[i] + 4.0 * u * (cf[i] + bf[i])) * SLACK;
             let below = Float::with_val(prec, &p - &lo_b[i]).to_f64();
             let above = Float::with_val(prec, &hi_b[i] - &p).to_f64();
@@ -1977,6 +1989,7 @@ fn quadric_claim<R: Real>(
         }
         return Some(Claim::Hit(HitClaim {
             t,
+            t_f,
             t_tol: tol,
             p_tol,
             on_ray_tol: p_tol,
@@ -2053,9 +2066,11 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
     }
     let near_t = ExactT::Rational(near.clone());
     let far_t = ExactT::Rational(far.clone());
-    let (t, tol, pick, entering) = if range_claim(&near_t, t_min, t_max, e_near)? {
+    // Rationals: `exact_minus` needs no high-precision value for them.
+    let none = Float::new(2);
+    let (t, tol, pick, entering) = if range_claim(&near_t, &none, t_min, t_max, e_near)? {
         (near_t, e_near, ni, true)
-    } else if range_claim(&far_t, t_min, t_max, e_far)? {
+    } else if range_claim(&far_t, &none, t_min, t_max, e_far)? {
         (far_t, e_far, fi, false)
     } else {
         return Some(Claim::Miss);
@@ -2099,8 +2114,10 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
         u,
         eta,
     );
+    let t_f = high::<R>(&t);
     Some(Claim::Hit(HitClaim {
         t,
+        t_f,
         t_tol: tol,
         p_tol,
         on_ray_tol: p_tol,
@@ -2136,7 +2153,7 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
     let Some(tq) = h.t.to_rational() else {
         return Err(format!("check `exact-t` failed: t = {:?}", h.t));
     };
-    let err = -exact_minus(&c.t, &tq, prec);
+    let err = -exact_minus(&c.t, &c.t_f, &tq);
     if !within(err.abs(), c.t_tol) {
         return Err(format!(
             "check `exact-t` failed: t = {:?} is {err:e} from the exact nearest root {:e} (bound {:e}, {:.1} ulp off)",
@@ -2146,13 +2163,13 @@ pub fn judge<R: Real>(claim: &Claim<R>, ray: &Ray<R>, hit: Option<&Hit<R>>) -> R
             raycheck::oracle::ulp_error(&h.t, &c.t)
         ));
     }
-    let te = c.t.to_float(prec);
+    let te = &c.t_f;
     let (o, d) = raycheck::oracle::exact_ray(ray).ok_or("invalid ray")?;
     for i in 0..3 {
         let Some(pi) = h.p[i].to_rational() else {
             return Err(format!("check `exact-point` failed: p = {:?}", h.p));
         };
-        let pe = Float::with_val(prec, Float::with_val(prec, &te * &d[i]) + &o[i]);
+        let pe = Float::with_val(prec, Float::with_val(prec, te * &d[i]) + &o[i]);
         let diff = Float::with_val(prec, &pe - &pi).to_f64();
         if !within(diff.abs(), c.p_tol[i]) {
             return Err(format!(
