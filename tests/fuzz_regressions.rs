@@ -984,6 +984,25 @@ fn exact_disc_claim_with_an_unbounded_point_is_no_claim() {
     corpus_case("disc", "regression-mp-unbounded-point");
 }
 
+/// Found by the CI fuzz run of the `plane` target (f32, `regression-f32-t-beyond-range`): a plane
+/// 2·10¹⁴ away seen along `|d| = 6·10⁻¹⁴`: the exact `t ≈ 7·10⁴⁶` is beyond `f32`'s range (so the
+/// formulation's `t` is ∞, a miss), while `t·d`, which the claim bounded, is small. The claim now
+/// needs `t` itself in range.
+#[test]
+fn exact_plane_claim_needs_t_in_range() {
+    corpus_case("plane", "regression-f32-t-beyond-range");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (`Mp<64>`,
+/// `regression-mp-root-under-cancellation`): coefficients up to 10¹⁴⁸ and a root at 1.05·10⁵ whose
+/// `−b + √Δ` cancels by some 90 orders of magnitude. `ExactT::to_float` encloses the root at a fixed
+/// working precision and returned −1.4·10⁹¹ for it, so a correct `t` looked 10⁻¹² off; the judge
+/// now refines the enclosure until it is tight.
+#[test]
+fn exact_root_is_refined_under_cancellation() {
+    corpus_case("quadric", "regression-mp-root-under-cancellation");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products
@@ -1291,4 +1310,60 @@ fn reproduce_fuzz_case() {
     let (target, path) = spec.split_once(':').expect("target:path");
     let data = std::fs::read(repo().join(path)).expect("read the input");
     check_bytes(target, &data, &scratch());
+}
+
+/// The cost of the exact judgement, per target: every input of the grown scratch corpus
+/// (`fuzz/target/corpus/<target>`, left by `scripts/fuzz.sh SECONDS`) or, without one, 20000
+/// pseudo-random inputs, through the target's checks with and without the judgement
+/// (`common::SKIP_EXACT_JUDGEMENT`). The ratio is what `scripts/fuzz.sh` divides the `--ci`
+/// execution counts by. Run: `cargo test --release --test fuzz_regressions -- --ignored
+/// exact_judgement_cost --nocapture`.
+#[test]
+#[ignore = "a measurement; prints the cost ratio of the exact judgement per target"]
+fn exact_judgement_cost() {
+    use std::sync::atomic::Ordering::Relaxed;
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let dir = scratch();
+    for target in ["sphere", "plane", "disc", "triangle", "quadric", "box"] {
+        let corpus = repo().join("fuzz/target/corpus").join(target);
+        let mut inputs: Vec<Vec<u8>> = std::fs::read_dir(&corpus)
+            .map(|rd| {
+                rd.filter_map(|e| std::fs::read(e.ok()?.path()).ok())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let source = if inputs.is_empty() {
+            inputs = (0..20000)
+                .map(|_| (0..200).map(|_| (next() & 0xff) as u8).collect())
+                .collect();
+            "random inputs"
+        } else {
+            "corpus inputs"
+        };
+        let mut secs = [0.0; 2];
+        for (k, skip) in [true, false].into_iter().enumerate() {
+            common::SKIP_EXACT_JUDGEMENT.store(skip, Relaxed);
+            let t0 = std::time::Instant::now();
+            for _ in 0..10 {
+                for i in &inputs {
+                    check_bytes(target, i, &dir);
+                }
+            }
+            secs[k] = t0.elapsed().as_secs_f64() / 10.0;
+        }
+        common::SKIP_EXACT_JUDGEMENT.store(false, Relaxed);
+        eprintln!(
+            "{target}: {} {source}: {:.1} µs per input with the judgement, {:.1} µs without, ratio {:.2}",
+            inputs.len(),
+            secs[1] / inputs.len() as f64 * 1e6,
+            secs[0] / inputs.len() as f64 * 1e6,
+            secs[1] / secs[0]
+        );
+    }
 }

@@ -643,7 +643,12 @@ pub fn check_all<R: Real>(
     let ray: Ray<R> = ray.cast();
     let (t_min, t_max): (R, R) = (r(t_min), r(t_max));
     let mut hits = Vec::new();
-    let claims = Claims::new(shape, &ray, &t_min, &t_max);
+    let skip = SKIP_EXACT_JUDGEMENT.load(std::sync::atomic::Ordering::Relaxed);
+    let claims = if skip {
+        Claims { claims: Vec::new() }
+    } else {
+        Claims::new(shape, &ray, &t_min, &t_max)
+    };
     for f in Formulation::ALL {
         if f.kind() != shape.kind() {
             continue;
@@ -676,7 +681,9 @@ pub fn check_all<R: Real>(
             .map(|(_, h)| h.is_some())
             .expect("watertight ran");
         check_watertight(tri, &ray, &t_min, &t_max, wt);
-        check_watertight_pair(tri, &ray, &t_min, &t_max, wt);
+        if !skip {
+            check_watertight_pair(tri, &ray, &t_min, &t_max, wt);
+        }
     }
 }
 
@@ -1398,6 +1405,11 @@ fn eta<R: Real>() -> f64 {
     }
 }
 
+/// Set by the ignored test `exact_judgement_cost` (`tests/fuzz_regressions.rs`) to measure what
+/// the exact judgement costs; never set by the fuzz targets.
+pub static SKIP_EXACT_JUDGEMENT: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
 /// The smallest normal value of `R` as an `f64` (0 for MPFR types).
 fn min_normal<R: Real>() -> f64 {
     let max = overflow_limit::<R>();
@@ -1434,9 +1446,33 @@ fn exact_minus(x: &ExactT, xf: &Float, q: &Rational) -> f64 {
     }
 }
 
-/// `x` at [`diff_prec`] bits (far below any bound of `R`).
+/// `x` at [`diff_prec`] bits (far below any bound of `R`), accurate to about that many bits.
+///
+/// Not `ExactT::to_float`: for a quadratic root that encloses `−b ± √Δ` at a fixed working
+/// precision, and when the two terms cancel the enclosure is far wider than an ulp (a quadric
+/// root of 10⁵ read as −10⁹¹: `exact_root_is_refined_under_cancellation`). Here the enclosure is
+/// refined, doubling the precision, until it is `2^−(prec − 8)` tight relative to its value.
 fn high<R: Real>(x: &ExactT) -> Float {
-    x.to_float(diff_prec::<R>())
+    let prec = diff_prec::<R>();
+    match x {
+        ExactT::Rational(q) => Float::with_val(prec, q),
+        ExactT::Quadratic(r) => {
+            let mut p = prec;
+            loop {
+                let (lo, hi) = r.enclose(p);
+                let width = Float::with_val(prec, &hi - &lo);
+                let tight = width.is_zero() || {
+                    let mut rel = Float::with_val(prec, lo.abs_ref()) >> (prec - 8);
+                    rel -= &width;
+                    rel.is_sign_positive()
+                };
+                if tight || p >= 1 << 18 {
+                    return Float::with_val(prec, &lo);
+                }
+                p *= 2;
+            }
+        }
+    }
 }
 
 /// Where the exact `x` lies relative to the bound `b` of `R`, with margin `tol`: `Greater` when
@@ -1613,8 +1649,11 @@ fn plane_t<R: Real>(
         return None;
     }
     let tol = rel * tf * SLACK + eta;
-    // t·d and o + t·d stay finite.
-    if !within((tf + tol) * max_abs(df) + max_abs(of), limit / 16.0) {
+    // t itself, t·d and o + t·d stay finite (an f32 plane seen along |d| = 6·10⁻¹⁴ has
+    // t ≈ 7·10⁴⁶ beyond f32's range while t·d is small: `exact_plane_claim_needs_t_in_range`).
+    if !within(tf + tol, limit / 16.0)
+        || !within((tf + tol) * max_abs(df) + max_abs(of), limit / 16.0)
+    {
         return None;
     }
     Some((t, tol))
@@ -1951,7 +1990,7 @@ fn quadric_claim<R: Real>(
     for t in roots(&a, &b, &cc)? {
         let t_f = high::<R>(&t);
         let tf = t_f.to_f64().abs();
-        if !est_ok(tf) {
+        if !est_ok(tf) || !within(tf, limit / 16.0) {
             return None;
         }
         let x = add(pos, scale(df, tf));
