@@ -1003,6 +1003,30 @@ fn exact_root_is_refined_under_cancellation() {
     corpus_case("quadric", "regression-mp-root-under-cancellation");
 }
 
+/// Found by the CI fuzz run of the `triangle` target (f64, `regression-watertight-subnormal-det`),
+/// by the old `point-finite` check: a triangle almost in the plane x = 0 (x coordinates of 10⁻³¹²
+/// to 10⁻²⁵⁵) and a ray in the plane z = 0. The watertight formulation's sheared `det` is
+/// subnormal, `1/det = ∞`, and it reports a hit (t = 2.59, in range) with barycentrics `[∞, NaN,
+/// NaN]` and a NaN point, while the exact Möller–Trumbore determinant that
+/// `triangle_products_ok` exempts by is not that small. Exempted as a limit of the type (a
+/// formulation issue for `src/shapes/triangle.rs`, reported to the lead: rejecting a hit whose
+/// `1/det` overflows would be the fix).
+#[test]
+fn watertight_det_below_reciprocal_range_gives_nan_point() {
+    corpus_case("triangle", "regression-watertight-subnormal-det");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (f32,
+/// `regression-f32-coefficient-underflows`): the point-quadric `x² + y² + z² = 0` and a ray passing
+/// 10⁻²³ from it: exactly no real root, but `c = |o|² ≈ 5·10⁻⁴⁶` underflows to 0 in f32, the
+/// formulation sees a double root at t = 0 and hits (through its uncertified path). The claim
+/// now needs each of the scales of `a`, `b`, `c` far above underflow, not only the
+/// discriminant's.
+#[test]
+fn exact_quadric_claim_needs_each_coefficient_above_underflow() {
+    corpus_case("quadric", "regression-f32-coefficient-underflows");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products

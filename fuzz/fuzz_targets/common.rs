@@ -838,7 +838,8 @@ fn triangle_products_ok<R: Real>(tri: &Triangle<R>, ray: &Ray<R>) -> bool {
 /// - `p-error-sane`: for a finite point, `p_error` has no NaN and no negative component (`+∞` is
 ///   a valid bound); for quadrics only where `∇Q(p)` is in range (as for `normal-unit`);
 /// - `bary-sane` (triangles): the barycentrics are finite, each `≥ −2^(4−BITS)`, and sum to 1
-///   within `2^(5−BITS)`, unless the triangle's products leave `R`'s range.
+///   within `2^(5−BITS)`, unless the triangle's products leave `R`'s range (or, for the
+///   watertight formulation, its own `det` has no finite reciprocal, as for `point-finite`).
 pub fn check_hit<R: Real>(
     shape: &Shape<R>,
     f: Formulation,
@@ -888,6 +889,18 @@ pub fn check_hit<R: Real>(
     // o + t·d and o + t·d − c exactly as R computes them (the formulations' own intermediates).
     let p_ray_r = ray.at(&h.t);
     let mut p_big = max_abs(p_ray) >= limit / 8.0;
+    // The watertight formulation's barycentrics are its edge functions times 1/det, with det
+    // its own sheared sum: when that det is below 1/max (subnormal, while the exact
+    // Möller–Trumbore determinant `triangle_products_ok` looks at is not), 1/det is ∞ and the
+    // barycentrics and the point are ∞/NaN (`watertight_det_below_reciprocal_range_gives_nan_point`).
+    // A limit of R (the formulation then has no finite barycentrics to give), not checked here.
+    let wt_det_tiny = match (shape, f) {
+        (Shape::Triangle(tri), Formulation::Triangle(TriangleMethod::Watertight)) => tri
+            .watertight_bounds(ray)
+            .is_some_and(|b| !(R::one() / &b.det).is_finite()),
+        _ => false,
+    };
+    p_big |= wt_det_tiny;
     match shape {
         Shape::Triangle(tri) => {
             let s: [f64; 3] =
@@ -1011,7 +1024,7 @@ pub fn check_hit<R: Real>(
     }
     if let (Shape::Triangle(tri), Some(b)) = (shape, &h.bary) {
         // Only where no product of the formulations can over- or underflow.
-        if triangle_products_ok(tri, ray) && face_normal_ok(tri) {
+        if triangle_products_ok(tri, ray) && face_normal_ok(tri) && !wt_det_tiny {
             let bf: Vec<f64> = b.iter().map(Real::to_f64).collect();
             let tol = pow2(4 - R::MANTISSA_BITS as i32);
             // The sum exactly (an f64 sum would round away Mp<64>'s last bits).
@@ -1962,8 +1975,14 @@ fn quadric_claim<R: Real>(
         && kf.iter().all(|x| x.abs() <= hi)
         && mb * mb <= limit / 1024.0
         && ma * mc <= limit / 1024.0;
-    // The discriminant's scale far above underflow, as for spheres.
-    if !windows || u * (mb * mb + 4.0 * ma * mc) < pow2(20) * min_normal::<R>() {
+    // The discriminant's scale far above underflow, as for spheres, and each of the scales of
+    // a, b and c on its own (an f32 point-quadric x² + y² + z² = 0 with c ≈ 5·10⁻⁴⁶ computes
+    // c = 0 and a double root: `exact_quadric_claim_needs_each_coefficient_above_underflow`).
+    let floor = pow2(20) * min_normal::<R>();
+    if !windows
+        || u * (mb * mb + 4.0 * ma * mc) < floor
+        || [ma, mb, mc].iter().any(|m| *m != 0.0 && u * m < floor)
+    {
         return None;
     }
     if a.to_f64().abs() <= 64.0 * u * ma + 64.0 * eta {
