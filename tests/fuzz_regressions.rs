@@ -1027,6 +1027,24 @@ fn exact_quadric_claim_needs_each_coefficient_above_underflow() {
     corpus_case("quadric", "regression-f32-coefficient-underflows");
 }
 
+/// Found by the CI fuzz run of the `plane` target (f32, `regression-f32-bound-at-overflow`), by the
+/// old `p-error-sane` check: a plane through y = −f32::MAX, hit at that point: the a-posteriori
+/// bound's interval residual overflows (∞ − ∞) and a component is NaN. The point's magnitudes
+/// reach the overflow range (`p_big`), where the bound is now not checked, as `point-finite`
+/// already was not.
+#[test]
+fn plane_bound_at_the_overflow_limit_is_exempt() {
+    corpus_case("plane", "regression-f32-bound-at-overflow");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (f32, `regression-f32-t-subnormal`): an exact
+/// root at t = −6.8·10⁻³⁹, subnormal in f32, which the world formulation reports as 0 (an f32 has
+/// no bits left there). Claims now need `|t|` far above R's underflow.
+#[test]
+fn exact_claim_needs_t_above_underflow() {
+    corpus_case("quadric", "regression-f32-t-subnormal");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products

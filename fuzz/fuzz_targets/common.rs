@@ -780,6 +780,15 @@ fn in_est_window<R: Real>(m: f64) -> bool {
     m > 0.0 && m >= lo && m <= hi
 }
 
+/// True when the exact `|t|` (as `f64`) can be claimed about: far from underflow in `f64` and in
+/// `R` (an f32 quadric root at −7·10⁻³⁹, subnormal, came out as 0:
+/// `exact_claim_needs_t_above_underflow`), and below `R`'s overflow range.
+fn t_ok<R: Real>(tf: f64) -> bool {
+    est_ok(tf)
+        && tf >= pow2(R::MANTISSA_BITS as i32) * min_normal::<R>()
+        && within(tf, overflow_limit::<R>() / 16.0)
+}
+
 /// True when an `f64` estimate that a bound divides by is finite and far from `f64`'s underflow
 /// (its relative error is then `f64`'s own, which `SLACK` covers).
 fn est_ok(x: f64) -> bool {
@@ -1007,7 +1016,11 @@ pub fn check_hit<R: Real>(
     // whose gradient leaves R's range (its certified bound then makes no claim; the first-order
     // bound it replaced was ∞/∞ there, see `quadric_gradient_overflow_gives_nan_bound` in
     // tests/fuzz_regressions.rs).
-    let bound_applies = h.p.is_finite() && (normal_ok || !matches!(shape, Shape::Quadric(_)));
+    // Nor where the point's magnitudes reach R's overflow range (`p_big`): the bound's interval
+    // residual then overflows too, ∞ − ∞ (an f32 plane through y = −f32::MAX:
+    // `plane_bound_at_the_overflow_limit_is_exempt`).
+    let bound_applies =
+        h.p.is_finite() && !p_big && (normal_ok || !matches!(shape, Shape::Quadric(_)));
     for e in [&h.p_error.x, &h.p_error.y, &h.p_error.z] {
         if bound_applies && (e.is_nan() || (e.is_sign_negative() && !e.is_zero())) {
             fail!(
@@ -1658,7 +1671,7 @@ fn plane_t<R: Real>(
     // away.
     let rel = (alpha + u + alpha * u + beta) / (1.0 - beta);
     let tf = t.to_f64().abs();
-    if !est_ok(tf) {
+    if !t_ok::<R>(tf) {
         return None;
     }
     let tol = rel * tf * SLACK + eta;
@@ -1867,7 +1880,7 @@ fn sphere_claim<R: Real>(
         return Some(Claim::Miss);
     };
     let tf = t_f.to_f64().abs();
-    if !est_ok(tf) {
+    if !t_ok::<R>(tf) {
         return None;
     }
     let on_ray = ray_point_tol(of, df, tf, tol, u, eta);
@@ -2009,7 +2022,7 @@ fn quadric_claim<R: Real>(
     for t in roots(&a, &b, &cc)? {
         let t_f = high::<R>(&t);
         let tf = t_f.to_f64().abs();
-        if !est_ok(tf) || !within(tf, limit / 16.0) {
+        if !t_ok::<R>(tf) {
             return None;
         }
         let x = add(pos, scale(df, tf));
@@ -2137,7 +2150,7 @@ fn box_claim<R: Real>(bx: &Aabb<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Optio
         ExactT::Rational(q) => q.clone(),
         ExactT::Quadratic(_) => unreachable!("box distances are rational"),
     };
-    if !est_ok(tq.to_f64()) {
+    if !t_ok::<R>(tq.to_f64()) {
         return None;
     }
     // The normal when the chosen slab is the only one within twice the bound.
