@@ -1045,6 +1045,16 @@ fn exact_claim_needs_t_above_underflow() {
     corpus_case("quadric", "regression-f32-t-subnormal");
 }
 
+/// Found by the CI fuzz run of the `quadric` target (f32, `regression-f32-product-underflows`):
+/// the term `E·oₓ·o_z` with `E = oₓ = 1.6·10⁻²³` and `o_z = 8·10¹⁸`: `E·oₓ` underflows (subnormal
+/// in f32), and multiplying by `o_z` turns its error of η into 10⁻²⁶ in `c`, so the root
+/// (2·10⁻²¹) is 10³ ulp off — the world formulation's true error, which the bound (relative to
+/// the terms' sizes) did not cover. Claims now need every partial product above underflow.
+#[test]
+fn exact_quadric_claim_needs_products_above_underflow() {
+    corpus_case("quadric", "regression-f32-product-underflows");
+}
+
 /// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
 /// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
 /// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products

@@ -1992,7 +1992,26 @@ fn quadric_claim<R: Real>(
     // a, b and c on its own (an f32 point-quadric x² + y² + z² = 0 with c ≈ 5·10⁻⁴⁶ computes
     // c = 0 and a double root: `exact_quadric_claim_needs_each_coefficient_above_underflow`).
     let floor = pow2(20) * min_normal::<R>();
+    // No product of the substitution may underflow either: a coefficient times one or two
+    // coordinates (of `o − origin` or `d`), or two coordinates. An underflowed partial product
+    // is then multiplied by a large coordinate, and its error of η grows with it (an f32 term
+    // E·oₓ·o_z = (1.6·10⁻²³·1.6·10⁻²³)·8·10¹⁸ moved a root by 10³ ulp:
+    // `exact_quadric_claim_needs_products_above_underflow`).
+    let kmin = kf
+        .iter()
+        .map(|k| k.abs())
+        .filter(|k| *k != 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let xmin = pos
+        .iter()
+        .chain(df.iter())
+        .filter(|x| **x != 0.0)
+        .fold(f64::INFINITY, |a, x| a.min(*x));
+    let products_ok = [kmin, kmin * xmin, kmin * xmin * xmin, xmin * xmin]
+        .iter()
+        .all(|m| *m >= floor);
     if !windows
+        || !products_ok
         || u * (mb * mb + 4.0 * ma * mc) < floor
         || [ma, mb, mc].iter().any(|m| *m != 0.0 && u * m < floor)
     {
