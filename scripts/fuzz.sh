@@ -49,15 +49,16 @@ esac
 # counts are the earlier ones divided by the measured factor (check time per input over the
 # grown corpus, with and without the exact judgement; quadric over random inputs, its corpus
 # being dominated by the formulations' own slow exact fallbacks), so the run keeps its length:
-# sphere 600000/4.7, plane 650000/2.1, disc 700000/4.5, triangle 100000/2.5, quadric 600000/1.9,
-# box 1000000/2.45.
+# sphere 600000/4.7, plane 650000/2.1, disc 700000/4.5, triangle 100000/2.5, box 1000000/2.45.
+# quadric: with seed 1 the judged binary steers libFuzzer into the formulations' slow exact
+# fallbacks (about 860 executions/s under load, against the 30000/s of before), so 100000.
 ci_runs() {
     case $1 in
         sphere) echo 125000 ;;
         plane) echo 300000 ;;
         disc) echo 155000 ;;
         triangle) echo 40000 ;;
-        quadric) echo 300000 ;;
+        quadric) echo 100000 ;;
         box) echo 400000 ;;
         scene) echo 250000 ;;
         obj) echo 900000 ;;
