@@ -899,3 +899,523 @@ fn watertight_claim_skips_t_below_the_window() {
     let raw = std::fs::read(repo().join("fuzz/corpus/triangle/regression-t-underflow")).unwrap();
     check_bytes("triangle", &raw, &scratch());
 }
+
+/// Runs the committed corpus file `fuzz/corpus/<target>/<name>` through its target's checks.
+fn corpus_case(target: &str, name: &str) {
+    let raw = std::fs::read(repo().join("fuzz/corpus").join(target).join(name)).unwrap();
+    check_bytes(target, &raw, &scratch());
+}
+
+/// Found by the `sphere` target once it judged against the exact answer (`Mp<64>`, kept as
+/// `regression-mp-normal-rounded-to-f64`): a correct algebraic hit whose normal is within
+/// `1.4·10⁻¹⁶` of the exact one, compared with the exact normal *rounded to f64* — whose own
+/// rounding is `1.1·10⁻¹⁶` per component. The exact normal is now kept in MPFR and the distance
+/// taken there.
+#[test]
+fn exact_normal_is_compared_at_high_precision() {
+    corpus_case("sphere", "regression-mp-normal-rounded-to-f64");
+}
+
+/// Found by the `plane` target (`Mp<64>`, `regression-mp-subnormal-f64-estimates`): a plane
+/// through a point at 5·10⁻³¹⁵ and a ray along 4·10⁻³¹⁷ — exact in `Mp<64>`, but subnormal as
+/// the `f64` estimates the bound is evaluated from, which then lost most of their bits and gave
+/// a bound of 0.5 ulp for a correct 0.7-ulp answer. Claims now need every magnitude in
+/// `est_window` (R's window intersected with f64's) and every divisor of a bound far from f64's
+/// underflow.
+#[test]
+fn exact_plane_bound_skips_subnormal_f64_estimates() {
+    corpus_case("plane", "regression-mp-subnormal-f64-estimates");
+}
+
+/// The same for the `disc` target (`regression-mp-subnormal-f64-products`): coordinates near
+/// 10⁻³⁰⁷, whose products with a 10⁻¹⁰ normal component are subnormal in `f64`.
+#[test]
+fn exact_disc_bound_skips_subnormal_f64_products() {
+    corpus_case("disc", "regression-mp-subnormal-f64-products");
+}
+
+/// Found by the `quadric` target (`Mp<64>`, `regression-mp-coefficients-beyond-f64-window`):
+/// coefficients from 10⁻³⁸ to 10²⁷⁵ and a ray along 7·10⁻⁴²; the claim of a clear miss was
+/// evaluated from `f64` estimates of products far outside `f64`'s comfortable range, and the
+/// world formulation hit at `t = 1.5·10¹⁹⁰`. Such magnitudes are now outside `est_window`: no
+/// claim. (Not diagnosed further: which of the two, estimate or formulation, was wrong there.)
+#[test]
+fn exact_quadric_claim_skips_coefficients_beyond_the_f64_window() {
+    corpus_case("quadric", "regression-mp-coefficients-beyond-f64-window");
+}
+
+/// Found by the `triangle` target's exact edge judgement (`Mp<64>`,
+/// `regression-mp-margin-underflows-in-f64`): a sliver triangle (two vertices 2·10⁻³⁰⁷ apart) in
+/// the plane x = 0, a ray from x = 3.5·10⁻³¹⁰ through the sliver's vertex. The edge decision is
+/// "inside", and `watertight_claim`'s `t` margin `10⁻³·t + 4096·u·Z·(1 + κ)` should have been
+/// ≈ 2·10⁻¹⁹ ≫ t (κ = A²/|det| ≈ 10³⁰⁶), but `4096·u·Z` underflowed to 0 in `f64` first, so
+/// the margin read 10⁻³·t and claimed a hit that the formulation's conservative `t > δt` test
+/// rightly refuses. The magnitudes are now required in `est_window`.
+#[test]
+fn watertight_margin_underflowing_in_f64_is_no_claim() {
+    corpus_case("triangle", "regression-mp-margin-underflows-in-f64");
+}
+
+/// Found by the `sphere` target (f32, `regression-f32-root-squared-overflows`): a sphere of
+/// radius 4.8·10¹⁸ around the origin's neighbourhood, `|d| = 0.25`: the exact `t ≈ 1.9·10¹⁹` is an
+/// `f32`, but the geometric formulation forms `t_hc² = (r² − d²)/|d|² ≈ 3.6·10³⁸`, beyond
+/// `f32::MAX`, and misses. A precision limit, not a wrong root: the sphere claim now needs
+/// `((L + r)/|d|)²` in range.
+#[test]
+fn exact_sphere_claim_needs_the_squared_root_in_range() {
+    corpus_case("sphere", "regression-f32-root-squared-overflows");
+}
+
+/// Found by the `sphere` target (f32, `regression-f32-discriminant-underflows`): a sphere of
+/// radius 7·10⁻¹⁵ (the bottom of f32's window) seen along `|d| = 4.5·10⁻⁹`: the algebraic
+/// `b² − 4ac ≈ 4·10⁻⁴⁵` is subnormal in f32 and the root 3·10⁵ ulp off. The sphere claim now needs
+/// `u·|d|²(L + r)²` far above the smallest normal.
+#[test]
+fn exact_sphere_claim_needs_the_discriminant_above_underflow() {
+    corpus_case("sphere", "regression-f32-discriminant-underflows");
+}
+
+/// Found by the `disc` target (`Mp<64>`, `regression-mp-unbounded-point`): a disc of radius
+/// 7·10⁻³⁰³ and a ray whose point bound is infinite in z (its f64 products underflow); the inside
+/// margin came out as `0·∞ = NaN`, failed both comparisons and fell through to a claimed hit 5
+/// units from the centre. An infinite margin is now no claim.
+#[test]
+fn exact_disc_claim_with_an_unbounded_point_is_no_claim() {
+    corpus_case("disc", "regression-mp-unbounded-point");
+}
+
+/// Found by the CI fuzz run of the `plane` target (f32, `regression-f32-t-beyond-range`): a plane
+/// 2·10¹⁴ away seen along `|d| = 6·10⁻¹⁴`: the exact `t ≈ 7·10⁴⁶` is beyond `f32`'s range (so the
+/// formulation's `t` is ∞, a miss), while `t·d`, which the claim bounded, is small. The claim now
+/// needs `t` itself in range.
+#[test]
+fn exact_plane_claim_needs_t_in_range() {
+    corpus_case("plane", "regression-f32-t-beyond-range");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (`Mp<64>`,
+/// `regression-mp-root-under-cancellation`): coefficients up to 10¹⁴⁸ and a root at 1.05·10⁵ whose
+/// `−b + √Δ` cancels by some 90 orders of magnitude. `ExactT::to_float` encloses the root at a fixed
+/// working precision and returned −1.4·10⁹¹ for it, so a correct `t` looked 10⁻¹² off; the judge
+/// now refines the enclosure until it is tight.
+#[test]
+fn exact_root_is_refined_under_cancellation() {
+    corpus_case("quadric", "regression-mp-root-under-cancellation");
+}
+
+/// Found by the CI fuzz run of the `triangle` target (f64, `regression-watertight-subnormal-det`),
+/// by the old `point-finite` check: a triangle almost in the plane x = 0 (x coordinates of 10⁻³¹²
+/// to 10⁻²⁵⁵) and a ray in the plane z = 0. The watertight formulation's sheared `det` is
+/// subnormal, `1/det = ∞`, and it reports a hit (t = 2.59, in range) with barycentrics `[∞, NaN,
+/// NaN]` and a NaN point, while the exact Möller–Trumbore determinant that
+/// `triangle_products_ok` exempts by is not that small. Exempted as a limit of the type (a
+/// formulation issue for `src/shapes/triangle.rs`, reported to the lead: rejecting a hit whose
+/// `1/det` overflows would be the fix).
+#[test]
+fn watertight_det_below_reciprocal_range_gives_nan_point() {
+    corpus_case("triangle", "regression-watertight-subnormal-det");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (f32,
+/// `regression-f32-coefficient-underflows`): the point-quadric `x² + y² + z² = 0` and a ray passing
+/// 10⁻²³ from it: exactly no real root, but `c = |o|² ≈ 5·10⁻⁴⁶` underflows to 0 in f32, the
+/// formulation sees a double root at t = 0 and hits (through its uncertified path). The claim
+/// now needs each of the scales of `a`, `b`, `c` far above underflow, not only the
+/// discriminant's.
+#[test]
+fn exact_quadric_claim_needs_each_coefficient_above_underflow() {
+    corpus_case("quadric", "regression-f32-coefficient-underflows");
+}
+
+/// Found by the CI fuzz run of the `plane` target (f32, `regression-f32-bound-at-overflow`), by the
+/// old `p-error-sane` check: a plane through y = −f32::MAX, hit at that point: the a-posteriori
+/// bound's interval residual overflows (∞ − ∞) and a component is NaN. The point's magnitudes
+/// reach the overflow range (`p_big`), where the bound is now not checked, as `point-finite`
+/// already was not.
+#[test]
+fn plane_bound_at_the_overflow_limit_is_exempt() {
+    corpus_case("plane", "regression-f32-bound-at-overflow");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (f32, `regression-f32-t-subnormal`): an exact
+/// root at t = −6.8·10⁻³⁹, subnormal in f32, which the world formulation reports as 0 (an f32 has
+/// no bits left there). Claims now need `|t|` far above R's underflow.
+#[test]
+fn exact_claim_needs_t_above_underflow() {
+    corpus_case("quadric", "regression-f32-t-subnormal");
+}
+
+/// Found by the CI fuzz run of the `quadric` target (f32, `regression-f32-product-underflows`):
+/// the term `E·oₓ·o_z` with `E = oₓ = 1.6·10⁻²³` and `o_z = 8·10¹⁸`: `E·oₓ` underflows (subnormal
+/// in f32), and multiplying by `o_z` turns its error of η into 10⁻²⁶ in `c`, so the root
+/// (2·10⁻²¹) is 10³ ulp off — the world formulation's true error, which the bound (relative to
+/// the terms' sizes) did not cover. Claims now need every partial product above underflow.
+#[test]
+fn exact_quadric_claim_needs_products_above_underflow() {
+    corpus_case("quadric", "regression-f32-product-underflows");
+}
+
+/// Found by the `plane` target (`Mp<64>`, `regression-mp-t-below-f64`): a correct hit at
+/// `t = 1.6·10⁻³²⁸`, below `f64`'s range, so the point's bound evaluated in `f64` read 0. Claims
+/// now need `t`'s estimate in `f64`'s normal range, and a point bound whose `f64` products
+/// underflow is infinite.
+#[test]
+fn exact_point_bound_skips_t_below_f64() {
+    corpus_case("plane", "regression-mp-t-below-f64");
+}
+
+/// Found by the `quadric` target (f64, `regression-uncertified-root-clipped`): a root clearly in
+/// range whose exact point lies 1.1·10⁻¹³ outside a clip face, with coordinates up to 10¹⁹. The
+/// world formulation cannot bracket its roots there and keeps a root whose *error box*
+/// (±5·10¹⁰) meets the clip box, as documented (`shapes::quadric`, uncertified path). The claim
+/// said "clear miss"; a root in range that the exact answer clips away is now no claim.
+#[test]
+fn quadric_uncertified_root_outside_the_clip_box_is_no_claim() {
+    corpus_case("quadric", "regression-uncertified-root-clipped");
+}
+
+/// Found by the pair judgement of the `triangle` target (f64,
+/// `regression-f64-products-underflow`): a triangle with coordinates of 10⁻¹²⁵ and below, the ray
+/// inside it by its exact edge decision, `t` clear by `watertight_claim`'s margin — but
+/// `T = Σ eᵢ·zᵢ ≈ 10⁻³⁷⁵` underflows to 0 in `f64`, so the formulation misses (as does its
+/// neighbour). The margin conditions now require `|det|` and `u·|det|·Z` well above the smallest
+/// normal.
+#[test]
+fn watertight_claim_skips_underflowing_products() {
+    corpus_case("triangle", "regression-f64-products-underflow");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The exact judgements catch deliberately broken intersectors
+// ---------------------------------------------------------------------------------------------
+
+mod exact_judge {
+    use super::common::{
+        exact_claim, judge, judge_exact, judge_watertight_edges, judge_watertight_pair, neighbour,
+        watertight_claim, watertight_edge_claim, Claim,
+    };
+    use raycheck::shapes::{
+        Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
+        QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
+    };
+    use raycheck::{Mp, Ray, Real, Vec3};
+
+    fn v<R: Real>(x: [f64; 3]) -> Vec3<R> {
+        Vec3::<f64>::from_f64(x).cast()
+    }
+
+    fn ray<R: Real>(o: [f64; 3], d: [f64; 3]) -> Ray<R> {
+        Ray::<f64>::from_f64(o, d).cast()
+    }
+
+    /// Runs formulation `f`, requires a claimed hit that the real answer passes, and returns it
+    /// (so that each broken variant below is judged where a claim is made).
+    fn claimed_hit<R: Real>(shape: &Shape<R>, f: Formulation, r: &Ray<R>) -> Hit<R> {
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
+        assert!(matches!(claim, Claim::Hit(_)), "{f}: {claim:?}");
+        let h = shape
+            .intersect(f, r, &t_min, &t_max)
+            .expect("the formulation hits");
+        judge_exact(shape, f, r, &t_min, &t_max, Some(&h)).expect("the real answer passes");
+        h
+    }
+
+    /// Judges `hit` for `f` and returns the error message (panics when it passes).
+    fn rejected<R: Real>(
+        shape: &Shape<R>,
+        f: Formulation,
+        r: &Ray<R>,
+        hit: Option<&Hit<R>>,
+    ) -> String {
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let claim = exact_claim(shape, f, r, &t_min, &t_max).expect("a claim");
+        judge(&claim, r, hit).expect_err("the broken variant must be rejected")
+    }
+
+    /// The hit moved to `t` along the ray (point and all), as a broken intersector reports it.
+    fn moved<R: Real>(h: &Hit<R>, r: &Ray<R>, t: R) -> Hit<R> {
+        Hit {
+            p: r.at(&t),
+            t,
+            ..h.clone()
+        }
+    }
+
+    /// A sphere that returns its far root (t = 6 instead of 4), every formulation.
+    fn sphere_far_root<R: Real>() {
+        let s = Shape::Sphere(Sphere::new(v::<R>([0.0; 3]), R::one()).unwrap());
+        let r = ray::<R>([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        for m in [
+            SphereMethod::Algebraic,
+            SphereMethod::Geometric,
+            SphereMethod::Haines,
+        ] {
+            let f = Formulation::Sphere(m);
+            let h = claimed_hit(&s, f, &r);
+            let far = moved(&h, &r, R::lit(6.0));
+            assert!(rejected(&s, f, &r, Some(&far)).contains("`exact-t`"), "{f}");
+            // The right t with the point moved off by 10⁻³, and the normal flipped inwards.
+            let mut off = h.clone();
+            off.p.x = off.p.x.clone() + R::lit(1e-3);
+            assert!(
+                rejected(&s, f, &r, Some(&off)).contains("`exact-point`"),
+                "{f}"
+            );
+            let inward = Hit {
+                n: -&h.n,
+                ..h.clone()
+            };
+            assert!(
+                rejected(&s, f, &r, Some(&inward)).contains("`exact-normal`"),
+                "{f}"
+            );
+            // A sphere that misses where the ray clearly passes through it.
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
+        }
+    }
+
+    /// A plane whose t is 10 ulp off (both formulations).
+    fn plane_t_off_by_10_ulp<R: Real>() {
+        let s =
+            Shape::Plane(Plane::new(&v::<R>([0.5, 0.0, -0.25]), &v::<R>([0.0, 1.0, 0.0])).unwrap());
+        let r = ray::<R>([0.3, 4.0, 0.2], [0.0, -1.0, 0.0]);
+        for m in [PlaneMethod::Hesse, PlaneMethod::PointNormal] {
+            let f = Formulation::Plane(m);
+            let h = claimed_hit(&s, f, &r);
+            let off = moved(&h, &r, h.t.step_ulps(10));
+            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-t`"), "{f}");
+            let off = moved(&h, &r, h.t.step_ulps(-10));
+            assert!(rejected(&s, f, &r, Some(&off)).contains("`exact-t`"), "{f}");
+        }
+    }
+
+    /// A disc without its rim test: it reports the supporting plane's hit 1.5 radii from the
+    /// centre, where the exact answer is a clear miss; and one that misses in its middle.
+    fn disc_without_rim<R: Real>() {
+        let c = [1.0, 2.0, 3.0];
+        let n = [0.0, 0.0, 1.0];
+        let s = Shape::Disc(Disc::new(v::<R>(c), &v::<R>(n), R::lit(0.5)).unwrap());
+        let wide = Shape::Disc(Disc::new(v::<R>(c), &v::<R>(n), R::lit(2.0)).unwrap());
+        let outside = ray::<R>([1.75, 2.0, 5.0], [0.0, 0.0, -1.0]);
+        let middle = ray::<R>([1.125, 2.0, 5.0], [0.0, 0.0, -1.0]);
+        for m in [DiscMethod::Hesse, DiscMethod::PointNormal] {
+            let f = Formulation::Disc(m);
+            let (t_min, t_max) = (R::zero(), R::infinity());
+            let claim = exact_claim(&s, f, &outside, &t_min, &t_max).expect("a claim");
+            assert!(matches!(claim, Claim::Miss), "{f}: {claim:?}");
+            let plane_hit = wide
+                .intersect(f, &outside, &t_min, &t_max)
+                .expect("the wide disc hits");
+            assert!(rejected(&s, f, &outside, Some(&plane_hit)).contains("`exact-hit-miss`"));
+            claimed_hit(&s, f, &middle);
+            assert!(rejected(&s, f, &middle, None).contains("`exact-hit-miss`"));
+        }
+    }
+
+    /// A box that misses on its −x face, and one that reports the +x face's normal there.
+    fn box_missing_a_face<R: Real>() {
+        let s = Shape::Box(Aabb::new(v::<R>([-1.0; 3]), v::<R>([1.0; 3])).unwrap());
+        let r = ray::<R>([-5.0, 0.2, 0.3], [1.0, 0.0, 0.0]);
+        for m in [BoxMethod::Slabs, BoxMethod::RobustSlabs] {
+            let f = Formulation::Box(m);
+            let h = claimed_hit(&s, f, &r);
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
+            let wrong = Hit {
+                n: -&h.n,
+                ..h.clone()
+            };
+            assert!(
+                rejected(&s, f, &r, Some(&wrong)).contains("`exact-normal`"),
+                "{f}"
+            );
+            // The exit face instead of the entry face.
+            let exit = moved(&h, &r, R::lit(6.0));
+            assert!(
+                rejected(&s, f, &r, Some(&exit)).contains("`exact-t`"),
+                "{f}"
+            );
+        }
+    }
+
+    /// A quadric (the unit sphere) that returns its far root, both formulations.
+    fn quadric_far_root<R: Real>() {
+        let coef = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0].map(R::lit);
+        let bounds = Aabb::new(v::<R>([-2.0; 3]), v::<R>([2.0; 3])).unwrap();
+        let s = Shape::Quadric(Quadric::new(coef, bounds).unwrap());
+        let r = ray::<R>([0.25, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        for m in [QuadricMethod::World, QuadricMethod::Object] {
+            let f = Formulation::Quadric(m);
+            let h = claimed_hit(&s, f, &r);
+            let far = moved(&h, &r, h.t.clone() + R::lit(2.0) * R::lit(0.9375f64.sqrt()));
+            assert!(rejected(&s, f, &r, Some(&far)).contains("`exact-t`"), "{f}");
+            assert!(
+                rejected(&s, f, &r, None).contains("`exact-hit-miss`"),
+                "{f}"
+            );
+        }
+    }
+
+    /// Near an edge, where [`watertight_claim`]'s barycentric margin makes no claim, the exact
+    /// edge functions of the sheared coordinates decide: a variant that hits just outside the
+    /// edge (an epsilon test) or misses just inside it is rejected.
+    fn watertight_near_edge<R: Real>() {
+        let tri = Triangle::new(
+            v::<R>([0.0, 0.0, 0.0]),
+            v::<R>([1.0, 0.0, 0.0]),
+            v::<R>([0.0, 1.0, 0.0]),
+        )
+        .unwrap();
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let eps = 2f64.powi(-20);
+        let f = TriangleMethod::Watertight;
+        for (y, inside) in [(-eps, false), (eps, true)] {
+            let r = ray::<R>([0.5, y, 1.0], [0.0, 0.0, -1.0]);
+            assert_eq!(
+                watertight_claim(&tri, &r, &t_min, &t_max),
+                None,
+                "no margin near the edge"
+            );
+            assert_eq!(
+                watertight_edge_claim(&tri, &r, &t_min, &t_max),
+                Some(inside)
+            );
+            let real = tri.intersect(f, &r, &t_min, &t_max).is_some();
+            assert_eq!(real, inside);
+            judge_watertight_edges(&tri, &r, &t_min, &t_max, real).expect("the real answer passes");
+            let err =
+                judge_watertight_edges(&tri, &r, &t_min, &t_max, !inside).expect_err("broken");
+            assert!(err.contains("`watertight-exact-edges`"), "{err}");
+        }
+    }
+
+    /// A ray exactly through the edge two triangles share: a variant that misses both (the leak
+    /// the watertight test exists to prevent) is rejected; the real formulation hits.
+    fn watertight_shared_edge<R: Real>() {
+        let a = Triangle::new(
+            v::<R>([0.0, 0.0, 0.0]),
+            v::<R>([1.0, 0.0, 0.0]),
+            v::<R>([0.0, 1.0, 0.0]),
+        )
+        .unwrap();
+        // The neighbour across the hypotenuse (opposite v0).
+        let b = neighbour(&a, 0).expect("a neighbour");
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        let f = TriangleMethod::Watertight;
+        // Through the point (0.375, 0.625) of the hypotenuse, obliquely.
+        let r = ray::<R>([0.125, 0.375, 2.0], [0.125, 0.125, -1.0]);
+        let (ha, hb) = (
+            a.intersect(f, &r, &t_min, &t_max).is_some(),
+            b.intersect(f, &r, &t_min, &t_max).is_some(),
+        );
+        assert!(ha || hb);
+        judge_watertight_pair(&a, &b, &r, &t_min, &t_max, ha, hb).expect("the real answer passes");
+        let err =
+            judge_watertight_pair(&a, &b, &r, &t_min, &t_max, false, false).expect_err("leak");
+        assert!(err.contains("`watertight-no-leak`"), "{err}");
+    }
+
+    macro_rules! per_precision {
+        ($($name:ident),* $(,)?) => {$(
+            mod $name {
+                use super::*;
+                #[test]
+                fn f32() {
+                    super::$name::<f32>();
+                }
+                #[test]
+                fn f64() {
+                    super::$name::<f64>();
+                }
+                #[test]
+                fn mp64() {
+                    super::$name::<Mp<64>>();
+                }
+            }
+        )*};
+    }
+
+    per_precision!(
+        sphere_far_root,
+        plane_t_off_by_10_ulp,
+        disc_without_rim,
+        box_missing_a_face,
+        quadric_far_root,
+        watertight_near_edge,
+        watertight_shared_edge,
+    );
+}
+
+/// Runs one fuzz input through its target's checks, for reproducing an artifact without
+/// cargo-fuzz: `RAYCHECK_FUZZ_CASE=triangle:fuzz/artifacts/triangle/crash-… cargo test --release
+/// --test fuzz_regressions -- --ignored reproduce_fuzz_case --nocapture`.
+#[test]
+#[ignore = "reads the input named by RAYCHECK_FUZZ_CASE"]
+fn reproduce_fuzz_case() {
+    let spec = std::env::var("RAYCHECK_FUZZ_CASE").expect("RAYCHECK_FUZZ_CASE=target:path");
+    let (target, path) = spec.split_once(':').expect("target:path");
+    let data = std::fs::read(repo().join(path)).expect("read the input");
+    check_bytes(target, &data, &scratch());
+}
+
+/// The cost of the exact judgement, per target: every input of the grown scratch corpus
+/// (`fuzz/target/corpus/<target>`, left by `scripts/fuzz.sh SECONDS`) or, without one, 20000
+/// pseudo-random inputs, through the target's checks with and without the judgement
+/// (`common::SKIP_EXACT_JUDGEMENT`). The ratio is what `scripts/fuzz.sh` divides the `--ci`
+/// execution counts by. Run: `cargo test --release --test fuzz_regressions -- --ignored
+/// exact_judgement_cost --nocapture`.
+#[test]
+#[ignore = "a measurement; prints the cost ratio of the exact judgement per target"]
+fn exact_judgement_cost() {
+    use std::sync::atomic::Ordering::Relaxed;
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let dir = scratch();
+    for target in ["sphere", "plane", "disc", "triangle", "quadric", "box"] {
+        let corpus = repo().join("fuzz/target/corpus").join(target);
+        let mut inputs: Vec<Vec<u8>> = std::fs::read_dir(&corpus)
+            .map(|rd| {
+                rd.filter_map(|e| std::fs::read(e.ok()?.path()).ok())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let source = if inputs.is_empty() {
+            inputs = (0..20000)
+                .map(|_| (0..200).map(|_| (next() & 0xff) as u8).collect())
+                .collect();
+            "random inputs"
+        } else {
+            "corpus inputs"
+        };
+        let mut secs = [0.0; 2];
+        for (k, skip) in [true, false].into_iter().enumerate() {
+            common::SKIP_EXACT_JUDGEMENT.store(skip, Relaxed);
+            let t0 = std::time::Instant::now();
+            for _ in 0..10 {
+                for i in &inputs {
+                    check_bytes(target, i, &dir);
+                }
+            }
+            secs[k] = t0.elapsed().as_secs_f64() / 10.0;
+        }
+        common::SKIP_EXACT_JUDGEMENT.store(false, Relaxed);
+        eprintln!(
+            "{target}: {} {source}: {:.1} µs per input with the judgement, {:.1} µs without, ratio {:.2}",
+            inputs.len(),
+            secs[1] / inputs.len() as f64 * 1e6,
+            secs[0] / inputs.len() as f64 * 1e6,
+            secs[1] / secs[0]
+        );
+    }
+}
