@@ -12,7 +12,7 @@ use raycheck::real::{Precision, Real};
 use raycheck::render::{render_loaded, IntegratorKind, JobResult, RenderOptions};
 use raycheck::scene::{load_scene, parse_scene, IntersectConfig, LoadedScene};
 use raycheck::shapes::{
-    DiscMethod, Formulation, PlaneMethod, QuadricMethod, Shape, Sphere, SphereMethod,
+    DiscMethod, Formulation, PlaneMethod, QuadricMethod, Shape, ShapeKind, Sphere, SphereMethod,
     TriangleMethod,
 };
 use raycheck::with_real;
@@ -78,8 +78,8 @@ struct RenderArgs {
     /// `<scene>_<integrator>_<precision>.exr`; a PNG preview goes beside colour EXR/NPZ renders.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Precision: f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024).
-    #[arg(long)]
+    // Help generated from the precision list: "Precision: f32, f64 or mp:BITS (BITS one of …)."
+    #[arg(long, help = format!("Precision: {}", Precision::CHOICES))]
     precision: Option<Precision>,
     /// Integrator: whitted, aov, direct or path.
     #[arg(long)]
@@ -112,19 +112,18 @@ struct RenderArgs {
     /// Seed of the per-pixel random numbers.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Sphere formulation: algebraic, geometric, haines (default: the scene's `[render]
-    /// formulations`, else haines).
-    #[arg(long, value_parser = parse_sphere)]
+    // The formulation helps name the methods from their enums (clap `ValueEnum` names).
+    #[arg(long, value_parser = parse_sphere, help = method_help(ShapeKind::Sphere,
+        "(default: the scene's `[render] formulations`, else haines)"))]
     sphere: Option<SphereMethod>,
-    /// Triangle formulation: plane-based, edge-based, moller-trumbore, watertight (default:
-    /// the scene's, else watertight).
-    #[arg(long, value_parser = parse_triangle)]
+    #[arg(long, value_parser = parse_triangle, help = method_help(ShapeKind::Triangle,
+        "(default: the scene's, else watertight)"))]
     triangle: Option<TriangleMethod>,
-    /// Plane formulation: hesse, point-normal (default: the scene's, else point-normal).
-    #[arg(long, value_parser = parse_plane)]
+    #[arg(long, value_parser = parse_plane, help = method_help(ShapeKind::Plane,
+        "(default: the scene's, else point-normal)"))]
     plane: Option<PlaneMethod>,
-    /// Disc formulation: hesse, point-normal (default: the scene's, else point-normal).
-    #[arg(long, value_parser = parse_disc)]
+    #[arg(long, value_parser = parse_disc, help = method_help(ShapeKind::Disc,
+        "(default: the scene's, else point-normal)"))]
     disc: Option<DiscMethod>,
     /// Quadric formulation: clipped (world-space coefficients), object (the ray translated to
     /// the quadric's origin) (default: the scene's, else object).
@@ -198,6 +197,14 @@ fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// The help of a `--sphere`-style flag: "Sphere formulation: algebraic, geometric, haines
+/// {tail}" (clap drops a doc help's final period; so does this), the names from the method enum.
+fn method_help(kind: ShapeKind, tail: &str) -> String {
+    let names = Formulation::method_names(kind).join(", ");
+    let kind = format!("{kind:?}");
+    format!("{kind} formulation: {names} {tail}")
 }
 
 /// A formulation of primitive `kind` given by its short name (`haines` for `sphere/haines`);

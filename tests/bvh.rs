@@ -14,12 +14,11 @@ use raycheck::probe::{random_in_ball, random_unit};
 use raycheck::shapes::{Aabb, Hit, Sphere, SphereMethod, Triangle, TriangleMethod};
 use raycheck::{Ray, Real, Vec3};
 
-/// One `#[test]` per generic function and precision (`f32`, `f64`, `Mp<53>`).
+/// One `#[test]` per generic function and precision: the `full` rungs of raycheck's one list
+/// (`f32`, `f64`, `Mp<53>`, `Mp<256>`).
 macro_rules! per_precision {
-    ($($test:ident),* $(,)?) => {
-        mod f32 { $( #[test] fn $test() { super::$test::<f32>() } )* }
-        mod f64 { $( #[test] fn $test() { super::$test::<f64>() } )* }
-        mod mp53 { $( #[test] fn $test() { super::$test::<raycheck::real::Mp<53>>() } )* }
+    ($($t:tt)*) => {
+        raycheck::per_precision_tests!($($t)*);
     };
 }
 

@@ -4,10 +4,11 @@
 //! Any difference shows a code path that is not truly the same generic code (a literal rounded
 //! differently, a hardware-only shortcut, a fallback that maps differently).
 
+#[macro_use]
 mod support;
 
 use raycheck::geometry::Ray;
-use raycheck::real::{Mp, Real};
+use raycheck::real::{Mp, Precision, Real};
 use raycheck::shapes::{aabb::robust_far_scale, Formulation, Shape};
 use support::{hit_bits, query, KINDS};
 
@@ -78,17 +79,59 @@ fn wide_types_map_alike() {
     const {
         assert!(<f32 as Real>::Wide::MANTISSA_BITS == <Mp<24> as Real>::Wide::MANTISSA_BITS);
         assert!(<f64 as Real>::Wide::MANTISSA_BITS == <Mp<53> as Real>::Wide::MANTISSA_BITS);
-        // Wide enough that a product of two values is exact.
-        assert!(<f32 as Real>::Wide::MANTISSA_BITS >= 2 * <f32 as Real>::MANTISSA_BITS);
-        assert!(<f64 as Real>::Wide::MANTISSA_BITS >= 2 * <f64 as Real>::MANTISSA_BITS);
-        assert!(<Mp<64> as Real>::Wide::MANTISSA_BITS >= 2 * 64);
-        assert!(<Mp<113> as Real>::Wide::MANTISSA_BITS >= 2 * 113);
-        assert!(<Mp<256> as Real>::Wide::MANTISSA_BITS >= 2 * 256);
-        assert!(<Mp<1024> as Real>::Wide::MANTISSA_BITS >= 2 * 1024);
     }
     assert_eq!(<<f32 as Real>::Wide as Real>::NAME, "f64");
     assert_eq!(<<Mp<24> as Real>::Wide as Real>::NAME, "mp53");
+    assert_eq!(<<f64 as Real>::Wide as Real>::NAME, "mp113");
+    // Wide enough that a product of two values is exact, for every rung of the list and the
+    // next link of its chain (the compile-time check covers the same; this reads the list).
+    for &p in Precision::ALL {
+        let (bits, wide, wide2) = raycheck::with_real!(p, R => (
+            R::MANTISSA_BITS,
+            <<R as Real>::Wide as Real>::MANTISSA_BITS,
+            <<<R as Real>::Wide as Real>::Wide as Real>::MANTISSA_BITS,
+        ));
+        assert!(
+            wide >= 2 * bits && wide2 >= 2 * wide,
+            "{p}: {bits} → {wide} → {wide2}"
+        );
+    }
 }
+
+/// Every formulation instantiates and runs in the rung: seeded queries of every kind, every hit
+/// inside the interval with a finite point and error bound, and most queries hit (the queries
+/// aim at the primitive). The smoke test that covers the rungs the heavy suites skip.
+fn every_formulation_runs<R: Real>() {
+    let mut hits = 0;
+    let mut tried = 0;
+    for kind in KINDS {
+        for i in 0..40 {
+            let (shape, ray) = query(kind, 10.0, 11, i);
+            let (shape, ray): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());
+            for f in Formulation::ALL.into_iter().filter(|f| f.kind() == kind) {
+                tried += 1;
+                let Some(h) = shape.intersect(f, &ray, &R::zero(), &R::infinity()) else {
+                    continue;
+                };
+                hits += 1;
+                assert!(
+                    h.t > R::zero() && h.t.is_finite(),
+                    "{f} {}: t = {:?}",
+                    R::NAME,
+                    h.t
+                );
+                assert!(
+                    h.p.is_finite() && h.p_error.is_finite(),
+                    "{f} {}: {h:?}",
+                    R::NAME
+                );
+            }
+        }
+    }
+    assert!(2 * hits > tried, "{}: only {hits} of {tried} hit", R::NAME);
+}
+
+per_precision!(; light: every_formulation_runs);
 
 /// Rays that make the watertight edge functions exactly zero (through a vertex, along an axis
 /// edge) exercise the wide fallback; it must agree across the pairs too.
@@ -141,4 +184,46 @@ fn robust_factor_is_not_one() {
         robust_far_scale::<f32>().to_bits(),
         robust_far_scale::<Mp<24>>().to_f32().to_bits()
     );
+}
+
+/// The names of `names` that `text` does not mention in backticks (`` `triangle/watertight` ``).
+fn unmentioned(text: &str, names: &[String]) -> Vec<String> {
+    names
+        .iter()
+        .filter(|n| !text.contains(&format!("`{n}`")))
+        .cloned()
+        .collect()
+}
+
+/// The README and the scene-format doc copy the formulation names and the MPFR widths for
+/// readers; this keeps the copies equal to the one source (the method enums, the precision
+/// list), and fails on a copy that lacks one.
+#[test]
+fn docs_list_every_formulation_and_width() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let names: Vec<String> = Formulation::ALL
+        .iter()
+        .map(|f| f.name().to_string())
+        .collect();
+    for doc in ["README.md", "docs/scene-format.md"] {
+        let text = std::fs::read_to_string(format!("{root}/{doc}")).unwrap();
+        let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert_eq!(unmentioned(&text, &names), Vec::<String>::new(), "{doc}");
+    }
+    // The check itself: a copy without `box/slabs` is caught.
+    let broken = names[..names.len() - 2]
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<String>();
+    assert_eq!(
+        unmentioned(&broken, &names),
+        names[names.len() - 2..].to_vec()
+    );
+    // The README's sentence on the MPFR widths: "at 24, 53, … or 1024 bits".
+    let w: Vec<String> = Precision::MP_WIDTHS.iter().map(u32::to_string).collect();
+    let (last, rest) = w.split_last().unwrap();
+    let phrase = format!("at {} or {last} bits", rest.join(", "));
+    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
+    let readme = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(readme.contains(&phrase), "README.md lacks `{phrase}`");
 }

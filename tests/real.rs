@@ -5,6 +5,8 @@ mod support;
 
 use proptest::prelude::*;
 use raycheck::real::float::{rational_to_f32, rational_to_f64};
+use raycheck::real::mp::wide_bits;
+use raycheck::real::precisions::{check_contract, check_contract_as, wide_rule_holds};
 use raycheck::real::{difference_of_products, Mp, Precision, Real};
 use rug::Rational;
 
@@ -77,13 +79,54 @@ fn difference_of_products_is_accurate<R: Real>() {
     assert!((a * &b - R::one()).is_zero() || R::MANTISSA_BITS > 1000);
 }
 
-per_precision!(
+/// The documented floating-point contract of `Real` holds.
+fn contract<R: Real>() {
+    check_contract::<R>().unwrap();
+}
+
+// Cheap: every rung of the precision list runs them (`light:`).
+per_precision!(; light:
     constants,
     stepping,
     conversions,
-    difference_of_products_is_accurate
+    difference_of_products_is_accurate,
+    contract,
 );
 
+/// The contract check is not vacuous: a type checked against a precision it does not have
+/// (as a `Real` impl with a wrong `MANTISSA_BITS` would be) fails it, one bit off either way.
+#[test]
+fn contract_check_catches_a_wrong_precision() {
+    assert!(check_contract_as::<f64>(53).is_ok());
+    assert!(check_contract_as::<f64>(52).is_err());
+    assert!(check_contract_as::<f64>(54).is_err());
+    assert!(check_contract_as::<f32>(53).is_err());
+    assert!(check_contract_as::<Mp<64>>(63).is_err());
+    assert!(check_contract_as::<Mp<1024>>(1023).is_err());
+}
+
+/// The Wide rule the compile-time check applies to every rung rejects the old `2048 => 2048`
+/// entry and any too-narrow fallback, and accepts the ladder `wide_bits` builds.
+#[test]
+fn wide_rule_rejects_a_too_narrow_fallback() {
+    assert!(!wide_rule_holds(2048, 2048));
+    assert!(!wide_rule_holds(53, 105));
+    assert!(wide_rule_holds(53, 106));
+    for bits in [24, 53, 64, 113, 128, 256, 1024, 2048, 4096] {
+        assert!(wide_rule_holds(bits, wide_bits(bits)), "{bits}");
+    }
+    assert_eq!(wide_bits(24), 53);
+    assert_eq!(wide_bits(53), 113);
+    assert_eq!(wide_bits(1024), 2048);
+    assert_eq!(wide_bits(2048), 4096);
+    // The chain behind Mp<1024> doubles at every link.
+    type W1 = <Mp<1024> as Real>::Wide;
+    type W2 = <W1 as Real>::Wide;
+    assert_eq!((W1::NAME, W2::NAME), ("mp2048", "mp4096"));
+}
+
+/// Every precision of the list parses from its name, maps to the type of that name through
+/// `with_real!`, and other MPFR widths are rejected with an error listing the offered ones.
 #[test]
 fn precision_parsing() {
     assert_eq!(Precision::parse("f32"), Ok(Precision::F32));
@@ -91,11 +134,24 @@ fn precision_parsing() {
     assert_eq!(Precision::parse("mp1024"), Ok(Precision::Mp(1024)));
     let err = Precision::parse("mp:100").unwrap_err();
     assert!(err.contains("24, 53, 64, 113, 256, 1024"), "{err}");
+    assert!(err.contains(Precision::CHOICES), "{err}");
     assert!(Precision::parse("f16").is_err());
-    for w in raycheck::real::mp::MP_WIDTHS {
-        let p = Precision::Mp(w);
-        assert_eq!(raycheck::with_real!(p, R => R::MANTISSA_BITS), w);
+    assert!(Precision::parse("mp:0").is_err());
+    assert_eq!(
+        Precision::CHOICES,
+        "f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024)"
+    );
+    assert_eq!(Precision::ALL.len(), 2 + Precision::MP_WIDTHS.len());
+    for &p in Precision::ALL {
+        assert_eq!(Precision::parse(&p.name()), Ok(p));
+        assert_eq!(p.name().parse::<Precision>(), Ok(p));
         assert_eq!(raycheck::with_real!(p, R => R::NAME), p.name());
+        assert_eq!(raycheck::with_real!(p, R => R::MANTISSA_BITS), p.bits());
+    }
+    for &w in Precision::MP_WIDTHS {
+        let p = Precision::parse(&format!("mp:{w}")).unwrap();
+        assert_eq!(p, Precision::Mp(w));
+        assert_eq!(raycheck::with_real!(p, R => R::MANTISSA_BITS), w);
     }
 }
 

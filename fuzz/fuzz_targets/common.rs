@@ -17,8 +17,9 @@
 //! edge cases, not only NaNs. [`encode`] writes a value back as raw bits, for seeds.
 //!
 //! ## Precisions
-//! Each case is built in `f64` (the values as decoded), in `f32` and in `Mp<64>` (each value
-//! correctly rounded, then validated by the primitive's own constructor, which may reject it),
+//! Each case is built in every `full` rung of raycheck's precision list (`f32`, `f64`, `Mp<53>`,
+//! `Mp<256>`; each value correctly rounded, then validated by the primitive's own constructor,
+//! which may reject it),
 //! and every formulation of the family runs on it.
 
 #![allow(dead_code)]
@@ -28,7 +29,7 @@ use std::path::Path;
 
 use raycheck::geometry::{Ray, Vec3};
 use raycheck::oracle::{exact_hit, Feature};
-use raycheck::real::{Mp, Real};
+use raycheck::real::Real;
 use raycheck::shapes::{
     cast_real, Aabb, BoxMethod, Disc, Formulation, Hit, Plane, Quadric, Shape, ShapeKind, Sphere,
     Triangle, TriangleMethod,
@@ -521,14 +522,12 @@ impl BoxCase {
 // Entry points: one per target
 // ---------------------------------------------------------------------------------------------
 
-/// Runs `f::<R>()` for each precision under test: `f64` (the decoded values), `f32` and `Mp<64>`
-/// (the values correctly rounded).
+/// Runs `f::<R>()` for each precision under test: the `full` rungs of raycheck's one list
+/// (`f32`, `f64`, `Mp<53>`, `Mp<256>`; the decoded values correctly rounded to each).
 macro_rules! each_precision {
-    ($f:ident ( $($arg:expr),* )) => {{
-        $f::<f64>($($arg),*);
-        $f::<f32>($($arg),*);
-        $f::<Mp<64>>($($arg),*);
-    }};
+    ($f:ident ( $($arg:expr),* )) => {
+        raycheck::each_precision_call!($f($($arg),*))
+    };
 }
 
 /// The `sphere` target.

@@ -38,8 +38,9 @@ pub struct ProbeArgs {
     /// `triangle/watertight/f32` or `error-bound`.
     #[arg(long)]
     pub filter: Option<String>,
-    /// Precisions: f32, f64, mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024), comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "f32,f64")]
+    // Help generated from the precision list: "Precisions: f32, f64 or mp:BITS (…), comma-separated."
+    #[arg(long, value_delimiter = ',', default_value = "f32,f64",
+          help = format!("Precisions: {}, comma-separated", Precision::CHOICES))]
     pub precisions: Vec<Precision>,
     /// Also write the rows as JSON to this file.
     #[arg(long)]
@@ -86,7 +87,10 @@ fn validate(args: &ProbeArgs) -> Result<ProbeConfig, String> {
         ));
     }
     if args.precisions.is_empty() {
-        return Err("--precisions: give at least one of f32, f64, mp:BITS".into());
+        return Err(format!(
+            "--precisions: give at least one of {}",
+            Precision::CHOICES
+        ));
     }
     let cfg = ProbeConfig {
         rays: args.rays,

@@ -4,7 +4,7 @@ use rug::float::Round;
 use rug::{Float, Rational};
 
 use super::Real;
-use crate::real::Mp;
+use crate::real::Wider;
 
 /// `q` rounded to the nearest `f32` (ties to even), subnormals and overflow included.
 ///
@@ -160,8 +160,8 @@ impl_real_for_ieee!(
     f64,
     u64,
     "f64",
-    Mp<113>,
-    |x: f64| Mp::<113>::from_f64(x),
-    |w: &Mp<113>| w.0.to_f64(),
+    Wider<f64>,
+    |x: f64| <Wider<f64> as Real>::lit(x), // exact: 113 ≥ 53 bits
+    |w: &Wider<f64>| w.0.to_f64(),
     rational_to_f64
 );

@@ -12,6 +12,7 @@
 pub mod float;
 pub mod interval;
 pub mod mp;
+pub mod precisions;
 
 use std::fmt::{Debug, Display};
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -19,13 +20,39 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 use rug::Rational;
 
 pub use interval::Interval;
-pub use mp::Mp;
+pub use mp::{Mp, Wider};
+pub use precisions::Precision;
 
 /// A real-number type the whole pipeline can run in.
 ///
 /// Not `Copy`: MPFR values own heap memory, so generic code clones explicitly (a no-op for floats).
 /// Constants go through [`Real::lit`], never a bare float literal, so that a constant is rounded to
 /// the type under test exactly as the hardware would round it.
+///
+/// # The floating-point contract
+/// An implementation is a **binary floating-point type of fixed precision** `p =
+/// MANTISSA_BITS`: its finite non-zero values are `±m·2^e` with an integer `2^(p−1) ≤ m < 2^p`
+/// (normal numbers; IEEE subnormals below the normal range are allowed), the same `p` for every
+/// value, plus ±0, ±∞ and NaN. The error analysis of the crate (pbrt-v4's `γ(n)`, the oracle's
+/// [`ulp_error_q`](crate::oracle::ulp_error_q), the integer offsets) rests on that, so:
+/// - `+ − × ÷`, [`sqrt`](Real::sqrt), [`mul_add`](Real::mul_add) (one rounding),
+///   [`lit`](Real::lit) and [`from_rational`](Real::from_rational) are **correctly rounded to
+///   nearest, ties to even**, in the normal range;
+/// - [`epsilon`](Real::epsilon) is `2^(1−p)`, the gap from 1 to the next value, and
+///   [`unit_roundoff`](Real::unit_roundoff) is `u = 2^(−p)`, so one rounding has relative error
+///   at most `u`;
+/// - [`ulp`](Real::ulp)`(x)` is the gap from `x` to its neighbour away from zero: `2^(e−p+1)` for
+///   `2^e ≤ |x| < 2^(e+1)` in the normal range; [`next_up`](Real::next_up),
+///   [`next_down`](Real::next_down) and [`step_ulps`](Real::step_ulps) walk those neighbours;
+/// - [`Wide`](Real::Wide) is again such a type with at least `2p` bits, and widening to it is
+///   exact.
+///
+/// A type that is not binary (decimal), not of fixed precision (double-double's ≈106 bits
+/// vary with the exponent gap of its parts) or not round-to-nearest must not claim this
+/// contract as it stands: it has to state its own `u` and `ulp` first. The contract is checked:
+/// [`precisions::check_contract`] tests it on values chosen to expose each clause (run for every
+/// precision of the list by `tests/real.rs`), and [`precisions::check_wide_chain`] checks the
+/// Wide rule at compile time for every rung of [`precision_list!`](crate::precision_list).
 pub trait Real:
     Clone
     + PartialOrd
@@ -60,8 +87,9 @@ pub trait Real:
 
     /// The type a formulation falls back to when a float decision is exactly ambiguous (the
     /// watertight triangle's edge functions): wide enough that the product of two values of
-    /// `Self` is exact in it (at least `2·BITS` bits). `f32 → f64`, `f64 → Mp<113>`,
-    /// `Mp<24> → Mp<53>`, `Mp<53> → Mp<113>`, so that `f32` and `Mp<24>` fall back alike.
+    /// `Self` is exact in it (at least `2·BITS` bits). `f32 → f64`, `f64 → Wider<f64>` (113
+    /// bits), `Mp<BITS> → Wider<Mp<BITS>>` with [`mp::wide_bits`] bits (`Mp<24>` → 53, `Mp<53>`
+    /// → 113), so that `f32` and `Mp<24>` fall back alike, and `f64` and `Mp<53>`.
     type Wide: Real;
 
     /// `x` rounded to nearest (ties to even) in `Self`: the one way to write a constant.
@@ -145,7 +173,7 @@ pub trait Real:
     fn one() -> Self {
         Self::lit(1.0)
     }
-    /// Machine epsilon `2^(1−BITS)`, the gap from 1 to the next value.
+    /// Machine epsilon `2^(1−BITS)`, the gap from 1 to the next value (see the contract).
     #[must_use]
     fn epsilon() -> Self {
         Self::one().next_up() - Self::one()
@@ -213,128 +241,4 @@ pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
 pub fn exact<R: Real>(x: &R) -> Rational {
     x.to_rational()
         .unwrap_or_else(|| panic!("exact(): {} value {x:?} is not finite", R::NAME))
-}
-
-/// A precision the harness can run in: the value form of a [`Real`] type, for the command line
-/// and for tables. Build one with [`Precision::parse`] or the constants; MPFR widths are limited to
-/// [`mp::MP_WIDTHS`], so every value maps to a compiled instantiation (see [`with_real!`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Precision {
-    /// IEEE single.
-    F32,
-    /// IEEE double.
-    F64,
-    /// MPFR with this many bits (one of [`mp::MP_WIDTHS`]).
-    Mp(u32),
-}
-
-impl Precision {
-    /// Parses `f32`, `f64` or `mp:BITS` (also `mpBITS`); `BITS` must be one of
-    /// [`mp::MP_WIDTHS`].
-    ///
-    /// # Errors
-    /// A message naming the accepted values.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        match s {
-            "f32" => return Ok(Precision::F32),
-            "f64" => return Ok(Precision::F64),
-            _ => {}
-        }
-        let bits = s
-            .strip_prefix("mp:")
-            .or_else(|| s.strip_prefix("mp"))
-            .and_then(|b| b.parse::<u32>().ok());
-        match bits {
-            Some(b) if mp::MP_WIDTHS.contains(&b) => Ok(Precision::Mp(b)),
-            _ => Err(format!(
-                "unknown precision `{s}`; expected f32, f64 or mp:BITS with BITS one of {}",
-                mp::MP_WIDTHS.map(|w| w.to_string()).join(", ")
-            )),
-        }
-    }
-
-    /// The name of the corresponding [`Real::NAME`] (`f32`, `f64`, `mp256`).
-    #[must_use]
-    pub fn name(self) -> String {
-        match self {
-            Precision::F32 => "f32".into(),
-            Precision::F64 => "f64".into(),
-            Precision::Mp(b) => format!("mp{b}"),
-        }
-    }
-
-    /// Significand bits.
-    #[must_use]
-    pub fn bits(self) -> u32 {
-        match self {
-            Precision::F32 => 24,
-            Precision::F64 => 53,
-            Precision::Mp(b) => b,
-        }
-    }
-}
-
-impl std::fmt::Display for Precision {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.name())
-    }
-}
-
-impl std::str::FromStr for Precision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Precision::parse(s)
-    }
-}
-
-/// Runs `$body` with the type alias `$R` bound to the [`Real`] type of the [`Precision`] `$p`:
-/// the one place where a run-time precision becomes a compile-time type.
-///
-/// ```
-/// use raycheck::{real::Precision, with_real, Real};
-/// let p = Precision::parse("mp:113").unwrap();
-/// let bits = with_real!(p, R => R::MANTISSA_BITS);
-/// assert_eq!(bits, 113);
-/// ```
-#[macro_export]
-macro_rules! with_real {
-    ($p:expr, $R:ident => $body:expr) => {
-        match $p {
-            $crate::real::Precision::F32 => {
-                type $R = f32;
-                $body
-            }
-            $crate::real::Precision::F64 => {
-                type $R = f64;
-                $body
-            }
-            $crate::real::Precision::Mp(24) => {
-                type $R = $crate::real::Mp<24>;
-                $body
-            }
-            $crate::real::Precision::Mp(53) => {
-                type $R = $crate::real::Mp<53>;
-                $body
-            }
-            $crate::real::Precision::Mp(64) => {
-                type $R = $crate::real::Mp<64>;
-                $body
-            }
-            $crate::real::Precision::Mp(113) => {
-                type $R = $crate::real::Mp<113>;
-                $body
-            }
-            $crate::real::Precision::Mp(256) => {
-                type $R = $crate::real::Mp<256>;
-                $body
-            }
-            $crate::real::Precision::Mp(1024) => {
-                type $R = $crate::real::Mp<1024>;
-                $body
-            }
-            $crate::real::Precision::Mp(other) => {
-                unreachable!("Precision::Mp({other}) is not a listed width")
-            }
-        }
-    };
 }

@@ -5,11 +5,18 @@
 //! (ties to even) at `BITS` bits, exactly like IEEE hardware does at 24 or 53 bits; MPFR's exponent
 //! range is far wider, so `Mp<24>` and `f32` agree bit for bit only away from overflow and subnormals.
 //!
-//! [`Real`] is implemented for a fixed list of widths through one macro: the widths the harness and
-//! the CLI offer ([`MP_WIDTHS`]) plus the wider ones they fall back to.
+//! [`Real`] is implemented for every width (one generic impl); the harness and the CLI offer the
+//! widths of [`precision_list!`](crate::precision_list) ([`Precision::MP_WIDTHS`]). The fallback
+//! type [`Real::Wide`] of `Mp<BITS>` is [`Wider<Mp<BITS>>`](Wider), an MPFR float of
+//! [`wide_bits`]`(BITS)` bits whose own `Wide` is again a `Wider`: the chain never ends, so every
+//! type in it obeys the Wide rule (the former hand-written list ended in `Mp<2048> → Mp<2048>`,
+//! which broke it), and the compiler builds only the links the code uses.
+//!
+//! [`Precision::MP_WIDTHS`]: super::Precision::MP_WIDTHS
 
 use std::cmp::Ordering;
 use std::fmt;
+use std::marker::PhantomData;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use rug::float::Special;
@@ -17,12 +24,101 @@ use rug::{Float, Rational};
 
 use super::Real;
 
-/// The MPFR widths offered by the harness and by `--precision mp:BITS`.
-pub const MP_WIDTHS: [u32; 6] = [24, 53, 64, 113, 256, 1024];
+/// The MPFR widths offered by the harness and by `--precision mp:BITS` (generated from
+/// [`precision_list!`](crate::precision_list)).
+pub const MP_WIDTHS: &[u32] = super::Precision::MP_WIDTHS;
+
+/// The significand bits of the fallback type of a `bits`-bit type: at least `2·bits` (so a
+/// product of two values is exact), rounded up to the ladder 53, 113, 128, 256, 512, … (IEEE
+/// double and quad, then powers of two). The ladder keeps `Mp<24>` falling back to 53 bits as
+/// `f32` falls back to `f64`, and `Mp<53>` to 113 bits as `f64` does, so that each MPFR twin
+/// reproduces its hardware type bit for bit, fallback included.
+#[must_use]
+pub const fn wide_bits(bits: u32) -> u32 {
+    let need = 2 * bits;
+    if need <= 53 {
+        53
+    } else if need <= 113 {
+        113
+    } else {
+        need.next_power_of_two()
+    }
+}
+
+/// `"mp"` and the decimal digits of `bits` in a fixed buffer, and the used length: a trait
+/// constant cannot call `format!`, so [`Real::NAME`] of a generic width is built here.
+const fn mp_name_bytes(bits: u32) -> ([u8; 12], usize) {
+    let mut buf = [0u8; 12];
+    buf[0] = b'm';
+    buf[1] = b'p';
+    // Digits least significant first, then copied in reading order.
+    let mut digits = [0u8; 10];
+    let (mut n, mut k) = (bits, 0);
+    loop {
+        digits[k] = b'0' + (n % 10) as u8;
+        k += 1;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    let mut i = 0;
+    while i < k {
+        buf[2 + i] = digits[k - 1 - i];
+        i += 1;
+    }
+    (buf, 2 + k)
+}
+
+/// The name in a buffer of [`mp_name_bytes`] as a string.
+const fn name_str(b: &'static ([u8; 12], usize)) -> &'static str {
+    match std::str::from_utf8(b.0.split_at(b.1).0) {
+        Ok(s) => s,
+        Err(_) => panic!("mp names are ASCII"),
+    }
+}
 
 /// A `rug::Float` of exactly `BITS` bits of significand.
 #[derive(Clone, PartialEq, PartialOrd)]
 pub struct Mp<const BITS: u32>(pub Float);
+
+/// The fallback type of `T`: a `rug::Float` of exactly [`wide_bits`]`(T::MANTISSA_BITS)` bits
+/// (see the [module docs](self)). Only [`Real::Wide`] names it.
+pub struct Wider<T>(pub Float, PhantomData<fn() -> T>);
+
+impl<T> Clone for Wider<T> {
+    fn clone(&self) -> Self {
+        Wider(self.0.clone(), PhantomData)
+    }
+}
+
+impl<T> PartialEq for Wider<T> {
+    fn eq(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+}
+
+impl<T> PartialOrd for Wider<T> {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        self.0.partial_cmp(&other.0)
+    }
+}
+
+impl<const BITS: u32> Mp<BITS> {
+    /// [`Real::NAME`]'s characters.
+    const NAME_BYTES: ([u8; 12], usize) = mp_name_bytes(BITS);
+}
+
+impl<T: Real> Wider<T> {
+    /// The significand bits.
+    const BITS: u32 = wide_bits(T::MANTISSA_BITS);
+    /// [`Real::NAME`]'s characters.
+    const NAME_BYTES: ([u8; 12], usize) = mp_name_bytes(Self::BITS);
+    /// Wraps a float already rounded to [`Self::BITS`].
+    fn wrap(f: Float) -> Self {
+        Wider(f, PhantomData)
+    }
+}
 
 impl<const BITS: u32> Mp<BITS> {
     /// `x` rounded to nearest at `BITS` bits.
@@ -50,11 +146,24 @@ impl<const BITS: u32> fmt::Display for Mp<BITS> {
     }
 }
 
-// The arithmetic operators: each rounds once, to nearest, at BITS bits (the left operand already
-// has BITS bits of precision and rug's in-place operators keep it).
+impl<T: Real> fmt::Debug for Wider<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Wider<{}>({})", T::NAME, self.0)
+    }
+}
+
+impl<T> fmt::Display for Wider<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+// The arithmetic operators: each rounds once, to nearest, at the type's precision (the left
+// operand already has it and rug's in-place operators keep it). One macro for `Mp` and `Wider`:
+// `[$($g)*]` are the impl's generic parameters.
 macro_rules! mp_binop {
-    ($tr:ident, $m:ident, $tra:ident, $ma:ident) => {
-        impl<const BITS: u32> $tr for Mp<BITS> {
+    ([$($g:tt)*] $ty:ty; $tr:ident, $m:ident, $tra:ident, $ma:ident) => {
+        impl<$($g)*> $tr for $ty {
             type Output = Self;
             #[inline]
             fn $m(mut self, rhs: Self) -> Self {
@@ -62,7 +171,7 @@ macro_rules! mp_binop {
                 self
             }
         }
-        impl<'a, const BITS: u32> $tr<&'a Mp<BITS>> for Mp<BITS> {
+        impl<'a, $($g)*> $tr<&'a $ty> for $ty {
             type Output = Self;
             #[inline]
             fn $m(mut self, rhs: &'a Self) -> Self {
@@ -70,13 +179,13 @@ macro_rules! mp_binop {
                 self
             }
         }
-        impl<const BITS: u32> $tra for Mp<BITS> {
+        impl<$($g)*> $tra for $ty {
             #[inline]
             fn $ma(&mut self, rhs: Self) {
                 self.0.$ma(&rhs.0);
             }
         }
-        impl<'a, const BITS: u32> $tra<&'a Mp<BITS>> for Mp<BITS> {
+        impl<'a, $($g)*> $tra<&'a $ty> for $ty {
             #[inline]
             fn $ma(&mut self, rhs: &'a Self) {
                 self.0.$ma(&rhs.0);
@@ -84,124 +193,133 @@ macro_rules! mp_binop {
         }
     };
 }
-mp_binop!(Add, add, AddAssign, add_assign);
-mp_binop!(Sub, sub, SubAssign, sub_assign);
-mp_binop!(Mul, mul, MulAssign, mul_assign);
-mp_binop!(Div, div, DivAssign, div_assign);
 
-impl<const BITS: u32> Neg for Mp<BITS> {
-    type Output = Self;
-    #[inline]
-    fn neg(self) -> Self {
-        Mp(-self.0)
-    }
-}
-
-macro_rules! impl_real_for_mp {
-    ($($bits:literal => $wide:literal),* $(,)?) => {$(
-        impl Real for Mp<$bits> {
-            const NAME: &'static str = concat!("mp", stringify!($bits));
-            const MANTISSA_BITS: u32 = $bits;
-            type Wide = Mp<$wide>;
-
-            fn lit(x: f64) -> Self {
-                Mp(Float::with_val($bits, x))
-            }
-            fn to_f64(&self) -> f64 {
-                self.0.to_f64()
-            }
-            fn to_rational(&self) -> Option<Rational> {
-                self.0.to_rational()
-            }
-            fn from_rational(q: &Rational) -> Self {
-                Mp(Float::with_val($bits, q))
-            }
-            fn to_wide(&self) -> Self::Wide {
-                Mp(Float::with_val($wide, &self.0))
-            }
-            fn from_wide(w: &Self::Wide) -> Self {
-                Mp(Float::with_val($bits, &w.0))
-            }
-            fn sqrt(&self) -> Self {
-                Mp(self.0.clone().sqrt())
-            }
-            fn abs(&self) -> Self {
-                Mp(self.0.clone().abs())
-            }
-            fn mul_add(&self, a: &Self, b: &Self) -> Self {
-                Mp(self.0.clone().mul_add(&a.0, &b.0))
-            }
-            fn next_up(&self) -> Self {
-                let mut f = self.0.clone();
-                f.next_up();
-                Mp(f)
-            }
-            fn next_down(&self) -> Self {
-                let mut f = self.0.clone();
-                f.next_down();
-                Mp(f)
-            }
-            fn ulp(&self) -> Self {
-                if !self.0.is_finite() {
-                    return Mp(Float::with_val($bits, Special::Nan));
-                }
-                match self.0.get_exp() {
-                    // x = m·2^e with 1/2 ≤ |m| < 1, so one unit of the last of BITS places is
-                    // 2^(e − BITS).
-                    Some(e) => {
-                        let mut u = Float::with_val($bits, 1);
-                        u <<= e - $bits as i32;
-                        Mp(u)
-                    }
-                    None => Self::zero().next_up(),
-                }
-            }
-            fn step_ulps(&self, k: i64) -> Self {
-                // One representable value at a time: the integer offsets we use are a few hundred
-                // steps, and stepping is exact across binade boundaries, as the IEEE bit walk is.
-                let mut f = self.0.clone();
-                if k >= 0 {
-                    for _ in 0..k {
-                        f.next_up();
-                    }
-                } else {
-                    for _ in 0..k.unsigned_abs() {
-                        f.next_down();
-                    }
-                }
-                Mp(f)
-            }
-            fn is_finite(&self) -> bool {
-                self.0.is_finite()
-            }
-            fn is_nan(&self) -> bool {
-                self.0.is_nan()
-            }
-            fn is_sign_negative(&self) -> bool {
-                self.0.is_sign_negative()
-            }
-            fn infinity() -> Self {
-                Mp(Float::with_val($bits, Special::Infinity))
-            }
-            fn max_finite() -> Self {
-                // MPFR has no largest value worth using; 2^(2^20) is far above anything a scene
-                // holds and still exact.
-                let mut f = Float::with_val($bits, 1);
-                f <<= 1 << 20;
-                Mp(f)
+/// The four operators and negation for one MPFR type.
+macro_rules! mp_ops {
+    ([$($g:tt)*] $ty:ty) => {
+        mp_binop!([$($g)*] $ty; Add, add, AddAssign, add_assign);
+        mp_binop!([$($g)*] $ty; Sub, sub, SubAssign, sub_assign);
+        mp_binop!([$($g)*] $ty; Mul, mul, MulAssign, mul_assign);
+        mp_binop!([$($g)*] $ty; Div, div, DivAssign, div_assign);
+        impl<$($g)*> Neg for $ty {
+            type Output = Self;
+            #[inline]
+            fn neg(mut self) -> Self {
+                self.0 = -self.0;
+                self
             }
         }
-    )*};
+    };
+}
+mp_ops!([const BITS: u32] Mp<BITS>);
+mp_ops!([T] Wider<T>);
+
+/// The methods of [`Real`] for an MPFR type: `$prec` is its precision, `$wrap` makes a value
+/// from a `Float` of that precision, `$wide_prec` and `$wide_wrap` the same for its `Wide`.
+macro_rules! mp_real_methods {
+    ($prec:expr, $wrap:expr, $wide_prec:expr, $wide_wrap:expr) => {
+        fn lit(x: f64) -> Self {
+            $wrap(Float::with_val($prec, x))
+        }
+        fn to_f64(&self) -> f64 {
+            self.0.to_f64()
+        }
+        fn to_rational(&self) -> Option<Rational> {
+            self.0.to_rational()
+        }
+        fn from_rational(q: &Rational) -> Self {
+            $wrap(Float::with_val($prec, q))
+        }
+        fn to_wide(&self) -> Self::Wide {
+            // Exact: the wide precision is at least twice this one (checked at compile time).
+            $wide_wrap(Float::with_val($wide_prec, &self.0))
+        }
+        fn from_wide(w: &Self::Wide) -> Self {
+            $wrap(Float::with_val($prec, &w.0))
+        }
+        fn sqrt(&self) -> Self {
+            $wrap(self.0.clone().sqrt())
+        }
+        fn abs(&self) -> Self {
+            $wrap(self.0.clone().abs())
+        }
+        fn mul_add(&self, a: &Self, b: &Self) -> Self {
+            $wrap(self.0.clone().mul_add(&a.0, &b.0))
+        }
+        fn next_up(&self) -> Self {
+            let mut f = self.0.clone();
+            f.next_up();
+            $wrap(f)
+        }
+        fn next_down(&self) -> Self {
+            let mut f = self.0.clone();
+            f.next_down();
+            $wrap(f)
+        }
+        fn ulp(&self) -> Self {
+            if !self.0.is_finite() {
+                return $wrap(Float::with_val($prec, Special::Nan));
+            }
+            match self.0.get_exp() {
+                // x = m·2^e with 1/2 ≤ |m| < 1, so one unit of the last of BITS places is
+                // 2^(e − BITS).
+                Some(e) => {
+                    let mut u = Float::with_val($prec, 1);
+                    u <<= e - $prec as i32;
+                    $wrap(u)
+                }
+                None => Self::zero().next_up(),
+            }
+        }
+        fn step_ulps(&self, k: i64) -> Self {
+            // One representable value at a time: the integer offsets we use are a few hundred
+            // steps, and stepping is exact across binade boundaries, as the IEEE bit walk is.
+            let mut f = self.0.clone();
+            if k >= 0 {
+                for _ in 0..k {
+                    f.next_up();
+                }
+            } else {
+                for _ in 0..k.unsigned_abs() {
+                    f.next_down();
+                }
+            }
+            $wrap(f)
+        }
+        fn is_finite(&self) -> bool {
+            self.0.is_finite()
+        }
+        fn is_nan(&self) -> bool {
+            self.0.is_nan()
+        }
+        fn is_sign_negative(&self) -> bool {
+            self.0.is_sign_negative()
+        }
+        fn infinity() -> Self {
+            $wrap(Float::with_val($prec, Special::Infinity))
+        }
+        fn max_finite() -> Self {
+            // MPFR has no largest value worth using; 2^(2^20) is far above anything a scene
+            // holds and still exact.
+            let mut f = Float::with_val($prec, 1);
+            f <<= 1 << 20;
+            $wrap(f)
+        }
+    };
 }
 
-impl_real_for_mp!(
-    24 => 53,
-    53 => 113,
-    64 => 128,
-    113 => 256,
-    128 => 256,
-    256 => 512,
-    512 => 1024,
-    1024 => 2048,
-    2048 => 2048,
-);
+impl<const BITS: u32> Real for Mp<BITS> {
+    const NAME: &'static str = name_str(&Self::NAME_BYTES);
+    const MANTISSA_BITS: u32 = BITS;
+    type Wide = Wider<Self>;
+
+    mp_real_methods!(BITS, Mp, Wider::<Self>::BITS, Wider::wrap);
+}
+
+impl<T: Real> Real for Wider<T> {
+    const NAME: &'static str = name_str(&Self::NAME_BYTES);
+    const MANTISSA_BITS: u32 = Self::BITS;
+    type Wide = Wider<Self>;
+
+    mp_real_methods!(Self::BITS, Self::wrap, Wider::<Self>::BITS, Wider::wrap);
+}

@@ -21,14 +21,16 @@ pub struct Aabb<R> {
     pub max: Vec3<R>,
 }
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a box.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum BoxMethod {
     /// The slabs test as on slide 59.
     Slabs,
     /// Ize's robust slabs: `t_far` scaled by `1 + 2·γ(3)` so rounding cannot open a gap between
     /// `t_near` and `t_far` (Ize 2013; Embree's `1 + 3·FLT_EPSILON`, pbrt-v4's `Bounds3::IntersectP`).
     RobustSlabs,
+}
 }
 
 /// The factor `1 + 2·γ(3)` of the robust slab test, in `R`.

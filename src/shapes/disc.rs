@@ -10,13 +10,15 @@ use crate::real::Real;
 
 use super::{in_range, interval_dot, interval_vec, plane_residual_bound, Hit, ShapeError};
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a disc.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum DiscMethod {
     /// `t = (fl(n·c) − n·o)/(n·d)`: the supporting plane in Hesse form.
     Hesse,
     /// `t = n·(c − o)/(n·d)` (the default).
     PointNormal,
+}
 }
 
 /// The disc `{x : n·(x − center) = 0, |x − center| ≤ radius}`.

@@ -264,76 +264,138 @@ pub enum ShapeKind {
     Box,
 }
 
-/// One intersection formulation of one primitive: the unit the harness measures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Formulation {
+/// Declares a formulation enum of one primitive (in that primitive's file): the enum with the
+/// usual derives plus clap's `ValueEnum`, whose names (kebab case, or `#[value(name = "…")]`)
+/// are the only spelling of each method, and `ALL`, every variant in declaration order.
+macro_rules! method_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $E:ident { $( $(#[$vmeta:meta])* $V:ident, )+ }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
+        pub enum $E { $( $(#[$vmeta])* $V, )+ }
+
+        impl $E {
+            /// Every variant, in declaration order.
+            pub const ALL: [$E; [$(stringify!($V)),+].len()] = [$($E::$V),+];
+
+            /// The method's name without the primitive (`watertight`), as clap parses it.
+            #[must_use]
+            pub fn method_name(self) -> String {
+                clap::ValueEnum::to_possible_value(&self)
+                    .map(|v| v.get_name().to_owned())
+                    .unwrap_or_default()
+            }
+        }
+    };
+}
+pub(crate) use method_enum;
+
+/// The formulations of every primitive: one line per primitive, `Variant(MethodEnum) = "name"`.
+/// From it come [`Formulation`], [`Formulation::ALL`] (each method enum's `ALL` in turn) and
+/// the names `primitive/method` used by tables, parsing and error messages.
+macro_rules! formulations {
+    (
+        $( $(#[$meta:meta])* $K:ident($M:ident) = $kind:literal, )+
+    ) => {
+        /// One intersection formulation of one primitive: the unit the harness measures.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Formulation {
+            $( $(#[$meta])* $K($M), )+
+        }
+
+        impl Formulation {
+            /// How many formulations there are.
+            const COUNT: usize = 0 $( + $M::ALL.len() )+;
+
+            /// Every formulation, in table order (primitive by primitive, each in the order of
+            /// its method enum).
+            pub const ALL: [Formulation; Self::COUNT] = {
+                // A placeholder fill, overwritten entry by entry below (a const array needs an
+                // initial value; `COUNT` guarantees every slot is written).
+                let mut all = [Formulation::Sphere(SphereMethod::Algebraic); Self::COUNT];
+                let mut i = 0;
+                $(
+                    let mut j = 0;
+                    while j < $M::ALL.len() {
+                        all[i] = Formulation::$K($M::ALL[j]);
+                        i += 1;
+                        j += 1;
+                    }
+                )+
+                all
+            };
+
+            /// The kind of primitive this formulation intersects.
+            #[must_use]
+            pub fn kind(self) -> ShapeKind {
+                match self {
+                    $( Formulation::$K(_) => ShapeKind::$K, )+
+                }
+            }
+
+            /// The primitive's part of the name (`triangle`).
+            fn kind_name(self) -> &'static str {
+                match self {
+                    $( Formulation::$K(_) => $kind, )+
+                }
+            }
+
+            /// The method's part of the name (`watertight`), from its clap `ValueEnum`.
+            fn method_name(self) -> String {
+                match self {
+                    $( Formulation::$K(m) => m.method_name(), )+
+                }
+            }
+        }
+    };
+}
+
+formulations! {
     /// A sphere formulation.
-    Sphere(SphereMethod),
+    Sphere(SphereMethod) = "sphere",
     /// A plane formulation.
-    Plane(PlaneMethod),
+    Plane(PlaneMethod) = "plane",
     /// A disc formulation: plane, then distance to the centre.
-    Disc(DiscMethod),
+    Disc(DiscMethod) = "disc",
     /// A triangle formulation.
-    Triangle(TriangleMethod),
+    Triangle(TriangleMethod) = "triangle",
     /// A formulation of the quadric clipped to its box.
-    Quadric(QuadricMethod),
+    Quadric(QuadricMethod) = "quadric",
     /// A box formulation.
-    Box(BoxMethod),
+    Box(BoxMethod) = "box",
 }
 
 impl Formulation {
-    /// Every formulation, in table order.
-    pub const ALL: [Formulation; 15] = [
-        Formulation::Sphere(SphereMethod::Algebraic),
-        Formulation::Sphere(SphereMethod::Geometric),
-        Formulation::Sphere(SphereMethod::Haines),
-        Formulation::Plane(PlaneMethod::Hesse),
-        Formulation::Plane(PlaneMethod::PointNormal),
-        Formulation::Disc(DiscMethod::Hesse),
-        Formulation::Disc(DiscMethod::PointNormal),
-        Formulation::Triangle(TriangleMethod::PlaneBased),
-        Formulation::Triangle(TriangleMethod::EdgeBased),
-        Formulation::Triangle(TriangleMethod::MollerTrumbore),
-        Formulation::Triangle(TriangleMethod::Watertight),
-        Formulation::Quadric(QuadricMethod::World),
-        Formulation::Quadric(QuadricMethod::Object),
-        Formulation::Box(BoxMethod::Slabs),
-        Formulation::Box(BoxMethod::RobustSlabs),
-    ];
-
-    /// The kind of primitive this formulation intersects.
-    #[must_use]
-    pub fn kind(self) -> ShapeKind {
-        match self {
-            Formulation::Sphere(_) => ShapeKind::Sphere,
-            Formulation::Plane(_) => ShapeKind::Plane,
-            Formulation::Disc(_) => ShapeKind::Disc,
-            Formulation::Triangle(_) => ShapeKind::Triangle,
-            Formulation::Quadric(_) => ShapeKind::Quadric,
-            Formulation::Box(_) => ShapeKind::Box,
-        }
-    }
-
     /// The name used in tables and on the command line, e.g. `triangle/watertight`.
     #[must_use]
     pub fn name(self) -> &'static str {
-        match self {
-            Formulation::Sphere(SphereMethod::Algebraic) => "sphere/algebraic",
-            Formulation::Sphere(SphereMethod::Geometric) => "sphere/geometric",
-            Formulation::Sphere(SphereMethod::Haines) => "sphere/haines",
-            Formulation::Plane(PlaneMethod::Hesse) => "plane/hesse",
-            Formulation::Plane(PlaneMethod::PointNormal) => "plane/point-normal",
-            Formulation::Disc(DiscMethod::Hesse) => "disc/hesse",
-            Formulation::Disc(DiscMethod::PointNormal) => "disc/point-normal",
-            Formulation::Triangle(TriangleMethod::PlaneBased) => "triangle/plane-based",
-            Formulation::Triangle(TriangleMethod::EdgeBased) => "triangle/edge-based",
-            Formulation::Triangle(TriangleMethod::MollerTrumbore) => "triangle/moller-trumbore",
-            Formulation::Triangle(TriangleMethod::Watertight) => "triangle/watertight",
-            Formulation::Quadric(QuadricMethod::World) => "quadric/clipped",
-            Formulation::Quadric(QuadricMethod::Object) => "quadric/object",
-            Formulation::Box(BoxMethod::Slabs) => "box/slabs",
-            Formulation::Box(BoxMethod::RobustSlabs) => "box/robust-slabs",
-        }
+        // Built once from the kind names and the method enums' clap names, so that a name is
+        // spelled in one place; indexed by the position in `ALL`.
+        static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+        let names = NAMES.get_or_init(|| {
+            Formulation::ALL
+                .iter()
+                .map(|f| format!("{}/{}", f.kind_name(), f.method_name()))
+                .collect()
+        });
+        let i = Formulation::ALL
+            .iter()
+            .position(|f| *f == self)
+            .expect("ALL holds every formulation");
+        &names[i]
+    }
+
+    /// The names of every formulation of primitive `kind` without the primitive
+    /// (`hesse, point-normal`), for help and error texts.
+    #[must_use]
+    pub fn method_names(kind: ShapeKind) -> Vec<String> {
+        Formulation::ALL
+            .iter()
+            .filter(|f| f.kind() == kind)
+            .map(|f| f.method_name())
+            .collect()
     }
 }
 

@@ -31,13 +31,15 @@ pub struct Plane<R> {
     pub dist: R,
 }
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a plane.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum PlaneMethod {
     /// `t = (dist − n·o)/(n·d)` with the precomputed `dist = n·p₀` (slide 46).
     Hesse,
     /// `t = n·(p₀ − o)/(n·d)`: accurate far from the origin (the default).
     PointNormal,
+}
 }
 
 impl<R: Real> Plane<R> {

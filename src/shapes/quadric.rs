@@ -54,13 +54,16 @@ pub struct Quadric<R> {
     pub world_coef: [R; 10],
 }
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a quadric.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum QuadricMethod {
-    /// World-space coefficients, the ray as it is (the textbook substitution).
+    /// World-space coefficients, the ray as it is (the textbook substitution); named `clipped`.
+    #[value(name = "clipped")]
     World,
     /// Object-space: the ray translated to the local origin (the default).
     Object,
+}
 }
 
 /// A certified decision, or none.

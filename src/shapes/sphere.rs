@@ -14,8 +14,9 @@ pub struct Sphere<R> {
     pub radius: R,
 }
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a sphere.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum SphereMethod {
     /// The quadratic formula on `|o + t·d − c|² = r²` (lecture slide 43).
     Algebraic,
@@ -24,6 +25,7 @@ pub enum SphereMethod {
     /// Haines et al., RTG ch. 7: cancellation-free discriminant `r² − |f − (f·d̂)d̂|²`, the stable
     /// root `q`, and the hit point re-projected onto the sphere (as pbrt-v4 and Mitsuba 3 do).
     Haines,
+}
 }
 
 impl<R: Real> Sphere<R> {

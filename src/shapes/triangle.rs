@@ -20,8 +20,9 @@ pub struct Triangle<R> {
     pub v: [Vec3<R>; 3],
 }
 
+// The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
+super::method_enum! {
 /// How to intersect a triangle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TriangleMethod {
     /// Slide 51: intersect the supporting plane, project the hit onto the dominant axis plane,
     /// solve for 2D barycentrics.
@@ -37,6 +38,7 @@ pub enum TriangleMethod {
     /// again in [`Real::Wide`] so that grazed faces do not leak. The reported `t` of a hit comes
     /// from the supporting plane (accurate on large triangles); the sheared `T/det` only decides.
     Watertight,
+}
 }
 
 impl<R: Real> Triangle<R> {

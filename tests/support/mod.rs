@@ -16,15 +16,14 @@ use raycheck::probe::{random_query, random_unit};
 use raycheck::real::Real;
 use raycheck::shapes::{Hit, Shape, ShapeKind};
 
-/// Instantiates generic test functions `fn t<R: Real>()` for `f32`, `f64`, `Mp<53>`, `Mp<256>`:
-/// one module per precision, one `#[test]` per function.
+/// Instantiates generic test functions `fn t<R: Real>()` for the precisions of raycheck's one
+/// list (`raycheck::precision_list!`): one module per precision, one `#[test]` per function.
+/// `per_precision!(a, b)` runs in the list's `full` rungs (f32, f64, mp53, mp256);
+/// `per_precision!(a; light: b)` runs `b` in every rung (see `raycheck::real::precisions`).
 #[macro_export]
 macro_rules! per_precision {
-    ($($test:ident),* $(,)?) => {
-        mod f32 { $( #[test] fn $test() { super::$test::<f32>() } )* }
-        mod f64 { $( #[test] fn $test() { super::$test::<f64>() } )* }
-        mod mp53 { $( #[test] fn $test() { super::$test::<raycheck::real::Mp<53>>() } )* }
-        mod mp256 { $( #[test] fn $test() { super::$test::<raycheck::real::Mp<256>>() } )* }
+    ($($t:tt)*) => {
+        raycheck::per_precision_tests!($($t)*);
     };
 }
 
