@@ -195,11 +195,11 @@ fn unmentioned(text: &str, names: &[String]) -> Vec<String> {
         .collect()
 }
 
-/// The README and the scene-format doc copy the formulation names and the MPFR widths for
-/// readers; this keeps the copies equal to the one source (the method enums, the precision
-/// list), and fails on a copy that lacks one.
+/// The README and the scene-format doc copy the formulation names for readers; this keeps the
+/// copies equal to the one source (the method enums), and fails on a copy that lacks one. (The
+/// MPFR widths are not copied: the README points to the list and to `--help`.)
 #[test]
-fn docs_list_every_formulation_and_width() {
+fn docs_list_every_formulation() {
     let root = env!("CARGO_MANIFEST_DIR");
     let names: Vec<String> = Formulation::ALL
         .iter()
@@ -210,7 +210,7 @@ fn docs_list_every_formulation_and_width() {
         let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
         assert_eq!(unmentioned(&text, &names), Vec::<String>::new(), "{doc}");
     }
-    // The check itself: a copy without `box/slabs` is caught.
+    // The check itself: a copy without the two box formulations is caught.
     let broken = names[..names.len() - 2]
         .iter()
         .map(|n| format!("`{n}`"))
@@ -219,11 +219,4 @@ fn docs_list_every_formulation_and_width() {
         unmentioned(&broken, &names),
         names[names.len() - 2..].to_vec()
     );
-    // The README's sentence on the MPFR widths: "at 24, 53, … or 1024 bits".
-    let w: Vec<String> = Precision::MP_WIDTHS.iter().map(u32::to_string).collect();
-    let (last, rest) = w.split_last().unwrap();
-    let phrase = format!("at {} or {last} bits", rest.join(", "));
-    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
-    let readme = readme.split_whitespace().collect::<Vec<_>>().join(" ");
-    assert!(readme.contains(&phrase), "README.md lacks `{phrase}`");
 }

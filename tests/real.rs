@@ -132,15 +132,21 @@ fn precision_parsing() {
     assert_eq!(Precision::parse("f32"), Ok(Precision::F32));
     assert_eq!(Precision::parse("mp:256"), Ok(Precision::Mp(256)));
     assert_eq!(Precision::parse("mp1024"), Ok(Precision::Mp(1024)));
+    // The widths design.md §3 requires are offered (the list may hold more).
+    for w in [24, 53, 64, 113, 256, 1024] {
+        assert!(
+            Precision::MP_WIDTHS.contains(&w),
+            "mp{w} is not in the list"
+        );
+    }
+    // Any other width is rejected with an error listing the offered ones.
+    let listed: Vec<String> = Precision::MP_WIDTHS.iter().map(u32::to_string).collect();
     let err = Precision::parse("mp:100").unwrap_err();
-    assert!(err.contains("24, 53, 64, 113, 256, 1024"), "{err}");
+    assert!(err.contains(&listed.join(", ")), "{err}");
     assert!(err.contains(Precision::CHOICES), "{err}");
+    assert!(Precision::CHOICES.starts_with("f32, f64 or mp:BITS (BITS one of 24, 53, "));
     assert!(Precision::parse("f16").is_err());
     assert!(Precision::parse("mp:0").is_err());
-    assert_eq!(
-        Precision::CHOICES,
-        "f32, f64 or mp:BITS (BITS one of 24, 53, 64, 113, 256, 1024)"
-    );
     assert_eq!(Precision::ALL.len(), 2 + Precision::MP_WIDTHS.len());
     for &p in Precision::ALL {
         assert_eq!(Precision::parse(&p.name()), Ok(p));
