@@ -26,6 +26,7 @@ macro_rules! per_precision {
 per_precision!(
     closest_and_any_hit_match_brute_force,
     mesh_vertex_and_edge_rays_are_never_culled,
+    plane_t_before_the_box_is_caught_being_culled,
     tightened_boxes_are_caught_losing_hits,
     flat_boxes_axis_aligned_triangles,
     identical_boxes,
@@ -423,6 +424,44 @@ fn aimed_rays<R: Real>(case: &MeshCase<R>, rng: &mut SmallRng) -> Vec<(Ray<R>, &
     rays
 }
 
+/// Rays that graze the mesh at a vertex: from a point 3–5 sizes away in the plane through the
+/// vertex perpendicular to its direction from the centre (the sphere's tangent plane there; at a
+/// cube corner, a plane that touches the cube only at the corner), aimed at the vertex exactly
+/// (the direction rounded in `R`). Most miss in exact arithmetic, passing a rounding error beside
+/// every incident triangle; the edge tests accept some of them (false hits at the silhouette).
+/// Towards every `stride`-th vertex.
+fn silhouette_rays<R: Real>(case: &MeshCase<R>, rng: &mut SmallRng, stride: usize) -> Vec<Ray<R>> {
+    case.mesh
+        .vertices
+        .iter()
+        .step_by(stride)
+        .map(|&v| {
+            let radial = std::array::from_fn(|a| v[a] - case.center[a]);
+            let tangent = loop {
+                let t = cross(radial, random_unit(rng));
+                let l = t.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if l > 1e-3 * case.size {
+                    break scale(t, 1.0 / l);
+                }
+            };
+            let o = Vec3::<R>::from_f64(add(
+                v,
+                scale(tangent, case.size * rng.random_range(3.0..5.0)),
+            ));
+            let target = Vec3::<R>::from_f64(v);
+            Ray::new(o.clone(), &target - &o)
+        })
+        .collect()
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 /// Conservativeness: on closed tessellated meshes (a sphere and a cube, whose leaf boxes are all
 /// flat), at unit scale and at 1e5, every ray aimed exactly at a shared vertex or at an edge that
 /// brute-force watertight hits is hit by the BVH too, at exactly the same `t`.
@@ -456,7 +495,105 @@ fn mesh_vertex_and_edge_rays_are_never_culled<R: Real>() {
             "{}: too few hits",
             case.name
         );
+        // Rays grazing the mesh at a vertex (silhouette): most miss exactly, some are false hits
+        // of the edge tests, whose t must not lie before the triangle's box either.
+        let stride = if R::NAME.starts_with("mp") { 5 } else { 1 };
+        let rays = silhouette_rays(&case, &mut r, stride);
+        let mut hits = 0;
+        for ray in &rays {
+            let what = format!("{} silhouette", case.name);
+            hits += usize::from(check_query(
+                &case.bvh,
+                &case.prims,
+                ray,
+                &R::zero(),
+                &R::infinity(),
+                &what,
+            ));
+        }
+        eprintln!(
+            "[{}] {}: {hits}/{} silhouette rays hit (brute force = BVH)",
+            R::NAME,
+            case.name,
+            rays.len()
+        );
+        assert!(hits > 0, "{}: no silhouette ray hit", case.name);
     }
+}
+
+/// The watertight hit's `t` as it was before it was raised to the triangle's box entry: the
+/// test's decision with the supporting plane's `t` (about the vertex of largest weight). A
+/// deliberately broken variant, for the next test.
+fn plane_t_unraised<R: Real>(prim: &Prim<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<R> {
+    let Prim::Tri(tri) = prim else {
+        return prim.hit(ray, t_min, t_max).map(|h| h.t);
+    };
+    let h = tri.intersect(TriangleMethod::Watertight, ray, t_min, &R::infinity())?;
+    let b = h.bary.expect("triangle barycentrics");
+    let k = (0..3)
+        .reduce(|k, i| if b[i].abs() > b[k].abs() { i } else { k })
+        .expect("three weights");
+    let t = tri
+        .supporting_plane_t(ray, k)
+        .filter(|t| t > t_min)
+        .unwrap_or(h.t);
+    (t < *t_max).then_some(t)
+}
+
+/// Why the watertight `t` is raised to its triangle's box entry: with the supporting plane's `t`
+/// alone, rays aimed at the mesh vertices (those at the silhouette, where the edge tests accept a
+/// ray that passes a rounding error beside every incident triangle) get a `t` where the ray meets
+/// a grazed triangle's plane before its box. A BVH that found a neighbour first then culls that
+/// box, and closest-hit differs from brute force over the same `t` values: the culling check of
+/// [`mesh_vertex_and_edge_rays_are_never_culled`] catches the broken variant. The production `t`
+/// never lies before its box's entry (asserted here for every hit of these rays).
+fn plane_t_before_the_box_is_caught_being_culled<R: Real>() {
+    let mut r = rng(4);
+    let mut caught = 0;
+    // The spheres (the catches are there), every vertex: Mp<53> sees the rays f64 sees.
+    for case in mesh_cases::<R>() {
+        if !case.name.starts_with("sphere") {
+            continue;
+        }
+        for ray in silhouette_rays(&case, &mut r, 1) {
+            let (t0, t1) = (R::zero(), R::infinity());
+            let inv_d = ray.d.map(|c| R::one() / c);
+            for p in &case.prims {
+                if let Some(h) = p.hit(&ray, &t0, &t1) {
+                    let entry = p
+                        .bounds()
+                        .slabs(&ray.o, &inv_d, raycheck::shapes::BoxMethod::RobustSlabs)
+                        .map(|s| s.t_near);
+                    assert!(
+                        entry.as_ref().is_some_and(|e| *e <= h.t),
+                        "{}: t {:?} before the box entry {entry:?}: {ray:?}",
+                        case.name,
+                        h.t
+                    );
+                }
+            }
+            let brute = case
+                .prims
+                .iter()
+                .filter_map(|p| plane_t_unraised(p, &ray, &t0, &t1))
+                .reduce(|a, b| if b < a { b } else { a });
+            let mut c = TraversalCounters::default();
+            let bvh = case
+                .bvh
+                .closest_hit_with(BoxTest::Robust, &mut c, &ray, &t0, &t1, |p, _| {
+                    plane_t_unraised(&case.prims[p as usize], &ray, &t0, &t1).map(|t| (t, ()))
+                });
+            let bvh_t = bvh.map(|(p, ())| {
+                plane_t_unraised(&case.prims[p as usize], &ray, &t0, &t1).expect("a hit")
+            });
+            caught += usize::from(brute != bvh_t);
+        }
+    }
+    eprintln!(
+        "[{}] plane t without the box entry: {caught} silhouette rays where BVH ≠ brute force",
+        R::NAME
+    );
+    assert!(caught > 0, "the unraised plane t was never culled");
 }
 
 /// The conservativeness test can fail: with the exit distance shrunk by `1 − 2γ(3)`
@@ -813,10 +950,14 @@ fn renumbering_in_leaf_order_keeps_answers() {
 }
 
 /// Regression (found by the mesh test, minimised to the two triangles): a ray aimed at the
-/// midpoint of a cube edge at 1e5 in `f32` hits triangle 136 at t = 0.9999998 and its neighbour 67
-/// at 0.99999994. Without the interval margin, the traversal finds 67 first, and the box of 136 —
-/// whose exact entry is below its hit — has an entry that rounds above 0.99999994, so the nearer
-/// hit is culled. The robust traversal must return t = 0.9999998.
+/// midpoint of a cube edge at 1e5 in `f32`. The watertight test's sheared `T/det` reported
+/// t = 0.9999998 for triangle 136 and 0.99999994 for its neighbour 67, and 136's box has an
+/// entry that rounds above 0.99999994 (its `T/det` was below its own box's entry). Without the
+/// interval margin, the traversal finds 67 first and culls the box of 136, the nearer hit. The
+/// triangle test now reports both at t = 1 (the supporting plane's t, never before the box's
+/// entry), so the two `T/det` values are fed through the test closure here: the traversal's
+/// margin still has to cover a primitive whose `t` strays a few ulps before its box, and
+/// [`BoxTest::ExitMarginOnly`] must still be caught losing the hit.
 #[test]
 fn exit_margin_alone_misses_a_closer_neighbour() {
     let v = |p: [f64; 3]| Vec3::<f32>::from_f64(p);
@@ -849,17 +990,40 @@ fn exit_margin_alone_misses_a_closer_neighbour() {
     );
     let bvh = build(&prims, 1);
     let (t0, t1) = (0.0f32, f32::INFINITY);
-    let (t, who) = brute_closest(&prims, &ray, &t0, &t1).unwrap();
-    assert_eq!((t, who), (0.9999998, vec![1]));
-    let other = prims[0].hit(&ray, &t0, &t1).unwrap().t;
-    assert_eq!(other, 0.99999994);
-    let robust = bvh_closest_order_free(&bvh, &prims, BoxTest::Robust, &ray, &t0, &t1);
-    assert_eq!(robust, Some((1, 0.9999998)));
-    let exit_only = bvh_closest_order_free(&bvh, &prims, BoxTest::ExitMarginOnly, &ray, &t0, &t1);
+    // The sheared T/det of both, as the watertight test computes it (and used to report).
+    let sheared = |p: usize| match &prims[p] {
+        Prim::Tri(t) => t.watertight_bounds(&ray).expect("det ≠ 0").t,
+        Prim::Ball(_) => unreachable!(),
+    };
+    assert_eq!((sheared(0), sheared(1)), (0.99999994, 0.9999998));
+    // Triangle 1's box is entered after its T/det: the premise of the regression.
+    let inv_d = ray.d.map(|c| 1.0 / c);
+    let entry = prims[1]
+        .bounds()
+        .slabs(&ray.o, &inv_d, raycheck::shapes::BoxMethod::RobustSlabs)
+        .expect("the ray meets the box")
+        .t_near;
+    assert!(entry > 0.99999994, "entry {entry}");
+    let with_sheared_t = |boxes: BoxTest| {
+        let mut c = TraversalCounters::default();
+        bvh.closest_hit_with(boxes, &mut c, &ray, &t0, &t1, |p, _| {
+            prims[p as usize]
+                .hit(&ray, &t0, &t1)
+                .map(|_| (sheared(p as usize), sheared(p as usize)))
+        })
+    };
+    assert_eq!(with_sheared_t(BoxTest::Robust), Some((1, 0.9999998)));
     assert_eq!(
-        exit_only,
+        with_sheared_t(BoxTest::ExitMarginOnly),
         Some((0, 0.99999994)),
         "the regression no longer reproduces"
     );
+    // The production test: both at t = 1, and the BVH equals brute force in every mode.
+    let (t, who) = brute_closest(&prims, &ray, &t0, &t1).unwrap();
+    assert_eq!((t, who), (1.0, vec![0, 1]));
+    for boxes in [BoxTest::Robust, BoxTest::ExitMarginOnly] {
+        let got = bvh_closest_order_free(&bvh, &prims, boxes, &ray, &t0, &t1);
+        assert_eq!(got.map(|g| g.1), Some(1.0), "{boxes:?}");
+    }
     check_query(&bvh, &prims, &ray, &t0, &t1, "regression");
 }

@@ -205,6 +205,26 @@ pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
     dop + err
 }
 
+/// `(s, e)` with `s = fl(a + b)` and `e = (a + b) − s` exactly (Knuth's TwoSum: six operations,
+/// no branch, any order of magnitudes). Exact when nothing overflows.
+#[must_use]
+pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
+    let s = a.clone() + b;
+    // bb is the part of b that made it into s; the two differences recover what each lost.
+    let bb = s.clone() - a;
+    let e = (a.clone() - (s.clone() - &bb)) + (b.clone() - &bb);
+    (s, e)
+}
+
+/// `(p, e)` with `p = fl(a·b)` and `e = a·b − p` exactly (the FMA recovers the product's
+/// rounding error). Exact when nothing overflows or underflows.
+#[must_use]
+pub fn two_product<R: Real>(a: &R, b: &R) -> (R, R) {
+    let p = a.clone() * b;
+    let e = a.mul_add(b, &-p.clone());
+    (p, e)
+}
+
 /// The exact rational value of `x`, panicking on NaN/∞ (for callers that checked finiteness).
 ///
 /// # Panics

@@ -12,6 +12,7 @@ use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 
 use super::{in_range, Hit, ShapeError};
+use crate::real::{two_product, two_sum};
 
 /// A triangle with vertices `v[0], v[1], v[2]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,8 +35,9 @@ pub enum TriangleMethod {
     /// Woop, Benthin & Wald (2013): translate to the origin, permute so the dominant direction
     /// axis is z, shear, and test 2D edge functions, recomputed in [`Real::Wide`] when one is
     /// exactly zero; conservative `t` test (pbrt-v4), with a hit it cannot certify certified
-    /// again in [`Real::Wide`] so that grazed faces do not leak. The reported `t` of a hit comes
-    /// from the supporting plane (accurate on large triangles); the sheared `T/det` only decides.
+    /// again in [`Real::Wide`] so that grazed faces do not leak. The reported `t` of a hit is the
+    /// supporting plane's, computed with error-free transformations (a few ulps on large, grazed
+    /// and far triangles), raised to the triangle's box entry if below it; `T/det` only decides.
     Watertight,
 }
 
@@ -246,24 +248,38 @@ impl<R: Real> Triangle<R> {
         }
         // The hit is decided. Its distance T/det sums products of the sheared depths of the
         // vertices, which cancel when the triangle is large next to the distance (a floor seen
-        // from just above: depths of 1000 for a t of 10); the supporting plane gives t with an
-        // error relative to the distance itself, so report that, while the decision above (edge
-        // signs, range, conservative positivity) stays exactly as the watertight test made it.
-        // Only a plane t at or below t_min — which the conservative test has just proven the
-        // exact t exceeds — keeps the sheared t (for a lone query as for a narrowed one: t_min
-        // does not narrow). The upper end is then tested on the t reported.
+        // from just above: depths of 1000 for a t of 10), and the conservative test above only
+        // bounds that error. Report instead the supporting plane's t computed with error-free
+        // transformations (`supporting_plane_t`: a few ulps whatever the triangle's size or the
+        // angle), while the decision (edge signs, range, conservative positivity) stays exactly
+        // as the watertight test made it. Only a plane t at or below t_min — which the
+        // conservative test has just proven the exact t exceeds — keeps the sheared t (for a
+        // lone query as for a narrowed one: t_min does not narrow).
         let b = [u * &inv_det, v * &inv_det, w * &inv_det];
-        // Only where T/det cancels: the sheared depths are in units of t (the hit's own depth
-        // is t), so max|zᵢ|/t is its cancellation factor. Where some vertex lies more than 2×
-        // farther along the ray than the hit, the plane's t is reported; elsewhere T/det loses
-        // little and is kept as it was (what the BVH's conservative traversal is measured
-        // against: tests/bvh.rs, vertex and edge rays of small meshes are never culled).
-        if max_abs3(&s.z) > R::lit(2.0) * t.abs() {
-            if let Some(tp) = self.plane_t(ray, &b) {
-                if tp > *t_min {
-                    t = tp;
-                }
+        if let Some(tp) = self.supporting_plane_t(ray, largest_weight(&b)) {
+            if tp > *t_min {
+                t = tp;
             }
+        }
+        // Never before the ray enters the triangle's bounding box. Why: the edge tests accept a
+        // ray that passes a rounding error beside the triangle (a silhouette vertex, a grazed
+        // edge: the false hits that make the test watertight), and for such a ray the plane's t
+        // is where it meets the plane *outside* the triangle — at grazing incidence, many ulps
+        // before the triangle's box (the miss distance divided by the sine of the angle). A BVH
+        // that has already found a hit at a t between the two then culls this triangle's box
+        // although this triangle reports the smaller t, and closest-hit no longer equals brute
+        // force (tests/bvh.rs, vertex rays at the silhouette of a tessellated sphere; the plane
+        // t is fine: the BVH's contract needs every reported t at or after the box's entry).
+        // With t ≥ the box's entry computed exactly as the traversal computes it (same slab
+        // formula, same reciprocal), every enclosing node box's entry is ≤ t as well (the
+        // rounding is monotone in the box planes), so no node on the way is culled by any
+        // interval that still contains t. For a true hit the exact t is at or after the exact
+        // entry, so this moves t by at most the entry's rounding, γ(3) relative, and only when
+        // the hit lies at the box's first corner. T/det, the depth of a convex combination of
+        // the vertices, also strayed (by an ulp or two: the BVH's interval margin covered it).
+        let entry = box_entry(&self.v, ray);
+        if entry > t {
+            t = entry;
         }
         if !greater(t_max, &t) {
             return None;
@@ -271,41 +287,53 @@ impl<R: Real> Triangle<R> {
         Some(self.make_hit(t, b))
     }
 
-    /// `t` of the ray's intersection with the supporting plane, `n·(vₖ − o) / n·d`, with
-    /// `n = (v1 − v0) × (v2 − v0)` in the FMA-accurate cross product and `vₖ` the vertex of the
-    /// largest barycentric weight `b` (the one nearest the hit: the rounding of `n` tilts the
-    /// plane about `vₖ`, so its effect on `t` shrinks with `|p − vₖ|`, and vanishes for a ray
-    /// through the vertex). `vₖ − o` is split into its rounded value and its exact rounding
-    /// error (TwoSum), and both dot products accumulate with fused multiply-adds, so `t` is
-    /// rounded about three times. `None` when `n·d` is zero or the quotient is not finite.
-    fn plane_t(&self, ray: &Ray<R>, b: &[R; 3]) -> Option<R> {
-        let n = self.unnormalised_normal();
-        let dot_fma =
-            |a: &Vec3<R>, c: &Vec3<R>| a.z.mul_add(&c.z, &a.y.mul_add(&c.y, &(a.x.clone() * &c.x)));
-        let nd = dot_fma(&n, &ray.d);
-        if nd.is_zero() {
+    /// `t` where the ray meets the triangle's supporting plane, `n·(vₖ − o) / n·d` with
+    /// `n = (v1 − v0) × (v2 − v0)` and `vₖ = v[vertex]` (clamped to 0..3), accurate to a few ulps
+    /// whatever the triangle's size, distance or angle: `None` when `n·d` rounds to zero or the
+    /// quotient is not finite. Used by the watertight test with the vertex of largest barycentric
+    /// weight; inside or outside the triangle alike.
+    #[must_use]
+    pub fn supporting_plane_t(&self, ray: &Ray<R>, vertex: usize) -> Option<R> {
+        // Why compensated: the numerator n·(vₖ − o) is the ray origin's height above the plane
+        // times |n|, a sum of terms |n|·|vₖ − o| that cancel down to it — by 10⁴ for a ray 1 above
+        // a triangle 10⁴ across — and the rounding of the edges tilts n by about an ulp, which
+        // shifts that height by an ulp of |vₖ − o|. So the edges, the normal and both dot
+        // products are carried as an unevaluated sum hi + lo, each part exact or with a second
+        // order error (u²), and only the final sum and quotient round: the error is about
+        // three ulps plus u²·(|vₖ − o|/height + 1/cos θ) ulps.
+        let [v0, v1, v2] = &self.v;
+        // Edges as exact sums s + f (TwoSum per component).
+        let (s1, f1) = sub_exact(v1, v0);
+        let (s2, f2) = sub_exact(v2, v0);
+        // n = (s1 + f1) × (s2 + f2). Per component a·b − c·d of the rounded edges: both
+        // products exactly as p + r (TwoProduct), p1 − p2 exactly as h + l (TwoSum), so
+        // n = h + (l + r1 − r2) exactly; the edges' remainders add the first-order terms
+        // a·fb + fa·b − c·fd − fc·d (each about u·|n|; their own rounding is u²·|n|), and the
+        // product of two remainders (u²·|n|) is dropped.
+        let component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
+            let (p1, r1) = two_product(a, b);
+            let (p2, r2) = two_product(c, d);
+            let (h, l) = two_sum(&p1, &-p2);
+            let first_order = (a.clone() * fb + fa.clone() * b) - (c.clone() * fd + fc.clone() * d);
+            (h, l + (r1 - r2) + first_order)
+        };
+        let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
+        let (ny, ly) = component(&s1.z, &s2.x, &s1.x, &s2.z, &f1.z, &f2.x, &f1.x, &f2.z);
+        let (nz, lz) = component(&s1.x, &s2.y, &s1.y, &s2.x, &f1.x, &f2.y, &f1.y, &f2.x);
+        let (n_hi, n_lo) = (Vec3::new(nx, ny, nz), Vec3::new(lx, ly, lz));
+        // vₖ − o as an exact sum too.
+        let (w, fw) = sub_exact(&self.v[vertex.min(2)], &ray.o);
+        // n·(vₖ − o): the main products and their sum error-free (Ogita–Rump–Oishi Dot2), then
+        // the first-order remainders n_hi·fw + n_lo·w, and n_lo·fw (second order, nearly free).
+        let (num_hi, num_err) = dot2(&n_hi, &w);
+        let num = num_hi + (num_err + n_hi.dot(&fw) + n_lo.dot(&w) + n_lo.dot(&fw));
+        // n·d likewise (d is exact): its relative error stays about u down to grazing angles.
+        let (den_hi, den_err) = dot2(&n_hi, &ray.d);
+        let den = den_hi + (den_err + n_lo.dot(&ray.d));
+        if den.is_zero() {
             return None;
         }
-        let mut k = 0;
-        for i in 1..3 {
-            if b[i].abs() > b[k].abs() {
-                k = i;
-            }
-        }
-        // TwoSum (Knuth): s = fl(v − o) and the exact remainder e = (v − o) − s.
-        let two_sum = |a: &R, c: &R| {
-            let s = a.clone() - c;
-            let bb = s.clone() - a;
-            let e = (a.clone() - (s.clone() - &bb)) - (-c.clone() - &bb);
-            (s, e)
-        };
-        let v = &self.v[k];
-        let (sx, ex) = two_sum(&v.x, &ray.o.x);
-        let (sy, ey) = two_sum(&v.y, &ray.o.y);
-        let (sz, ez) = two_sum(&v.z, &ray.o.z);
-        let main = dot_fma(&n, &Vec3::new(sx, sy, sz));
-        let rest = dot_fma(&n, &Vec3::new(ex, ey, ez));
-        let t = (main + rest) / nd;
+        let t = num / den;
         t.is_finite().then_some(t)
     }
 
@@ -368,6 +396,59 @@ fn greater<R: Real>(a: &R, b: &R) -> bool {
 /// max(|a|, |b|, |c|).
 fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
     a.abs().max_of(b.abs()).max_of(c.abs())
+}
+
+/// The index of the largest |weight|: the vertex nearest the hit.
+fn largest_weight<R: Real>(b: &[R; 3]) -> usize {
+    let mut k = 0;
+    for i in 1..3 {
+        if b[i].abs() > b[k].abs() {
+            k = i;
+        }
+    }
+    k
+}
+
+/// `a − c` as `(s, f)` with `s + f` exact, per component (TwoSum).
+fn sub_exact<R: Real>(a: &Vec3<R>, c: &Vec3<R>) -> (Vec3<R>, Vec3<R>) {
+    let (x, fx) = two_sum(&a.x, &-c.x.clone());
+    let (y, fy) = two_sum(&a.y, &-c.y.clone());
+    let (z, fz) = two_sum(&a.z, &-c.z.clone());
+    (Vec3::new(x, y, z), Vec3::new(fx, fy, fz))
+}
+
+/// `a·c` as `(s, e)`: `s` the rounded sum of the rounded products, `e` the sum of all their
+/// rounding errors (each recovered exactly by TwoProduct and TwoSum; `e` itself rounds, a
+/// second-order error): Dot2 of Ogita, Rump & Oishi (2005), as accurate as a dot product in
+/// twice the precision.
+fn dot2<R: Real>(a: &Vec3<R>, c: &Vec3<R>) -> (R, R) {
+    let (p, rp) = two_product(&a.x, &c.x);
+    let (q, rq) = two_product(&a.y, &c.y);
+    let (s, e1) = two_sum(&p, &q);
+    let (q2, rq2) = two_product(&a.z, &c.z);
+    let (s, e2) = two_sum(&s, &q2);
+    (s, ((rp + rq) + (e1 + rq2)) + e2)
+}
+
+/// The distance at which the ray enters the triangle's bounding box, computed exactly as the
+/// BVH's traversal and [`super::Aabb::slabs`] compute a box's entry: per axis the near plane
+/// (by the sign bit of `1/dᵢ`) minus `oᵢ`, times `1/dᵢ`; the largest of the three, NaN ignored
+/// (origin on the plane of a zero direction component), `−∞` when all are.
+fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> R {
+    let mut t_near = -R::infinity();
+    for axis in 0..3 {
+        let inv = R::one() / &ray.d[axis];
+        let (lo, hi) = (&vs[0][axis], &vs[1][axis]);
+        let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        let c = &vs[2][axis];
+        let (lo, hi) = (if c < lo { c } else { lo }, if c > hi { c } else { hi });
+        let near = if inv.is_sign_negative() { hi } else { lo };
+        let t0 = (near.clone() - &ray.o[axis]) * &inv;
+        if t0 > t_near {
+            t_near = t0;
+        }
+    }
+    t_near
 }
 
 impl<R: Real> Sheared<R> {
