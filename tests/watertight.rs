@@ -480,20 +480,37 @@ fn pair_crack_rates<R: Real>() {
     }
 }
 
-/// Quantiles (median, p99) of sorted |ULP errors|.
-fn median_p99(v: &mut [f64]) -> (f64, f64) {
+/// Quantiles (median, p99, max) of |ULP errors| (sorts `v`).
+fn median_p99_max(v: &mut [f64]) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
     let q = |x: f64| v[((v.len() - 1) as f64 * x).round() as usize];
-    (q(0.5), q(0.99))
+    (q(0.5), q(0.99), q(1.0))
 }
 
+/// Whether errors `x` (median, p99, max) are within 2× of `of`'s, each floored at half an ulp
+/// (both can be exact): the accuracy check of the next test.
+fn within_2x(x: (f64, f64, f64), of: (f64, f64, f64)) -> bool {
+    x.0 <= 2.0 * of.0.max(0.5) && x.1 <= 2.0 * of.1.max(0.5) && x.2 <= 2.0 * of.2.max(0.5)
+}
+
+/// The largest |ulp error| of the watertight `t` on the hard triangle cases. Why 4: the
+/// supporting plane's numerator and denominator each carry one final rounding (relative `u`)
+/// plus second-order terms (`u²` times the cancellation, `|vₖ − o|/height` ≤ 10⁴ and
+/// `1/cos θ` ≤ 10⁷ here: below `0.2u` in `f32`), the quotient one more, so `t` is within `3u`
+/// relative, ≤ 3 ulp; raising `t` to the box's entry moves it at most to the entry's rounded
+/// value, itself within `γ(3)` of a distance not above the exact `t`. One ulp of slack for the
+/// second-order terms. Measured: 2.33 ulp at most in 20000 queries per case (f32 and f64).
+const MAX_PLANE_T_ULPS: f64 = 4.0;
+
 /// Issue 10: the watertight test's `t` on large, grazed and far triangles
-/// (`probe::TriangleCase`) is within 2× of Möller–Trumbore's error, median and p99, against the
-/// exact oracle (floored at half an ulp: both can be exact). The watertight *decision* is not
-/// involved (the leak and crack suites above cover it); the reported `t` comes from the
-/// supporting plane. The check can fail: the sheared `T/det` the test used to report
-/// (`watertight_bounds(..).t`, the same decision's distance) is measured too and must fail it
-/// on grazed triangles — the regression this guards against.
+/// (`probe::TriangleCase`) is within 2× of Möller–Trumbore's error — median, p99 and max —
+/// against the exact oracle (floored at half an ulp: both can be exact). The watertight
+/// *decision* is not involved (the leak and crack suites above cover it); the reported `t` comes
+/// from the supporting plane, computed with error-free transformations, and is also held to an
+/// absolute bound ([`MAX_PLANE_T_ULPS`]). The check can fail: the sheared `T/det` the test used
+/// to report (`watertight_bounds(..).t`, the same decision's distance) is measured too and must
+/// fail the 2× check on grazed and far triangles and the absolute bound on all three cases — the
+/// regression this guards against.
 fn watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles<R: Real>() {
     use raycheck::oracle::ulp_error;
     use raycheck::probe::{triangle_case_query, TriangleCase};
@@ -530,33 +547,48 @@ fn watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles<R: Real>() {
             wt.len()
         );
         let (w, m, s) = (
-            median_p99(&mut wt),
-            median_p99(&mut mt),
-            median_p99(&mut sheared),
+            median_p99_max(&mut wt),
+            median_p99_max(&mut mt),
+            median_p99_max(&mut sheared),
         );
-        let within = |x: (f64, f64)| x.0 <= 2.0 * m.0.max(0.5) && x.1 <= 2.0 * m.1.max(0.5);
+        let cell = |x: (f64, f64, f64)| format!("{:.3} / {:.3} / {:.3}", x.0, x.1, x.2);
         rows.push(vec![
             format!("{case:?}"),
             wt.len().to_string(),
-            format!("{:.3} / {:.3}", w.0, w.1),
-            format!("{:.3} / {:.3}", m.0, m.1),
-            format!("{:.3e} / {:.3e}", s.0, s.1),
+            cell(w),
+            cell(m),
+            format!("{:.3e} / {:.3e} / {:.3e}", s.0, s.1, s.2),
         ]);
         assert!(
-            within(w),
-            "{case:?} in {}: watertight t error (median, p99) {w:?} ulp exceeds 2× Möller–Trumbore's {m:?}",
+            within_2x(w, m),
+            "{case:?} in {}: watertight t error (median, p99, max) {w:?} ulp exceeds 2× \
+             Möller–Trumbore's {m:?}",
             R::NAME
         );
-        if case == TriangleCase::Grazed {
+        assert!(
+            w.2 <= MAX_PLANE_T_ULPS,
+            "{case:?} in {}: watertight t error {} ulp exceeds {MAX_PLANE_T_ULPS}",
+            R::NAME,
+            w.2
+        );
+        // The weak variant is caught: by the 2× check where T/det cancels most (grazed and far
+        // floors), by the absolute bound everywhere (T/det beats Möller–Trumbore on tilted large
+        // triangles, but by hundreds of ulps, not a few).
+        if matches!(case, TriangleCase::Grazed | TriangleCase::Far) {
             assert!(
-                !within(s),
+                !within_2x(s, m),
                 "{case:?} in {}: the sheared T/det ({s:?} ulp) should fail the check against {m:?}",
                 R::NAME
             );
         }
+        assert!(
+            s.2 > MAX_PLANE_T_ULPS,
+            "{case:?} in {}: the sheared T/det ({s:?} ulp) should fail the absolute bound",
+            R::NAME
+        );
     }
     println!(
-        "t error on hard triangles, {} (|ulp|, median / p99)\n{}",
+        "t error on hard triangles, {} (|ulp|, median / p99 / max)\n{}",
         R::NAME,
         markdown(
             &[
