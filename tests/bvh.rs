@@ -546,7 +546,8 @@ fn plane_t_unraised<R: Real>(prim: &Prim<R>, ray: &Ray<R>, t_min: &R, t_max: &R)
 /// a grazed triangle's plane before its box. A BVH that found a neighbour first then culls that
 /// box, and closest-hit differs from brute force over the same `t` values: the culling check of
 /// [`mesh_vertex_and_edge_rays_are_never_culled`] catches the broken variant. The production `t`
-/// never lies before its box's entry (asserted here for every hit of these rays).
+/// never lies more than an ulp before its box's entry (asserted here for every hit of these
+/// rays), which the robust traversal's interval margin covers.
 fn plane_t_before_the_box_is_caught_being_culled<R: Real>() {
     let mut r = rng(4);
     let mut caught = 0;
@@ -564,8 +565,16 @@ fn plane_t_before_the_box_is_caught_being_culled<R: Real>() {
                         .bounds()
                         .slabs(&ray.o, &inv_d, raycheck::shapes::BoxMethod::RobustSlabs)
                         .map(|s| s.t_near);
+                    // At most one ulp below the entry (what the triangle test promises).
+                    let floor = |e: &R| {
+                        if *e > R::zero() {
+                            e.next_down()
+                        } else {
+                            e.clone()
+                        }
+                    };
                     assert!(
-                        entry.as_ref().is_some_and(|e| *e <= h.t),
+                        entry.as_ref().is_some_and(|e| floor(e) <= h.t),
                         "{}: t {:?} before the box entry {entry:?}: {ray:?}",
                         case.name,
                         h.t
@@ -954,8 +963,8 @@ fn renumbering_in_leaf_order_keeps_answers() {
 /// t = 0.9999998 for triangle 136 and 0.99999994 for its neighbour 67, and 136's box has an
 /// entry that rounds above 0.99999994 (its `T/det` was below its own box's entry). Without the
 /// interval margin, the traversal finds 67 first and culls the box of 136, the nearer hit. The
-/// triangle test now reports both at t = 1 (the supporting plane's t, never before the box's
-/// entry), so the two `T/det` values are fed through the test closure here: the traversal's
+/// triangle test now reports both at t = 1 (the supporting plane's t, at most an ulp before the
+/// box's entry), so the two `T/det` values are fed through the test closure here: the traversal's
 /// margin still has to cover a primitive whose `t` strays a few ulps before its box, and
 /// [`BoxTest::ExitMarginOnly`] must still be caught losing the hit.
 #[test]

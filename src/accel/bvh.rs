@@ -73,8 +73,9 @@ pub enum BoxTest {
     /// Ize's widened exit alone, as published (pbrt-v4's `Bounds3::IntersectP` with the ray's
     /// `tMax` shrunk to the closest hit): the box test is conservative, but the interval is
     /// compared exactly, so a primitive whose rounded `t` is a few ulps below the closest hit so
-    /// far can sit in a box whose rounded entry is just above it. Measured to lose a few hits at
-    /// shared vertices, where neighbouring triangles report `t` values ulps apart (see the
+    /// far can sit in a box whose rounded entry is just above it. Measured to lose hits at shared
+    /// vertices when the triangle test reported its sheared `T/det` (neighbouring triangles
+    /// reported `t` values ulps apart, some before their own box: see the
     /// `exit_margin_alone_misses_a_closer_neighbour` test); kept to measure what the interval
     /// margin buys.
     ExitMarginOnly,

@@ -61,7 +61,11 @@
 //!   contain their primitives the answer equals a brute-force loop over all primitives (up to the
 //!   tie rule).
 //! * The interval margin reaches every primitive whose computed `t` lies within a relative
-//!   `2γ(3)` of its exact distance. A test that may report `t > t_min` for a hit whose exact
+//!   `2γ(3)` of its exact distance, and every primitive whose reported `t` is at most one ulp
+//!   below its own box's entry as the traversal computes it (`(b − o)·(1/d)` per slab; an
+//!   enclosing node's entry is never larger, rounding being monotone). The watertight triangle
+//!   test guarantees the latter for every hit, false hits included (a rounding-accepted ray that
+//!   passes beside a grazed triangle meets its plane before its box). A test that may report `t > t_min` for a hit whose exact
 //!   distance is below `t_min` (a rounding self-hit at a spawned ray's origin, with `t_min = 0`)
 //!   can then differ from brute force; the watertight triangle test cannot, since its
 //!   conservative `t > 0` check only accepts provably positive distances.

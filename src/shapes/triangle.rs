@@ -37,7 +37,8 @@ pub enum TriangleMethod {
     /// exactly zero; conservative `t` test (pbrt-v4), with a hit it cannot certify certified
     /// again in [`Real::Wide`] so that grazed faces do not leak. The reported `t` of a hit is the
     /// supporting plane's, computed with error-free transformations (a few ulps on large, grazed
-    /// and far triangles), raised to the triangle's box entry if below it; `T/det` only decides.
+    /// and far triangles), raised to an ulp below the triangle's box entry if it lies before
+    /// that (a BVH culls on the entry); `T/det` only decides.
     Watertight,
 }
 
@@ -261,25 +262,32 @@ impl<R: Real> Triangle<R> {
                 t = tp;
             }
         }
-        // Never before the ray enters the triangle's bounding box. Why: the edge tests accept a
-        // ray that passes a rounding error beside the triangle (a silhouette vertex, a grazed
-        // edge: the false hits that make the test watertight), and for such a ray the plane's t
-        // is where it meets the plane *outside* the triangle — at grazing incidence, many ulps
-        // before the triangle's box (the miss distance divided by the sine of the angle). A BVH
-        // that has already found a hit at a t between the two then culls this triangle's box
-        // although this triangle reports the smaller t, and closest-hit no longer equals brute
-        // force (tests/bvh.rs, vertex rays at the silhouette of a tessellated sphere; the plane
-        // t is fine: the BVH's contract needs every reported t at or after the box's entry).
-        // With t ≥ the box's entry computed exactly as the traversal computes it (same slab
-        // formula, same reciprocal), every enclosing node box's entry is ≤ t as well (the
-        // rounding is monotone in the box planes), so no node on the way is culled by any
-        // interval that still contains t. For a true hit the exact t is at or after the exact
-        // entry, so this moves t by at most the entry's rounding, γ(3) relative, and only when
-        // the hit lies at the box's first corner. T/det, the depth of a convex combination of
-        // the vertices, also strayed (by an ulp or two: the BVH's interval margin covered it).
+        // Never (more than an ulp) before the ray enters the triangle's bounding box. Why: the
+        // edge tests accept a ray that passes a rounding error beside the triangle (a silhouette
+        // vertex, a grazed edge: the false hits that make the test watertight), and for such a
+        // ray the plane's t is where it meets the plane *outside* the triangle — at grazing
+        // incidence, many ulps before the triangle's box (the miss distance divided by the sine
+        // of the angle). A BVH that has already found a hit at a t between the two then culls
+        // this triangle's box although this triangle reports the smaller t, and closest-hit no
+        // longer equals brute force (tests/bvh.rs, rays grazing a tessellated sphere at a vertex;
+        // the plane t is right, the BVH's contract needs every t at or after its box's entry, up
+        // to the traversal's margin). The entry is computed exactly as the traversal computes a
+        // box's entry (same slab formula, same reciprocal), so every enclosing node box's entry
+        // is ≤ it (the rounding is monotone in the box planes); the robust traversal's interval
+        // margin, 2γ(3) relative, covers the one ulp left below it. Why not the entry itself: on
+        // a flat box (a floor or a wall) the entry along the flat axis is the plane's t rounded
+        // twice, above the accurate t half the time; raising to it cost scenes/grazing_floor.toml
+        // 3 % of its median accuracy. For a true hit the exact t is at or after the exact entry,
+        // so this moves t at most to within γ(3) of a distance not above the exact t. (T/det, the
+        // depth of a convex combination of the vertices, also strayed, by an ulp or two.)
         let entry = box_entry(&self.v, ray);
-        if entry > t {
-            t = entry;
+        let floor = if entry > R::zero() {
+            entry.next_down()
+        } else {
+            entry
+        };
+        if floor > t {
+            t = floor;
         }
         if !greater(t_max, &t) {
             return None;
@@ -435,14 +443,17 @@ fn dot2<R: Real>(a: &Vec3<R>, c: &Vec3<R>) -> (R, R) {
 /// (by the sign bit of `1/dᵢ`) minus `oᵢ`, times `1/dᵢ`; the largest of the three, NaN ignored
 /// (origin on the plane of a zero direction component), `−∞` when all are.
 fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> R {
+    // The box as the BVH gets it (`accel::triangle_bounds`): exact per-axis min and max.
+    let lo = vs[0].min(&vs[1]).min(&vs[2]);
+    let hi = vs[0].max(&vs[1]).max(&vs[2]);
     let mut t_near = -R::infinity();
-    for axis in 0..3 {
+    for axis in [0, 1, 2] {
         let inv = R::one() / &ray.d[axis];
-        let (lo, hi) = (&vs[0][axis], &vs[1][axis]);
-        let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        let c = &vs[2][axis];
-        let (lo, hi) = (if c < lo { c } else { lo }, if c > hi { c } else { hi });
-        let near = if inv.is_sign_negative() { hi } else { lo };
+        let near = if inv.is_sign_negative() {
+            &hi[axis]
+        } else {
+            &lo[axis]
+        };
         let t0 = (near.clone() - &ray.o[axis]) * &inv;
         if t0 > t_near {
             t_near = t0;
