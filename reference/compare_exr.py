@@ -232,6 +232,7 @@ def main() -> int:
             print(f"error: {meta}: no `shape_kinds` ({e})", file=sys.stderr)
             return 2
         dependent = bool(kinds & set(rules["isa_dependent_kinds"]))
+    dependent_files = set(rules.get("isa_dependent_files", [])) if rules else set()
     tris = Triangles(args.scene_file) if (dependent and args.scene_file) else None
 
     files = args.files or sorted(p.name for p in args.new.glob("*.exr"))
@@ -258,7 +259,7 @@ def main() -> int:
             ok = False
             continue
         rows = spread(a, b)
-        if rules is not None and dependent:
+        if rules is not None and (dependent or name in dependent_files):
             nbad, msgs = compare_tolerant(name, a, b, rules, tris, aov_a, aov_b)
             mode = "within the cross-CPU tolerance"
         elif rules is not None or args.tolerance == 0:
