@@ -27,11 +27,12 @@ use raycheck::geometry::{Ray, Vec3};
 use raycheck::oracle::rational;
 use raycheck::oracle::{exact_hit, ExactT};
 use raycheck::probe::experiments::{
-    error_box_contains_exact_hit, error_box_meets_surface, BoxVerdict, PointVerdict,
+    error_box_contains_exact_hit, error_box_meets_surface, exact_hit_parameter, BoxVerdict,
+    PointVerdict,
 };
 use raycheck::probe::random_unit;
 use raycheck::real::{Interval, Real};
-use raycheck::shapes::{Formulation, Hit, Shape, ShapeKind, Triangle, TriangleMethod};
+use raycheck::shapes::{Formulation, Hit, HitBound, Shape, ShapeKind, Triangle, TriangleMethod};
 use rug::Rational;
 use support::strategies::{self as st, extreme_query};
 use support::{
@@ -244,8 +245,9 @@ fn interval_edge_cases<R: Real>() {
 // ---------------------------------------------------------------------------------------------
 
 /// Per (query family, formulation): rays of the formulation's kind, hits in scope (a finite
-/// bound and an exact hit point to compare with), violations of each check (the box misses the
-/// exact surface; the box does not contain the exact hit point), and the first case of each.
+/// bound and an exact hit point to compare with), violations of each check (the `p_error` box
+/// misses the exact surface; it does not contain the exact hit point; the [`HitBound`] does not
+/// contain the exact hit point or `t_exact`), and the first case of each.
 #[derive(Default, Clone)]
 struct BoundCount {
     rays: u64,
@@ -253,21 +255,68 @@ struct BoundCount {
     in_scope: u64,
     violations: u64,
     point_violations: u64,
+    hit_in_scope: u64,
+    hit_violations: u64,
     first: Option<String>,
     first_point: Option<String>,
+    first_hit: Option<String>,
 }
 
 /// An intersector under test: the library's (`Shape::intersect`) or a broken variant of it.
 type Intersector<'a, R> = &'a dyn Fn(&Shape<R>, Formulation, &Ray<R>) -> Option<Hit<R>>;
 
-/// The query families of the bound checks.
-const BOUND_FAMILIES: [&str; 5] = ["at 1", "at 1e3", "at 1e6", "at 1e8", "extreme"];
+/// The exact-hit-point bound under test: the library's (`Shape::hit_bound`) or a broken variant.
+type Bounder<'a, R> = &'a dyn Fn(&Shape<R>, &Ray<R>, &Hit<R>) -> HitBound<R>;
 
-/// Runs both bound checks on `n` queries per kind and family with `intersect`: random queries at
-/// distances 1, 10³, 10⁶, 10⁸ from the origin and pbrt-style extreme primitives (coordinates
-/// `±10^U(−8, 8)`), including far quadrics written about their centres. Returns the counts per
-/// family (index into [`BOUND_FAMILIES`]) and formulation (index into `Formulation::ALL`).
-fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<BoundCount>> {
+/// The library's exact-hit-point bound, over the range `(0, ∞)` the bound checks query.
+fn lib_bound<R: Real>(s: &Shape<R>, r: &Ray<R>, h: &Hit<R>) -> HitBound<R> {
+    s.hit_bound(r, &R::zero(), &R::infinity(), h)
+}
+
+/// The query families of the bound checks.
+const BOUND_FAMILIES: [&str; 7] = [
+    "at 1", "at 1e3", "at 1e6", "at 1e8", "extreme", "at 1e-8", "grazing",
+];
+
+/// A grazing query: a query at distance 1, the library's hit of it (the default formulation of
+/// the kind), and a new ray through that point at `10^U(−7, −1)` radians to the tangent plane,
+/// dipping into the surface there, from `10^U(−1, 1)` before it. `None` when the query misses.
+fn grazing_query(kind: ShapeKind, i: u64) -> Option<(Shape<f64>, Ray<f64>)> {
+    use raycheck::shapes::{BoxMethod, DiscMethod, PlaneMethod, QuadricMethod, SphereMethod};
+    let (shape, ray) = query(kind, 1.0, 37, i);
+    let f = match kind {
+        ShapeKind::Sphere => Formulation::Sphere(SphereMethod::Haines),
+        ShapeKind::Plane => Formulation::Plane(PlaneMethod::PointNormal),
+        ShapeKind::Disc => Formulation::Disc(DiscMethod::PointNormal),
+        ShapeKind::Triangle => Formulation::Triangle(TriangleMethod::Watertight),
+        ShapeKind::Quadric => Formulation::Quadric(QuadricMethod::Object),
+        ShapeKind::Box => Formulation::Box(BoxMethod::RobustSlabs),
+    };
+    let h = shape.intersect(f, &ray, &0.0, &f64::INFINITY)?;
+    let mut rng = st::rng(st::name_seed("grazing") ^ i);
+    let (n, q) = (h.n.to_f64(), h.p.to_f64());
+    let t = st::cross(n, random_unit(&mut rng));
+    let l = st::norm(t);
+    if !(l > 1e-3) {
+        return None;
+    }
+    let eps = 10f64.powf(rng.random_range(-7.0..-1.0));
+    let d: [f64; 3] = std::array::from_fn(|k| t[k] / l - n[k] * eps);
+    let back = 10f64.powf(rng.random_range(-1.0..1.0));
+    let o: [f64; 3] = std::array::from_fn(|k| q[k] - d[k] * back);
+    Some((shape, Ray::from_f64(o, d)))
+}
+
+/// Runs the bound checks on `n` queries per kind and family with `intersect` and `bound`: random
+/// queries at distances 1, 10³, 10⁶, 10⁸ and 10⁻⁸ from the origin, pbrt-style extreme primitives
+/// (coordinates `±10^U(−8, 8)`), including far quadrics written about their centres, and grazing
+/// rays ([`grazing_query`]). Returns the counts per family (index into [`BOUND_FAMILIES`]) and
+/// formulation (index into `Formulation::ALL`).
+fn bound_counts<R: Real>(
+    n: u64,
+    intersect: Intersector<'_, R>,
+    bound: Bounder<'_, R>,
+) -> Vec<Vec<BoundCount>> {
     let mut counts =
         vec![vec![BoundCount::default(); Formulation::ALL.len()]; BOUND_FAMILIES.len()];
     let mut check = |fam: usize, shape: &Shape<f64>, ray: &Ray<f64>, what: &str| {
@@ -282,6 +331,28 @@ fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<Bound
                 continue;
             };
             c.hits += 1;
+            // Check 3: the HitBound box contains the exact hit point, and its t interval t_exact.
+            let hb = bound(&s, &r, &h);
+            let point = error_box_contains_exact_hit(
+                &s,
+                &r,
+                &R::zero(),
+                &R::infinity(),
+                &h.p,
+                &hb.hit_error,
+            );
+            let t_ok = t_error_contains_exact_t(&s, &r, &h.t, &hb.t_error);
+            if point != PointVerdict::Infinite && point != PointVerdict::NoExactHit {
+                c.hit_in_scope += 1;
+                if point == PointVerdict::Excludes || t_ok == Some(false) {
+                    c.hit_violations += 1;
+                    if c.first_hit.is_none() {
+                        c.first_hit = Some(format!(
+                            "{what}: {s:?}, ray {r:?}, hit {h:?}, bound {hb:?} ({point:?}, t {t_ok:?})"
+                        ));
+                    }
+                }
+            }
             // Check 1: the box meets the exact surface.
             let verdict = error_box_meets_surface(&s, &h.p, &h.p_error);
             let bad = match verdict {
@@ -302,7 +373,7 @@ fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<Bound
                     c.first = Some(format!("{what}: {s:?}, ray {r:?}, hit {h:?}"));
                 }
             }
-            // Check 2: the box contains the exact hit point o + t_exact·d (same query range).
+            // Check 2: the p_error box contains the exact hit point o + t_exact·d (same range).
             let point =
                 error_box_contains_exact_hit(&s, &r, &R::zero(), &R::infinity(), &h.p, &h.p_error);
             match point {
@@ -322,7 +393,7 @@ fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<Bound
         }
     };
     for kind in KINDS {
-        for (fam, distance) in [1.0, 1e3, 1e6, 1e8].into_iter().enumerate() {
+        for (fam, distance) in [(0, 1.0), (1, 1e3), (2, 1e6), (3, 1e8), (5, 1e-8)] {
             for i in 0..n {
                 let (shape, ray) = query(kind, distance, 23, i);
                 check(fam, &shape, &ray, &format!("query {i} at {distance}"));
@@ -334,8 +405,23 @@ fn bound_counts<R: Real>(n: u64, intersect: Intersector<'_, R>) -> Vec<Vec<Bound
             let (shape, ray) = st::draw(&mut runner, &strategy);
             check(4, &shape, &ray, &format!("extreme {i}"));
         }
+        for i in 0..n {
+            if let Some((shape, ray)) = grazing_query(kind, i) {
+                check(6, &shape, &ray, &format!("grazing {i}"));
+            }
+        }
     }
     counts
+}
+
+/// Whether `[t − t_error, t + t_error]` contains the exact hit parameter of `ray` in `(0, ∞)`,
+/// decided exactly; `None` when out of scope (an infinite bound, no exact hit).
+fn t_error_contains_exact_t<R: Real>(s: &Shape<R>, r: &Ray<R>, t: &R, t_error: &R) -> Option<bool> {
+    let (tq, eq) = (t.to_rational()?, t_error.to_rational()?);
+    let exact = exact_hit_parameter(s, r, &R::zero(), &R::infinity())?;
+    let lo = Rational::from(&tq - &eq);
+    let hi = Rational::from(&tq + &eq);
+    Some(exact.cmp_rational(&lo) != Ordering::Less && exact.cmp_rational(&hi) != Ordering::Greater)
 }
 
 /// The in-scope rows of [`bound_counts`]: per family and formulation, rays and hits in scope.
@@ -354,6 +440,21 @@ fn bound_scope(counts: &[Vec<BoundCount>]) -> Vec<ScopeCount> {
         }
     }
     out
+}
+
+/// The in-scope rows of the [`HitBound`] check: per formulation over every family, rays and hits
+/// whose exact-point bound is finite and that have an exact hit point to compare with.
+fn hit_scope(counts: &[Vec<BoundCount>]) -> Vec<ScopeCount> {
+    Formulation::ALL
+        .iter()
+        .enumerate()
+        .map(|(fi, f)| ScopeCount {
+            family: "hit bound".into(),
+            column: f.name().into(),
+            total: counts.iter().map(|r| r[fi].rays).sum(),
+            in_scope: counts.iter().map(|r| r[fi].hit_in_scope).sum(),
+        })
+        .collect()
 }
 
 /// Minimum in-scope fractions of the bound checks (of the rays of a family aimed at a primitive of
@@ -571,30 +672,199 @@ const BOUND_MINIMA: &[ScopeMin] = &[
     ("extreme", "box/slabs", [0.464, 0.5, 0.5, 0.5]),
     // measured f32 0.931, f64 1.000, mp53 1.000, mp256 1.000
     ("extreme", "box/robust-slabs", [0.465, 0.5, 0.5, 0.5]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e-8", "sphere/algebraic", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e-8", "sphere/geometric", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 0.916, f64 0.916, mp53 0.916, mp256 0.916
+    ("at 1e-8", "sphere/haines", [0.458, 0.458, 0.458, 0.458]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e-8", "plane/hesse", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 1.000, f64 1.000, mp53 1.000, mp256 1.000
+    ("at 1e-8", "plane/point-normal", [0.5, 0.5, 0.5, 0.5]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e-8", "disc/hesse", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.915, f64 0.915, mp53 0.915, mp256 0.915
+    ("at 1e-8", "disc/point-normal", [0.457, 0.457, 0.457, 0.457]),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e-8",
+        "triangle/plane-based",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e-8",
+        "triangle/edge-based",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e-8",
+        "triangle/moller-trumbore",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.524, f64 0.524, mp53 0.524, mp256 0.524
+    (
+        "at 1e-8",
+        "triangle/watertight",
+        [0.261, 0.261, 0.261, 0.261],
+    ),
+    // measured f32 0.799, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e-8", "quadric/clipped", [0.399, 0.399, 0.399, 0.399]),
+    // measured f32 0.799, f64 0.799, mp53 0.799, mp256 0.799
+    ("at 1e-8", "quadric/object", [0.399, 0.399, 0.399, 0.399]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e-8", "box/slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.993, f64 0.993, mp53 0.993, mp256 0.993
+    ("at 1e-8", "box/robust-slabs", [0.496, 0.496, 0.496, 0.496]),
+    // measured f32 0.647, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "sphere/algebraic", [0.323, 0.5, 0.5, 0.5]),
+    // measured f32 0.631, f64 0.996, mp53 0.996, mp256 1.000
+    ("grazing", "sphere/geometric", [0.315, 0.498, 0.498, 0.5]),
+    // measured f32 0.713, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "sphere/haines", [0.356, 0.5, 0.5, 0.5]),
+    // measured f32 0.986, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "plane/hesse", [0.493, 0.5, 0.5, 0.5]),
+    // measured f32 0.989, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "plane/point-normal", [0.494, 0.5, 0.5, 0.5]),
+    // measured f32 0.964, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "disc/hesse", [0.481, 0.5, 0.5, 0.5]),
+    // measured f32 0.968, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "disc/point-normal", [0.483, 0.5, 0.5, 0.5]),
+    // measured f32 0.916, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "triangle/plane-based", [0.457, 0.5, 0.5, 0.5]),
+    // measured f32 0.925, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "triangle/edge-based", [0.462, 0.5, 0.5, 0.5]),
+    // measured f32 0.927, f64 1.000, mp53 1.000, mp256 1.000
+    (
+        "grazing",
+        "triangle/moller-trumbore",
+        [0.463, 0.5, 0.5, 0.5],
+    ),
+    // measured f32 0.916, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "triangle/watertight", [0.457, 0.5, 0.5, 0.5]),
+    // measured f32 0.607, f64 0.998, mp53 0.998, mp256 0.998
+    ("grazing", "quadric/clipped", [0.303, 0.499, 0.499, 0.499]),
+    // measured f32 0.647, f64 0.998, mp53 0.998, mp256 0.998
+    ("grazing", "quadric/object", [0.323, 0.499, 0.499, 0.499]),
+    // measured f32 0.991, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "box/slabs", [0.495, 0.5, 0.5, 0.5]),
+    // measured f32 0.991, f64 1.000, mp53 1.000, mp256 1.000
+    ("grazing", "box/robust-slabs", [0.495, 0.5, 0.5, 0.5]),
 ];
 
-/// The formulations whose `p_error` box is asserted to contain the exact hit point
-/// `o + t_exact·d`: none. What the library promises (`shapes`, "What `p_error` promises") is a
-/// point of the exact *surface* in the box — all the offsets need — and each bound is built for
-/// that: the triangles' `γ(7)·Σ|bᵢvᵢ|` covers the rounding of `Σ bᵢvᵢ` from the *computed*
-/// barycentrics (a point of the plane, not the ray's), the planes', discs' and the on-ray
-/// spheres' residual bounds measure the distance to the surface along its normal (the error of
-/// `t` moves `p` along the ray, mostly tangentially), Haines' sphere re-projects radially, and
-/// a box's point is snapped onto the face with `p_error = 0`. Measured (`hit_point_bounds_contain_
-/// the_surface`, the "exact point outside" column): 20–60 % of the hits in f32 and f64 for the
-/// curved and planar kinds, 98–100 % for boxes. Pinned by
-/// `box_hit_error_box_meets_the_face_but_not_the_exact_hit_point`.
-const POINT_CONTAINED: &[&str] = &[];
+/// The formulations whose [`HitBound`] (`Shape::hit_bound`, the library's exact-hit-point
+/// promise) is asserted to contain the exact hit point `o + t_exact·d`, and its `t_error` the
+/// exact `t`: all of them. The bound is a certified interval enclosure of the exact hit, so every
+/// formulation claims it wherever the enclosure is finite; the in-scope minima
+/// ([`HIT_MINIMA`]) keep the claims from quietly turning infinite.
+///
+/// `p_error` promises less (a point of the exact *surface*, what the offsets need) and misses the
+/// exact hit point on 20–60 % of the hits in f32 and f64 for the curved and planar kinds, 98–100 %
+/// for boxes (the "p_error: exact point outside" column): the triangles' `γ(7)·Σ|bᵢvᵢ|` covers the
+/// rounding of `Σ bᵢvᵢ`, the residual bounds measure the distance along the normal, and a box's
+/// point is snapped onto the face with `p_error = 0`. That finding stays pinned
+/// (`box_hit_error_box_meets_the_face_but_not_the_exact_hit_point`, and the f32/f64 assertion
+/// in `hit_point_bounds_contain_the_surface`).
+const POINT_CONTAINED: &[&str] = &[
+    "sphere/algebraic",
+    "sphere/geometric",
+    "sphere/haines",
+    "plane/hesse",
+    "plane/point-normal",
+    "disc/hesse",
+    "disc/point-normal",
+    "triangle/plane-based",
+    "triangle/edge-based",
+    "triangle/moller-trumbore",
+    "triangle/watertight",
+    "quadric/clipped",
+    "quadric/object",
+    "box/slabs",
+    "box/robust-slabs",
+];
+
+/// Minimum in-scope fraction of the [`HitBound`] check per formulation (family "hit bound": of all
+/// rays of the formulation's kind in every family of [`bound_counts`], the hits with a finite
+/// bound and an exact hit point), per precision [f32, f64, mp53, mp256]: half the measured
+/// fraction, rounded down to 3 decimals (measured with
+/// `cargo test --release --test bounds -- --nocapture`, beside each row).
+const HIT_MINIMA: &[ScopeMin] = &[
+    // measured f32 0.751, f64 0.930, mp53 0.930, mp256 0.940
+    (
+        "hit bound",
+        "sphere/algebraic",
+        [0.375, 0.465, 0.465, 0.469],
+    ),
+    // measured f32 0.748, f64 0.929, mp53 0.929, mp256 0.940
+    (
+        "hit bound",
+        "sphere/geometric",
+        [0.373, 0.464, 0.464, 0.469],
+    ),
+    // measured f32 0.772, f64 0.940, mp53 0.940, mp256 0.940
+    ("hit bound", "sphere/haines", [0.386, 0.469, 0.469, 0.469]),
+    // measured f32 0.931, f64 1.000, mp53 1.000, mp256 1.000
+    ("hit bound", "plane/hesse", [0.465, 0.5, 0.5, 0.5]),
+    // measured f32 0.973, f64 1.000, mp53 1.000, mp256 1.000
+    ("hit bound", "plane/point-normal", [0.486, 0.5, 0.5, 0.5]),
+    // measured f32 0.777, f64 0.938, mp53 0.938, mp256 0.938
+    ("hit bound", "disc/hesse", [0.388, 0.469, 0.469, 0.469]),
+    // measured f32 0.810, f64 0.938, mp53 0.938, mp256 0.938
+    (
+        "hit bound",
+        "disc/point-normal",
+        [0.405, 0.469, 0.469, 0.469],
+    ),
+    // measured f32 0.541, f64 0.636, mp53 0.636, mp256 0.636
+    (
+        "hit bound",
+        "triangle/plane-based",
+        [0.27, 0.317, 0.317, 0.317],
+    ),
+    // measured f32 0.543, f64 0.636, mp53 0.636, mp256 0.636
+    (
+        "hit bound",
+        "triangle/edge-based",
+        [0.271, 0.317, 0.317, 0.317],
+    ),
+    // measured f32 0.543, f64 0.636, mp53 0.636, mp256 0.636
+    (
+        "hit bound",
+        "triangle/moller-trumbore",
+        [0.271, 0.317, 0.317, 0.317],
+    ),
+    // measured f32 0.542, f64 0.636, mp53 0.636, mp256 0.636
+    (
+        "hit bound",
+        "triangle/watertight",
+        [0.271, 0.317, 0.317, 0.317],
+    ),
+    // measured f32 0.480, f64 0.773, mp53 0.773, mp256 0.831
+    ("hit bound", "quadric/clipped", [0.239, 0.386, 0.386, 0.415]),
+    // measured f32 0.602, f64 0.818, mp53 0.818, mp256 0.831
+    ("hit bound", "quadric/object", [0.301, 0.409, 0.409, 0.415]),
+    // measured f32 0.854, f64 0.995, mp53 0.995, mp256 0.995
+    ("hit bound", "box/slabs", [0.426, 0.497, 0.497, 0.497]),
+    // measured f32 0.854, f64 0.995, mp53 0.995, mp256 0.995
+    (
+        "hit bound",
+        "box/robust-slabs",
+        [0.427, 0.497, 0.497, 0.497],
+    ),
+];
 
 /// Every intersector's `p_error` box contains a point of the exact surface, decided exactly, for
-/// the queries of [`bound_counts`]; the stronger claim, that it contains the exact hit point
-/// `o + t_exact·d` itself, is checked too (exactly) and asserted where the library makes it
-/// ([`POINT_CONTAINED`]); enough rays are in scope in every family and formulation
-/// ([`BOUND_MINIMA`]).
+/// the queries of [`bound_counts`]; the library's exact-hit-point bound ([`HitBound`]) contains
+/// the exact hit point `o + t_exact·d` and its `t_error` interval `t_exact`, asserted for every
+/// formulation in [`POINT_CONTAINED`]; whether the `p_error` box contains the exact hit point is
+/// decided and printed, and its misses pinned; enough rays are in scope in every family and
+/// formulation ([`BOUND_MINIMA`], [`HIT_MINIMA`]).
 fn hit_point_bounds_contain_the_surface<R: Real>() {
     let lib =
         |s: &Shape<R>, f: Formulation, r: &Ray<R>| s.intersect(f, r, &R::zero(), &R::infinity());
-    let counts = bound_counts::<R>(st::scaled(800), &lib);
+    let counts = bound_counts::<R>(st::scaled(800), &lib, &lib_bound);
     let total =
         |fi: usize, g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
     let rows: Vec<Vec<String>> = Formulation::ALL
@@ -604,27 +874,42 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
             let hits = total(fi, |c| c.hits);
             let v = total(fi, |c| c.violations);
             let pv = total(fi, |c| c.point_violations);
+            let hv = total(fi, |c| c.hit_violations);
             vec![
                 f.name().to_string(),
                 hits.to_string(),
                 total(fi, |c| c.in_scope).to_string(),
                 format!("{} ({v})", percent(v, hits)),
                 format!("{} ({pv})", percent(pv, hits)),
+                total(fi, |c| c.hit_in_scope).to_string(),
+                format!("{} ({hv})", percent(hv, hits)),
             ]
         })
         .collect();
     println!(
-        "hit-point bounds, {}: the box [p − e, p + e] meets the exact surface / contains the exact hit point\n{}",
+        "hit-point bounds, {}: the p_error box meets the exact surface / contains the exact hit point; the hit bound contains the exact hit point and t\n{}",
         R::NAME,
         markdown(
-            &["formulation", "hits", "in scope", "surface missed", "exact point outside"],
+            &[
+                "formulation",
+                "hits",
+                "p_error in scope",
+                "p_error: surface missed",
+                "p_error: exact point outside",
+                "hit bound in scope",
+                "hit bound: exact point or t outside",
+            ],
             &rows
         )
     );
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         for (fam, row) in counts.iter().enumerate() {
             let c = &row[fi];
-            for (what, first) in [("surface", &c.first), ("exact point", &c.first_point)] {
+            for (what, first) in [
+                ("surface", &c.first),
+                ("exact point", &c.first_point),
+                ("hit bound", &c.first_hit),
+            ] {
                 if let Some(first) = first {
                     println!(
                         "first {f} {what} violation in {} ({}): {first}",
@@ -641,6 +926,12 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
         &bound_scope(&counts),
         BOUND_MINIMA,
     );
+    assert_scope(
+        "exact-hit-point bounds",
+        R::NAME,
+        &hit_scope(&counts),
+        HIT_MINIMA,
+    );
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let first = |g: fn(&BoundCount) -> &Option<String>| {
             counts
@@ -655,23 +946,23 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
             R::NAME,
             first(|c| &c.first)
         );
-        // The exact hit point: the library promises it for no formulation (see
-        // `POINT_CONTAINED`); where it is promised, none may fall outside. Elsewhere the check's
-        // finding is pinned in f32 and f64, where every formulation's box misses it on 20–100 %
-        // of the hits: a change of the library's bounds shows up here, to be moved into the list.
-        let pv = total(fi, |c| c.point_violations);
+        // The exact hit point: promised by the hit bound for every formulation listed; none
+        // may fall outside.
         if POINT_CONTAINED.contains(&f.name()) {
             assert_eq!(
-                pv,
+                total(fi, |c| c.hit_violations),
                 0,
-                "{f} in {}: the box misses the exact hit point: {}",
+                "{f} in {}: the hit bound misses the exact hit point: {}",
                 R::NAME,
-                first(|c| &c.first_point)
+                first(|c| &c.first_hit)
             );
-        } else if R::MANTISSA_BITS <= 53 {
+        }
+        // p_error promises only a surface point: its misses of the exact hit point are the
+        // finding that motivated the hit bound, pinned in f32 and f64 (20–100 % of the hits).
+        if R::MANTISSA_BITS <= 53 {
             assert!(
-                pv > 0,
-                "{f} in {}: every box contains the exact hit point now: add it to POINT_CONTAINED",
+                total(fi, |c| c.point_violations) > 0,
+                "{f} in {}: every p_error box contains the exact hit point now: p_error promises more than documented",
                 R::NAME
             );
         }
@@ -775,9 +1066,10 @@ fn box_hit_error_box_meets_the_face_but_not_the_exact_hit_point() {
 }
 
 /// Broken variant 1 (issue 11, 3b): an intersector that reports `p_error = 0` on its (inexact)
-/// hits. The surface check reports it for every formulation whose hit point is not exactly on
-/// the surface (all but the boxes, whose zero bound is right: the point is snapped onto the
-/// face), and the exact-point check for every formulation.
+/// hits, and a hit bound of zero (`hit_error = 0`, `t_error = 0`). The surface check reports the
+/// zero `p_error` for every formulation whose hit point is not exactly on the surface (all but
+/// the boxes, whose zero bound is right: the point is snapped onto the face), and the exact-point
+/// checks report both zero boxes for every formulation.
 fn zero_error_bound_is_reported<R: Real>() {
     let zero = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
         s.intersect(f, r, &R::zero(), &R::infinity()).map(|mut h| {
@@ -785,21 +1077,32 @@ fn zero_error_bound_is_reported<R: Real>() {
             h
         })
     };
-    let counts = bound_counts::<R>(st::scaled(60), &zero);
+    let zero_bound = |_: &Shape<R>, _: &Ray<R>, h: &Hit<R>| HitBound {
+        t_exact: Interval::point(h.t.clone()),
+        t_error: R::zero(),
+        hit_error: Vec3::zero(),
+    };
+    let counts = bound_counts::<R>(st::scaled(60), &zero, &zero_bound);
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (hits, v, pv) = (
+        let (hits, v, pv, hv) = (
             sum(|c| c.hits),
             sum(|c| c.violations),
             sum(|c| c.point_violations),
+            sum(|c| c.hit_violations),
         );
         println!(
-            "zero bound, {f} in {}: {v} surface and {pv} exact-point violations of {hits} hits",
+            "zero bound, {f} in {}: {v} surface, {pv} exact-point and {hv} hit-bound violations of {hits} hits",
             R::NAME
         );
         assert!(
             pv > 0,
             "{f} in {}: a zero box on {hits} hits not reported",
+            R::NAME
+        );
+        assert!(
+            hv > 0,
+            "{f} in {}: a zero hit bound on {hits} hits not reported",
             R::NAME
         );
         if f.kind() != ShapeKind::Box {
@@ -814,11 +1117,46 @@ fn zero_error_bound_is_reported<R: Real>() {
     }
 }
 
+/// Broken variant 1b (issue 11, 3b): the library's hit bound halved (`hit_error/2`,
+/// `t_error/2`), a bound too small by a factor 2, is reported on hits of every formulation in
+/// every precision. (Measured: on 99–100 % of the hits in scope; the certificate is computed in
+/// `R::Wide`, so it is within a rounding of the true distance. Computed in `R` itself, its own
+/// outward roundings made it several ulps loose and the halved bound of `plane/point-normal`
+/// still contained every exact point: 0 of 409 reported in f32.)
+fn halved_hit_bound_is_reported<R: Real>() {
+    let lib =
+        |s: &Shape<R>, f: Formulation, r: &Ray<R>| s.intersect(f, r, &R::zero(), &R::infinity());
+    let half = |s: &Shape<R>, r: &Ray<R>, h: &Hit<R>| {
+        let mut b = lib_bound(s, r, h);
+        let two = R::lit(2.0);
+        b.t_error = b.t_error / &two;
+        b.hit_error = b.hit_error.map(|e| e.clone() / &two);
+        b
+    };
+    let counts = bound_counts::<R>(st::scaled(60), &lib, &half);
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
+        let (n, hv) = (sum(|c| c.hit_in_scope), sum(|c| c.hit_violations));
+        println!(
+            "halved hit bound, {f} in {}: {hv} violations of {n} hits in scope",
+            R::NAME
+        );
+        assert!(
+            hv > 0,
+            "{f} in {}: a hit bound too small by half on {n} hits not reported",
+            R::NAME
+        );
+    }
+}
+
 /// Broken variant 2 (issue 11, 3b): an intersector that reports, for each ray, its own correct
 /// hit of a neighbouring ray (direction turned by about 10⁻³ rad, as if from the next pixel):
 /// its box meets the exact surface — a genuine hit with a sound bound — but not where *this* ray
 /// meets it. The surface check cannot see it (asserted: no surface violation); the exact-point
-/// check reports most hits (at 10⁸ in f32 the boxes are as large as the shift, so not all).
+/// check reports most hits (at 10⁸ in f32 the boxes are as large as the shift, so not all). The
+/// library's hit bound, computed for *this* ray from the misplaced hit, is a-posteriori: it
+/// bounds the misplaced point's true distance, so it still contains the exact hit point
+/// (asserted: no hit-bound violation).
 fn neighbouring_hit_is_reported<R: Real>() {
     let neighbour = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
         // d' = d + 2⁻¹⁰·|d|∞·(1, −1, 1): a fixed turn of ~10⁻³ rad, exact in every precision.
@@ -826,15 +1164,16 @@ fn neighbouring_hit_is_reported<R: Real>() {
         let d = Vec3::new(r.d.x.clone() + &k, r.d.y.clone() - &k, r.d.z.clone() + &k);
         s.intersect(f, &Ray::new(r.o.clone(), d), &R::zero(), &R::infinity())
     };
-    let counts = bound_counts::<R>(st::scaled(60), &neighbour);
+    let counts = bound_counts::<R>(st::scaled(60), &neighbour, &lib_bound);
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (n, v, pv) = (
+        let (n, v, pv, hv) = (
             sum(|c| c.in_scope),
             sum(|c| c.violations),
             sum(|c| c.point_violations),
+            sum(|c| c.hit_violations),
         );
-        println!("neighbouring hit, {f} in {}: {v} surface and {pv} exact-point violations of {n} hits in scope", R::NAME);
+        println!("neighbouring hit, {f} in {}: {v} surface, {pv} exact-point and {hv} hit-bound violations of {n} hits in scope", R::NAME);
         assert_eq!(
             v,
             0,
@@ -846,12 +1185,18 @@ fn neighbouring_hit_is_reported<R: Real>() {
             "{f} in {}: only {pv} of {n} misplaced hits reported",
             R::NAME
         );
+        assert_eq!(
+            hv,
+            0,
+            "{f} in {}: the a-posteriori hit bound misses for a misplaced hit",
+            R::NAME
+        );
     }
 }
 
 /// Broken variant 3 (issue 11, 3c): an intersector whose every bound is infinite claims nothing,
 /// so the bound checks drop every hit as out of scope and would pass vacuously; the in-scope
-/// minima report every row that has a positive minimum.
+/// minima report every row that has a positive minimum, for `p_error` and for the hit bound.
 fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
     let infinite = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
         s.intersect(f, r, &R::zero(), &R::infinity()).map(|mut h| {
@@ -859,7 +1204,8 @@ fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
             h
         })
     };
-    let counts = bound_counts::<R>(st::scaled(20), &infinite);
+    let none = |_: &Shape<R>, _: &Ray<R>, _: &Hit<R>| HitBound::none();
+    let counts = bound_counts::<R>(st::scaled(20), &infinite, &none);
     let rows = bound_scope(&counts);
     assert!(rows.iter().all(|r| r.in_scope == 0));
     let pi = support::PRECISIONS
@@ -868,6 +1214,12 @@ fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
         .unwrap();
     let guarded = BOUND_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
     let short = support::scope_shortfalls(R::NAME, &rows, BOUND_MINIMA);
+    assert_eq!(short.len(), guarded, "{short:#?}");
+    let hit_rows = hit_scope(&counts);
+    assert!(hit_rows.iter().all(|r| r.in_scope == 0));
+    let guarded = HIT_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+    assert_eq!(guarded, Formulation::ALL.len());
+    let short = support::scope_shortfalls(R::NAME, &hit_rows, HIT_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");
     // The conservative t test's minimum, against a filter that lets no ray reach a check.
     let none = [ScopeCount {
@@ -1061,6 +1413,7 @@ per_precision!(
     interval_division_underflow_from_a_numerator_containing_zero,
     hit_point_bounds_contain_the_surface,
     zero_error_bound_is_reported,
+    halved_hit_bound_is_reported,
     neighbouring_hit_is_reported,
     bound_scope_minima_catch_a_variant_with_nothing_in_scope,
     conservative_t_test_rejects_only_uncertain_hits,
@@ -1099,6 +1452,8 @@ fn probe_reports_the_table_and_writes_json() {
         let key = r["key"].as_str().unwrap();
         assert!(key.starts_with("triangle/"), "{key}");
         assert_eq!(r["bound_violations"], 0, "{key}");
+        assert_eq!(r["point_violations"], 0, "{key}");
+        assert!(r["points_checked"].as_u64().unwrap() > 0, "{key}");
         assert!(r["leak_rays"].as_u64().unwrap() > 0, "{key}");
         if key.ends_with("/skip-self")
             || key.contains("watertight") && key.ends_with("/error-bound")

@@ -9,6 +9,10 @@
 //! - **bound violations**: hits whose error box `[p − p_error, p + p_error]` contains no point of
 //!   the exact surface (decided exactly; for quadrics, whose bound is first-order, a measured
 //!   estimate — see [`super::experiments::BoxVerdict::NoSignChange`]);
+//! - **point violations**: hits whose exact-hit-point bound ([`crate::shapes::Shape::hit_bound`],
+//!   `[p − hit_error, p + hit_error]`) does not contain the exact hit point `o + t_exact·d`
+//!   (decided exactly, [`super::experiments::error_box_contains_exact_hit`]); every formulation
+//!   claims this bound, so any violation is a broken guarantee;
 //! - the time per intersection test (a sequential pass, so it is a per-core figure);
 //! - per offset strategy, the **re-hit rate**: from each hit, [`REHIT_DIRECTIONS`] rays into the
 //!   outgoing hemisphere (half unbounded, half shadow rays to points), any second hit on the same
@@ -33,7 +37,10 @@ use crate::real::{Precision, Real};
 use crate::shapes::{Formulation, Shape, ShapeKind, TriangleMethod};
 use crate::with_real;
 
-use super::experiments::{depart, error_box_meets_surface, mesh_hit, respawn, BoxVerdict, Respawn};
+use super::experiments::{
+    depart, error_box_contains_exact_hit, error_box_meets_surface, mesh_hit, respawn, BoxVerdict,
+    PointVerdict, Respawn,
+};
 use super::mesh::{self, Aim, Mesh};
 use super::{random_query, random_unit};
 
@@ -84,6 +91,10 @@ pub struct ProbeRow {
     pub bound_violations: u64,
     /// Hits whose bound was checked.
     pub bounds_checked: u64,
+    /// Hits whose exact-hit-point bound (`Shape::hit_bound`) misses the exact hit point.
+    pub point_violations: u64,
+    /// Hits whose exact-hit-point bound was checked (finite, with an exact hit).
+    pub points_checked: u64,
     /// Mean nanoseconds per intersection test.
     pub ns_per_test: f64,
     /// Spawned rays for the re-hit rate.
@@ -108,10 +119,12 @@ impl ProbeRow {
         Some(self.leaks? as f64 / self.leak_rays? as f64)
     }
     /// True when a guarantee the library documents is broken in this row: a bound violation on
-    /// a formulation whose bound is not documented as first-order (every one but the quadric).
+    /// a formulation whose bound is not documented as first-order (every one but the quadric),
+    /// or any exact-hit-point violation (every formulation claims that bound).
     #[must_use]
     pub fn broken(&self) -> bool {
-        self.bound_violations > 0 && !self.formulation.starts_with("quadric")
+        (self.bound_violations > 0 && !self.formulation.starts_with("quadric"))
+            || self.point_violations > 0
     }
 }
 
@@ -125,6 +138,8 @@ struct Acc {
     ulps: Vec<f64>,
     bound_violations: u64,
     bounds_checked: u64,
+    point_violations: u64,
+    points_checked: u64,
     spawned: Vec<u64>,
     rehits: Vec<u64>,
 }
@@ -145,6 +160,8 @@ impl Acc {
         self.ulps.extend(o.ulps);
         self.bound_violations += o.bound_violations;
         self.bounds_checked += o.bounds_checked;
+        self.point_violations += o.point_violations;
+        self.points_checked += o.points_checked;
         for i in 0..self.spawned.len() {
             self.spawned[i] += o.spawned[i];
             self.rehits[i] += o.rehits[i];
@@ -189,6 +206,17 @@ fn measure_query<R: Real>(f: Formulation, magnitude: f64, seed: u64) -> Acc {
                 acc.bound_violations = 1;
             }
             BoxVerdict::Infinite => {}
+        }
+        // The exact hit point against the lazily computed exact-hit-point bound.
+        let hb = shape.hit_bound(&ray, &R::zero(), &R::infinity(), h);
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        match error_box_contains_exact_hit(&shape, &ray, &t_min, &t_max, &h.p, &hb.hit_error) {
+            PointVerdict::Contains => acc.points_checked = 1,
+            PointVerdict::Excludes => {
+                acc.points_checked = 1;
+                acc.point_violations = 1;
+            }
+            PointVerdict::NoExactHit | PointVerdict::Infinite => {}
         }
     }
     // Re-hits: from the hit, a few directions per strategy (the same for all strategies).
@@ -349,6 +377,8 @@ fn rows_for<R: Real>(
             ulp_max: ulps.last().copied(),
             bound_violations: acc.bound_violations,
             bounds_checked: acc.bounds_checked,
+            point_violations: acc.point_violations,
+            points_checked: acc.points_checked,
             ns_per_test: ns,
             spawned: acc.spawned[si],
             rehits: acc.rehits[si],
@@ -387,7 +417,7 @@ fn fmt_rate(part: u64, whole: u64) -> String {
 #[must_use]
 pub fn markdown_table(rows: &[ProbeRow]) -> String {
     let mut s = String::from(
-        "| intersector | precision | offset | leak rate | re-hit rate | median ulp | p99 ulp | max ulp | bound violations | ns/test |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| intersector | precision | offset | leak rate | re-hit rate | median ulp | p99 ulp | max ulp | bound violations | point violations | ns/test |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let leak = match (r.leaks, r.leak_rays) {
@@ -395,7 +425,7 @@ pub fn markdown_table(rows: &[ProbeRow]) -> String {
             _ => "—".into(),
         };
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {}/{} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {}/{} | {}/{} | {:.0} |\n",
             r.formulation,
             r.precision,
             r.offset,
@@ -406,6 +436,8 @@ pub fn markdown_table(rows: &[ProbeRow]) -> String {
             fmt_opt(r.ulp_max),
             r.bound_violations,
             r.bounds_checked,
+            r.point_violations,
+            r.points_checked,
             r.ns_per_test
         );
     }

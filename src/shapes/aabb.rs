@@ -8,9 +8,9 @@
 //! is inside or *on* the slab's planes, and misses the box otherwise.
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::Real;
+use crate::real::{Interval, Real};
 
-use super::{Hit, ShapeError};
+use super::{nearest_exact_root, Hit, ShapeError};
 
 /// The box `[min, max]` (closed).
 #[derive(Clone, Debug, PartialEq)]
@@ -182,5 +182,48 @@ impl<R: Real> Aabb<R> {
             bary: None,
             p_error: Vec3::zero(),
         })
+    }
+
+    /// An enclosure of the exact nearest hit's parameter in `(t_min, t_max)` (for
+    /// [`super::Shape::hit_bound`]), or `None` when no exact hit exists.
+    ///
+    /// The exact slabs: per axis with `d_i ≠ 0`, `(b − o_i)/d_i` for the near and far planes,
+    /// enclosed (one outward-rounded difference, one quotient by the exact `d_i`: the interval
+    /// form of pbrt-v4's `γ(3)`-scaled slab distances, computed with the division itself so that
+    /// an overflowing `1/d_i` cannot enter); an axis with `d_i = 0` constrains nothing when
+    /// `o_i` lies in the closed slab and rules every hit out otherwise (as the oracle decides).
+    /// The exact `t_near = max_i` and `t_far = min_i` are enclosed by the max and min of the
+    /// endpoints (both are monotone). When an exact hit exists `t_near ≤ t_far`, in increasing
+    /// order for [`super::nearest_exact_root`]: entry if in range, else exit (a ray from inside).
+    #[must_use]
+    pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
+        let pt = |x: &R| Interval::point(x.clone());
+        let mut near = pt(&-R::infinity());
+        let mut far = pt(&R::infinity());
+        for axis in 0..3 {
+            let (o, d) = (&ray.o[axis], &ray.d[axis]);
+            if d.is_zero() {
+                if *o < self.min[axis] || *o > self.max[axis] {
+                    return None;
+                }
+                continue;
+            }
+            let (near_b, far_b) = if d.is_sign_negative() {
+                (&self.max[axis], &self.min[axis])
+            } else {
+                (&self.min[axis], &self.max[axis])
+            };
+            let t0 = &(&pt(near_b) - &pt(o)) / &pt(d);
+            let t1 = &(&pt(far_b) - &pt(o)) / &pt(d);
+            near = Interval {
+                lo: near.lo.max_of(t0.lo),
+                hi: near.hi.max_of(t0.hi),
+            };
+            far = Interval {
+                lo: far.lo.min_of(t1.lo),
+                hi: far.hi.min_of(t1.hi),
+            };
+        }
+        nearest_exact_root(&[(near, Some(true)), (far, Some(true))], t_min, t_max)
     }
 }

@@ -8,7 +8,11 @@
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 
-use super::{in_range, interval_dot, interval_vec, plane_residual_bound, Hit, ShapeError};
+use crate::real::Interval;
+
+use super::{
+    in_range, interval_dot, interval_vec, plane_residual_bound, plane_t_enclosure, Hit, ShapeError,
+};
 
 /// How to intersect a disc.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -97,5 +101,13 @@ impl<R: Real> Disc<R> {
             bary: None,
             p_error,
         })
+    }
+
+    /// An enclosure of the exact parameter at which `ray` meets the disc's supporting plane
+    /// `n·(x − c) = 0` ([`super::plane_t_enclosure`]); the exact hit point of a disc hit is that
+    /// plane point (the rim test decides hit or miss, not where).
+    #[must_use]
+    pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {
+        plane_t_enclosure(&interval_vec(&self.normal), &self.center, ray)
     }
 }

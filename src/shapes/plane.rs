@@ -17,7 +17,11 @@
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 
-use super::{in_range, interval_dot, interval_vec, plane_residual_bound, Hit, ShapeError};
+use crate::real::Interval;
+
+use super::{
+    in_range, interval_dot, interval_vec, plane_residual_bound, plane_t_enclosure, Hit, ShapeError,
+};
 
 /// The plane `n·(x − point) = 0` with `n` a unit normal as rounded in `R`.
 #[derive(Clone, Debug, PartialEq)]
@@ -107,5 +111,15 @@ impl<R: Real> Plane<R> {
             bary: None,
             p_error,
         })
+    }
+
+    /// An enclosure of the exact parameter at which `ray` meets the represented plane
+    /// `n·(x − p₀) = 0`: `n·(p₀ − o) / n·d` in interval arithmetic from the exact `n`, `p₀`, `o`,
+    /// `d` ([`super::plane_t_enclosure`]). The same for both formulations: it encloses the exact
+    /// `t`, not either formulation's rounding of it, so Hesse's cancellation far from the origin
+    /// shows as the distance from its `t` to this enclosure (honestly large), not as a wider box.
+    #[must_use]
+    pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {
+        plane_t_enclosure(&interval_vec(&self.normal), &self.point, ray)
     }
 }

@@ -38,7 +38,7 @@ use std::cmp::Ordering;
 use crate::geometry::{Ray, Vec3};
 use crate::real::{Interval, Real};
 
-use super::{in_range, Aabb, Hit, ShapeError};
+use super::{hull, in_range, nearest_exact_root, Aabb, Decided, Hit, ShapeError};
 
 /// The part of the quadric surface inside `bounds` (bounds inclusive).
 #[derive(Clone, Debug, PartialEq)]
@@ -62,9 +62,6 @@ pub enum QuadricMethod {
     /// Object-space: the ray translated to the local origin (the default).
     Object,
 }
-
-/// A certified decision, or none.
-type Decided = Option<bool>;
 
 impl<R: Real> Quadric<R> {
     /// A clipped quadric about the world origin; coefficients must be finite and not all of
@@ -330,6 +327,98 @@ impl<R: Real> Quadric<R> {
             inside &= x.lo >= self.bounds.min[i] && x.hi <= self.bounds.max[i];
         }
         inside.then_some(true)
+    }
+
+    /// An enclosure of the exact nearest hit's parameter in `(t_min, t_max)` whose point lies in
+    /// the clip box (for [`super::Shape::hit_bound`]), or `None` when no exact hit exists or none
+    /// is certified.
+    ///
+    /// The exact `f(t) = Q(o + t·d − origin) = a t² + b t + c` with `a`, `b`, `c` enclosed term by
+    /// term from the exact local coefficients and `o − origin` (one outward rounding per
+    /// component): the object frame for both formulations, since it is the represented surface,
+    /// not either formulation's rounding of it. Then:
+    /// - `a = 0` exactly (the enclosure is the point 0: interval operations keep a zero exact only
+    ///   when it is): one root `−c/b` (entire when `b` may be zero);
+    /// - `a` may be zero but is not known to be: no claim (a root may be arbitrarily far);
+    /// - otherwise the discriminant `b² − 4ac` enclosed; certainly negative: no exact root;
+    ///   else the roots `q/a`, `c/q` with `q = −(b + sign(b)√Δ)/2` when the sign of `b` is
+    ///   certain, `(−b ∓ √Δ)/2a` otherwise (exact identities, enclosed).
+    /// Their exact order is proven by disjoint enclosures; overlapping ones are merged into
+    /// their hull (the exact hit is one of them). Each candidate's clip test is decided on the
+    /// enclosure of its points `o + T·d` (inside, outside, or undecided), and
+    /// [`super::nearest_exact_root`] keeps every root the exact hit can be.
+    #[must_use]
+    pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
+        let pt = |x: &R| Interval::point(x.clone());
+        let k = self.coef.clone().map(Interval::point);
+        let o: [Interval<R>; 3] = std::array::from_fn(|i| &pt(&ray.o[i]) - &pt(&self.origin[i]));
+        let d: [Interval<R>; 3] = std::array::from_fn(|i| pt(&ray.d[i]));
+        let two = pt(&R::lit(2.0));
+        let m = |x: &Interval<R>, y: &Interval<R>| x * y;
+        let a = &(&(&(&(&m(&k[0], &d[0].sqr()) + &m(&k[1], &d[1].sqr()))
+            + &m(&k[2], &d[2].sqr()))
+            + &m(&k[3], &m(&d[0], &d[1])))
+            + &m(&k[4], &m(&d[0], &d[2])))
+            + &m(&k[5], &m(&d[1], &d[2]));
+        let cross = |i: usize, j: usize| &m(&o[i], &d[j]) + &m(&o[j], &d[i]);
+        let b = &(&(&(&(&(&(&(&m(&two, &m(&k[0], &m(&o[0], &d[0])))
+            + &m(&two, &m(&k[1], &m(&o[1], &d[1]))))
+            + &m(&two, &m(&k[2], &m(&o[2], &d[2]))))
+            + &m(&k[3], &cross(0, 1)))
+            + &m(&k[4], &cross(0, 2)))
+            + &m(&k[5], &cross(1, 2)))
+            + &m(&k[6], &d[0]))
+            + &m(&k[7], &d[1]))
+            + &m(&k[8], &d[2]);
+        let c = self.eval_interval(&o);
+        let zero = R::zero();
+        let roots: Vec<Interval<R>> = if a.lo.is_zero() && a.hi.is_zero() {
+            vec![&(-c) / &b]
+        } else if a.contains_zero() {
+            return None;
+        } else {
+            let disc = &b.sqr() - &m(&pt(&R::lit(4.0)), &m(&a, &c));
+            if disc.hi < zero {
+                return None;
+            }
+            let sq = disc.sqrt();
+            let half = pt(&R::lit(0.5));
+            let (r0, r1) = if b.lo > zero || b.hi < zero {
+                let q = if b.lo > zero {
+                    -m(&(&b + &sq), &half)
+                } else {
+                    m(&(&sq - &b), &half)
+                };
+                (&q / &a, &c / &q)
+            } else {
+                let two_a = m(&two, &a);
+                (&(&(-b.clone()) - &sq) / &two_a, &(&sq - &b) / &two_a)
+            };
+            // Increasing exact order, proven by disjoint enclosures; else one merged candidate.
+            if r0.hi < r1.lo {
+                vec![r0, r1]
+            } else if r1.hi < r0.lo {
+                vec![r1, r0]
+            } else {
+                vec![hull(&r0, &r1)]
+            }
+        };
+        let candidates: Vec<(Interval<R>, Decided)> = roots
+            .into_iter()
+            .map(|t| {
+                let clip = self.points_in_bounds_enclosure(ray, &t);
+                (t, clip)
+            })
+            .collect();
+        nearest_exact_root(&candidates, t_min, t_max)
+    }
+
+    /// [`Self::points_in_bounds`] for an enclosure `t` that may be unbounded (undecided then).
+    fn points_in_bounds_enclosure(&self, ray: &Ray<R>, t: &Interval<R>) -> Decided {
+        if t.is_nan() || !t.lo.is_finite() || !t.hi.is_finite() {
+            return None;
+        }
+        self.points_in_bounds(ray, &t.lo, &t.hi)
     }
 
     /// `Q` over the local interval box `x`, term by term in interval arithmetic.

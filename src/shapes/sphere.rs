@@ -3,7 +3,7 @@
 use crate::geometry::{Ray, Vec3};
 use crate::real::{Interval, Real};
 
-use super::{interval_vec, nearest_root, Hit, ShapeError};
+use super::{interval_dot, interval_vec, nearest_exact_root, nearest_root, Hit, ShapeError};
 
 /// A sphere `|x − center| = radius`.
 #[derive(Clone, Debug, PartialEq)]
@@ -190,5 +190,51 @@ impl<R: Real> Sphere<R> {
             bary: None,
             p_error: Vec3::new(dist.clone(), dist.clone(), dist),
         }
+    }
+
+    /// An enclosure of the exact nearest hit's parameter in `(t_min, t_max)` (for
+    /// [`super::Shape::hit_bound`]), or `None` when no exact hit exists.
+    ///
+    /// pbrt-v4's interval sphere roots, from the exact inputs: `f = o − c`, `a = d·d`,
+    /// `b' = −f·d`, `c' = |f|² − r²`, all enclosed. The discriminant `Δ' = b'² − a·c'` is enclosed
+    /// in Haines' form `a·(r² − |l|²)` with `l = f + (b'/a)·d` (an exact identity: the interval
+    /// of `l` is only `u·|f|` wide, so grazing rays far away keep a tight `Δ'`, where `b'² − a·c'`
+    /// would be `u·|f|²` wide). `Δ'` certainly negative: the exact ray misses. Otherwise `√Δ'`
+    /// of its non-negative part encloses the exact root, and the roots are `q/a` and `c'/q` with
+    /// `q = b' + sign(b')·√Δ'` (no cancellation) when the sign of `b'` is certain, else
+    /// `(b' ∓ √Δ')/a` directly; either way an exact identity, enclosed. With `a > 0` the smaller
+    /// exact root is `(b' − √Δ')/a`, so the pair is in increasing order and
+    /// [`super::nearest_exact_root`] picks the one the oracle reports.
+    #[must_use]
+    pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
+        let pt = |x: &R| Interval::point(x.clone());
+        let f: [Interval<R>; 3] = std::array::from_fn(|i| &pt(&ray.o[i]) - &pt(&self.center[i]));
+        let d = interval_vec(&ray.d);
+        let sumsq = |v: &[Interval<R>; 3]| &(&v[0].sqr() + &v[1].sqr()) + &v[2].sqr();
+        let a = sumsq(&d);
+        let b = -interval_dot(&f, &d);
+        let r2 = pt(&self.radius).sqr();
+        let c = &sumsq(&f) - &r2;
+        // Haines' discriminant: the closest point of the line to the centre, l = f + (b'/a)·d.
+        let s = &b / &a;
+        let l: [Interval<R>; 3] = std::array::from_fn(|i| &f[i] + &(&s * &d[i]));
+        let disc = &a * &(&r2 - &sumsq(&l));
+        if disc.hi < R::zero() {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let zero = R::zero();
+        let (r0, r1) = if b.lo > zero {
+            // q > 0: q/a is the larger root, c'/q = (b' − √Δ')/a the smaller.
+            let q = &b + &sq;
+            (&c / &q, &q / &a)
+        } else if b.hi < zero {
+            // q < 0: q/a is the smaller root.
+            let q = &b - &sq;
+            (&q / &a, &c / &q)
+        } else {
+            (&(&b - &sq) / &a, &(&b + &sq) / &a)
+        };
+        nearest_exact_root(&[(r0, Some(true)), (r1, Some(true))], t_min, t_max)
     }
 }
