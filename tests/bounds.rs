@@ -297,7 +297,7 @@ fn grazing_query(kind: ShapeKind, i: u64) -> Option<(Shape<f64>, Ray<f64>)> {
     let (n, q) = (h.n.to_f64(), h.p.to_f64());
     let t = st::cross(n, random_unit(&mut rng));
     let l = st::norm(t);
-    if !(l > 1e-3) {
+    if l.is_nan() || l <= 1e-3 {
         return None;
     }
     let eps = 10f64.powf(rng.random_range(-7.0..-1.0));
@@ -1129,7 +1129,7 @@ fn halved_hit_bound_is_reported<R: Real>() {
     let half = |s: &Shape<R>, r: &Ray<R>, h: &Hit<R>| {
         let mut b = lib_bound(s, r, h);
         let two = R::lit(2.0);
-        b.t_error = b.t_error / &two;
+        b.t_error /= &two;
         b.hit_error = b.hit_error.map(|e| e.clone() / &two);
         b
     };

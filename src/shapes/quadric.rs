@@ -343,6 +343,7 @@ impl<R: Real> Quadric<R> {
     /// - otherwise the discriminant `b² − 4ac` enclosed; certainly negative: no exact root;
     ///   else the roots `q/a`, `c/q` with `q = −(b + sign(b)√Δ)/2` when the sign of `b` is
     ///   certain, `(−b ∓ √Δ)/2a` otherwise (exact identities, enclosed).
+    ///
     /// Their exact order is proven by disjoint enclosures; overlapping ones are merged into
     /// their hull (the exact hit is one of them). Each candidate's clip test is decided on the
     /// enclosure of its points `o + T·d` (inside, outside, or undecided), and
