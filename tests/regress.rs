@@ -340,7 +340,7 @@ fn z_test_false_failure_rate_on_unbiased_renders() {
     );
     assert_eq!(failed_two, 0);
     assert!(frac_two < 0.05e-2, "{frac_two}");
-    assert!(max_global < 5.0);
+    assert!(max_global < 4.0, "{max_global}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -168,8 +168,8 @@ pub struct CheckSpec {
     /// variance underestimates the render's spread.
     #[serde(default)]
     pub variance: Option<String>,
-    /// With `variance`: the largest accepted |z| of the whole image's mean difference,
-    /// `Σ(a − b) / √Σ(Var a + Var b)` over every pixel and channel. Per-pixel tests at a few
+    /// With `variance`: the largest accepted |z| of the whole image's mean difference, per
+    /// channel, `Σ(a_c − b_c) / √Σ(Var a_c + Var b_c)` over every pixel ([`global_z`]). Per-pixel tests at a few
     /// hundred spp cannot see a small uniform bias (a 5 % albedo change); summed over thousands
     /// of pixels it stands out by tens of standard deviations.
     #[serde(default)]
