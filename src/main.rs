@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use raycheck::geometry::{Ray, Vec3};
 use raycheck::offset::OffsetStrategy;
+use raycheck::options::RenderSettings;
 use raycheck::oracle::{exact_hit, ulp_error};
 use raycheck::real::{Precision, Real};
 use raycheck::render::{render_loaded, IntegratorKind, JobResult, RenderOptions};
@@ -302,51 +303,25 @@ fn cmd_render(args: &RenderArgs) -> Result<ExitCode, String> {
         }
     }
     let precision = args.precision.or(d.precision).unwrap_or(Precision::F64);
-    let integrator = args
-        .integrator
-        .or(d.integrator)
-        .unwrap_or(IntegratorKind::Whitted);
-    let max_depth = match args.max_depth {
-        Some(-1) => u32::MAX,
-        Some(v) if (0..=1000).contains(&v) => v as u32,
-        Some(v) => {
-            return Err(format!(
-                "--max-depth: must be -1 (unlimited) or 0..=1000, got {v}"
-            ))
-        }
-        None => d.max_depth.unwrap_or(match integrator {
-            IntegratorKind::Path => u32::MAX,
-            _ => 8,
-        }),
-    };
     if let Some(k) = args.bounces {
         raycheck::scene::check_bounces(k).map_err(|m| format!("--bounces: {m}"))?;
-        if integrator != IntegratorKind::Aov {
-            return Err(format!(
-                "--bounces: only the aov integrator follows specular chains, got --integrator {integrator}"
-            ));
-        }
     }
-    let options = RenderOptions {
-        integrator,
-        spp: args.spp.or(d.spp).unwrap_or(1),
-        max_depth,
-        offset: args
-            .offset
-            .or(d.offset)
-            .unwrap_or(OffsetStrategy::ErrorBound),
-        seed: args.seed,
-        // The scene's `[render] bounces` applies to aov renders only (validated against its own
-        // `integrator`); other integrators ignore it.
-        bounces: args.bounces.or(d.bounces).unwrap_or(0),
-        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    // Step: the one resolution (command line over the scene's `[render]` over the defaults),
+    // shared with `regress`; its errors name the setting, here as the flag.
+    let front = RenderSettings {
+        integrator: args.integrator,
+        spp: args.spp,
+        max_depth: args.max_depth,
+        offset: args.offset,
+        seed: Some(args.seed),
+        bounces: args.bounces,
     };
-    if options.spp == 0 || options.spp > 1 << 20 {
-        return Err(format!(
-            "--spp: must be in 1..=1048576, got {}",
-            options.spp
-        ));
-    }
+    let options = RenderOptions::resolve(
+        &front,
+        &d.settings(),
+        std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    )
+    .map_err(|e| format!("--{}: {}", e.field.replace('_', "-"), e.message))?;
     // Formulations: the command line over the scene's `[render] formulations` over the defaults.
     let cli = [
         args.sphere.map(Formulation::Sphere),

@@ -824,3 +824,162 @@ fn global_z_has_unit_spread_on_correlated_channels() {
         "the summed statistic's spread {old} should be ≈ √3"
     );
 }
+
+/// Writes a one-test manifest whose only check is `check` (TOML lines) into a fresh folder.
+fn one_check_manifest(name: &str, test_fields: &str, check: &str) -> PathBuf {
+    let dir = out_dir(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("manifest.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[[test]]\nname = \"typed_{name}\"\nscene = \"scenes/none.toml\"\nintegrator = \"aov\"\nprecisions = [\"f32\"]\n{test_fields}\n\n  [[test.check]]\n  reference = \"images/x.exr\"\n{check}\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// The load error of a manifest, or a panic naming what loaded.
+fn load_error(path: &Path) -> String {
+    match raycheck::regress::load_manifest(path) {
+        Ok(m) => panic!("{} loaded: {m:#?}", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_field_of_another_check_kind_is_a_load_error_naming_file_test_and_field() {
+    // The broken manifest: an aov check (its `[[test.check]]` on line 8) carrying `max_flip` (a
+    // pixels cap), which the old stringly-typed CheckSpec accepted and ignored.
+    let bad = one_check_manifest(
+        "aovflip",
+        "",
+        "  kind = \"aov\"\n  max_mask_mismatch = 0.0\n  max_flip = 0.1",
+    );
+    let e = load_error(&bad);
+    for part in [
+        &bad.display().to_string(),
+        "typed_aovflip",
+        "max_flip",
+        "line 8",
+        "aov check",
+    ] {
+        assert!(e.contains(part), "`{part}` not in: {e}");
+    }
+    // The same manifest without the stray field loads: the error above is the field's.
+    let good = one_check_manifest("aovok", "", "  kind = \"aov\"\n  max_mask_mismatch = 0.0");
+    let m = raycheck::regress::load_manifest(&good).expect("a well-formed aov check loads");
+    assert!(matches!(
+        m.tests[0].checks[0].kind,
+        raycheck::regress::CheckKind::Aov(ref a) if a.max_mask_mismatch == Some(0.0)
+    ));
+    // Each kind rejects the others' fields, and a ztest its own contradictory ones.
+    for (kind, check, needle) in [
+        (
+            "pixels",
+            "  kind = \"pixels\"\n  max_t_ulp = 1.0",
+            "max_t_ulp",
+        ),
+        (
+            "ztest",
+            "  kind = \"ztest\"\n  variance = \"v.exr\"\n  fail = 0.1",
+            "fail",
+        ),
+        (
+            "zboth",
+            "  kind = \"ztest\"\n  variance = \"v.exr\"\n  sample_variance = \"s.exr\"",
+            "exactly one",
+        ),
+        (
+            "zglobal",
+            "  kind = \"ztest\"\n  sample_variance = \"s.exr\"\n  max_global_z = 3.0",
+            "max_global_z",
+        ),
+        ("kind", "  kind = \"pixel\"", "pixel"),
+        ("prec", "  kind = \"aov\"\n  precisions = [\"f33\"]", "f33"),
+    ] {
+        let e = load_error(&one_check_manifest(kind, "", check));
+        assert!(
+            e.contains(needle) && e.contains(&format!("typed_{kind}")),
+            "{kind}: {e}"
+        );
+    }
+    // Test settings are resolved at load: a depth the render front end rejects is rejected here.
+    let e = load_error(&one_check_manifest(
+        "depth",
+        "max_depth = -2",
+        "  kind = \"aov\"",
+    ));
+    assert!(e.contains("max_depth") && e.contains("got -2"), "{e}");
+    let e = load_error(&one_check_manifest("spp", "spp = 0", "  kind = \"aov\""));
+    assert!(e.contains("spp") && e.contains("got 0"), "{e}");
+}
+
+#[test]
+fn one_resolution_gives_path_renders_the_scenes_depth_else_unlimited() {
+    use raycheck::options::{RenderSettings, MAX_DEPTH};
+    let path = RenderSettings {
+        integrator: Some(IntegratorKind::Path),
+        ..RenderSettings::default()
+    };
+    let none = RenderSettings::default();
+    let scene8 = RenderSettings {
+        max_depth: Some(8),
+        ..RenderSettings::default()
+    };
+    // No depth anywhere: unlimited for path (the CLI's documented default; regress used 8).
+    let o = RenderOptions::resolve(&path, &none, false).unwrap();
+    assert_eq!(o.max_depth, u32::MAX);
+    // The scene's depth, unless the front end gives one.
+    assert_eq!(
+        RenderOptions::resolve(&path, &scene8, false)
+            .unwrap()
+            .max_depth,
+        8
+    );
+    let front3 = RenderSettings {
+        max_depth: Some(3),
+        ..path.clone()
+    };
+    assert_eq!(
+        RenderOptions::resolve(&front3, &scene8, false)
+            .unwrap()
+            .max_depth,
+        3
+    );
+    // Whitted keeps 8 bounces by default.
+    assert_eq!(
+        RenderOptions::resolve(&none, &none, false)
+            .unwrap()
+            .max_depth,
+        8
+    );
+    // Out-of-range front-end values are errors naming the setting.
+    for bad in [-2, MAX_DEPTH + 1] {
+        let s = RenderSettings {
+            max_depth: Some(bad),
+            ..path.clone()
+        };
+        assert_eq!(
+            RenderOptions::resolve(&s, &none, false).unwrap_err().field,
+            "max_depth"
+        );
+    }
+    // The manifest's path tests all give their scenes' depth, so the fix changes no render of
+    // the committed suite: every path test's scene has `[render] max_depth`.
+    let loaded = raycheck::regress::load_manifest(&manifest()).unwrap();
+    let base = manifest().parent().unwrap().to_path_buf();
+    for t in loaded
+        .tests
+        .iter()
+        .filter(|t| t.integrator == IntegratorKind::Path)
+    {
+        let scene = load_scene(&base.join(&t.scene)).unwrap();
+        assert!(
+            t.max_depth.is_some() || scene.render.max_depth.is_some(),
+            "{}: no depth given",
+            t.name
+        );
+    }
+}

@@ -12,14 +12,14 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-use super::aov::{aov_metrics, has_aov_channels, silhouette_mask, t_ulp_map, AovMetrics};
+use super::aov::{has_aov_channels, silhouette_mask, t_ulp_map, AovMetrics};
+use super::engine::{compute, Metrics, Pair, PixelParams, Request, ZVariance};
 use super::flip::{flip_ldr, FlipResult, DEFAULT_PPD};
 use super::heatmap::{write_heatmap, HeatmapScale};
-use super::idiff::{idiff, IdiffResult, IdiffThresholds};
-use super::pixel::{abs_diff_map, pixel_metrics, PixelMetrics, DEFAULT_PEAK, RELMSE_EPSILON};
-use super::ssim::ssim_luma;
+use super::idiff::{IdiffResult, IdiffThresholds};
+use super::pixel::{abs_diff_map, PixelMetrics, DEFAULT_PEAK, RELMSE_EPSILON};
 use super::stats::Distribution;
-use super::ztest::{mitsuba_z_test, z_test, ZTestOptions, ZTestResult};
+use super::ztest::{ZTestOptions, ZTestResult};
 use super::{default_channels, paired_channels, MetricError, Side, Verdict};
 use crate::image::{read_image, write_atomic, Image, ImageError, Storage};
 
@@ -207,8 +207,8 @@ impl From<ImageError> for InputError {
 
 /// The loaded inputs.
 struct Inputs {
-    a: Image,
-    b: Image,
+    /// `a` and `b`, rounded to the coarser of their precisions.
+    pair: Pair,
     var_a: Option<Image>,
     var_b: Option<Image>,
 }
@@ -259,14 +259,11 @@ fn describe(err: &MetricError, args: &CompareArgs) -> InputError {
 fn load(args: &CompareArgs) -> Result<Inputs, InputError> {
     let a = read_image(&args.a)?;
     let b = read_image(&args.b)?;
-    let storage = a.storage.coarser(b.storage);
-    let (a, b) = (a.rounded_to(storage), b.rounded_to(storage));
     let var = |p: &Option<PathBuf>| -> Result<Option<Image>, InputError> {
         p.as_ref().map(read_image).transpose().map_err(Into::into)
     };
     Ok(Inputs {
-        a,
-        b,
+        pair: Pair::of(&a, &b),
         var_a: var(&args.variance_a)?,
         var_b: var(&args.variance_b)?,
     })
@@ -279,7 +276,8 @@ fn load(args: &CompareArgs) -> Result<Inputs, InputError> {
 /// channel, a metric asked for that does not apply, or an output that cannot be written.
 pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     let inputs = load(args)?;
-    let (a, b) = (&inputs.a, &inputs.b);
+    let pair = &inputs.pair;
+    let (a, b) = (&pair.a, &pair.b);
     let err = |e: MetricError| describe(&e, args);
     super::check_size(b, a, Side::A).map_err(err)?;
 
@@ -322,70 +320,63 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
         paired_channels(a, b, &channels).map_err(err)?;
     }
 
-    let pixel = if pixel_wanted {
-        Some(pixel_metrics(a, b, &channels, args.relmse_epsilon, args.peak).map_err(err)?)
-    } else {
-        None
-    };
+    // Step: say which metrics apply, then let the engine compute them (the same functions
+    // `regress` judges).
     let colour = |m: MetricName| (auto && displayable) || explicit.contains(&m);
-    let ssim = if colour(MetricName::Ssim) {
-        Some(ssim_luma(a, b, args.exposure).map_err(err)?)
-    } else {
-        None
-    };
-    let flip = if colour(MetricName::Flip) {
-        Some(flip_ldr(b, a, args.exposure, args.ppd).map_err(err)?)
-    } else {
-        None
-    };
     let ztest = if (auto && has_variance) || explicit.contains(&MetricName::Ztest) {
         if !has_variance {
             return Err(InputError(
                 "the Z-test needs --variance-a and/or --variance-b".into(),
             ));
         }
-        Some(
-            if let Some(spp) = args.mitsuba_spp {
-                let var_b = inputs.var_b.as_ref().expect("checked above");
-                mitsuba_z_test(a, spp, b, var_b, &channels)
-            } else {
-                z_test(
-                    a,
-                    inputs.var_a.as_ref(),
-                    b,
-                    inputs.var_b.as_ref(),
-                    &channels,
-                    ZTestOptions::default(),
-                )
-            }
-            .map_err(err)?,
-        )
+        Some(match (args.mitsuba_spp, inputs.var_b.as_ref()) {
+            (Some(spp), Some(var_b)) => ZVariance::Mitsuba { spp, var_b },
+            _ => ZVariance::TwoSided {
+                var_a: inputs.var_a.as_ref(),
+                var_b: inputs.var_b.as_ref(),
+                options: ZTestOptions::default(),
+            },
+        })
     } else {
         None
     };
-    let aov = if (auto && aov_inputs) || explicit.contains(&MetricName::Aov) {
-        let exclude = if args.exclude_silhouettes {
-            Some(silhouette_mask(b).map_err(err)?)
-        } else {
-            None
-        };
-        Some(aov_metrics(a, b, exclude.as_deref()).map_err(err)?)
+    let exclude = if args.exclude_silhouettes
+        && ((auto && aov_inputs) || explicit.contains(&MetricName::Aov))
+    {
+        Some(silhouette_mask(b).map_err(err)?)
     } else {
         None
     };
-    let idiff_result = if wants(MetricName::Idiff) {
-        let thresholds = IdiffThresholds {
+    let request = Request {
+        channels: channels.clone(),
+        pixel: pixel_wanted.then_some(PixelParams {
+            relmse_epsilon: args.relmse_epsilon,
+            peak: args.peak,
+        }),
+        ssim: colour(MetricName::Ssim).then_some(args.exposure),
+        flip: colour(MetricName::Flip).then_some((args.exposure, args.ppd)),
+        ztest,
+        global_z: false,
+        aov: ((auto && aov_inputs) || explicit.contains(&MetricName::Aov))
+            .then_some(exclude.as_deref()),
+        idiff: wants(MetricName::Idiff).then_some(IdiffThresholds {
             fail: args.fail,
             failpercent: args.failpercent,
             hardfail: args.hardfail.unwrap_or(f64::INFINITY),
             warn: args.warn,
             warnpercent: args.warnpercent,
             hardwarn: args.hardwarn.unwrap_or(f64::INFINITY),
-        };
-        Some(idiff(a, b, &channels, thresholds).map_err(err)?)
-    } else {
-        None
+        }),
     };
+    let Metrics {
+        pixel,
+        ssim,
+        flip,
+        ztest,
+        aov,
+        idiff: idiff_result,
+        ..
+    } = compute(pair, &request).map_err(err)?;
 
     // The thresholded checks; the verdict is the worst of them.
     let mut checks = Vec::new();
@@ -444,7 +435,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
         b: args.b.clone(),
         width: b.width,
         height: b.height,
-        storage: a.storage.coarser(b.storage),
+        storage: pair.storage,
         channels: channels.clone(),
         pixel,
         ssim,

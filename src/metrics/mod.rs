@@ -15,6 +15,7 @@
 
 pub mod aov;
 pub mod cli;
+pub mod engine;
 pub mod flip;
 pub mod heatmap;
 pub mod idiff;

@@ -14,8 +14,7 @@
 //!   reference = "images/sphere_plane_point/mitsuba_direct.exr"
 //!   fail = 2e-3
 //!   failpercent = 0.5
-//!   exclude_silhouettes = true            # needs `silhouettes` = an AOV image of the scene
-//!   silhouettes = "images/sphere_plane_point/mitsuba_aov.exr"
+//!   silhouettes = "images/sphere_plane_point/mitsuba_aov.exr"  # excluded: an AOV image's edges
 //!   why = "…"                             # every threshold says why it is what it is
 //! ```
 //!
@@ -34,147 +33,26 @@
 //! baseline must have exactly the render's channels.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::image::{read_image, write_exr, write_image, write_npz, Image, Storage};
-use crate::metrics::aov::{aov_metrics, silhouette_mask};
-use crate::metrics::flip::{flip_ldr, DEFAULT_PPD};
 use crate::metrics::heatmap::{write_heatmap, HeatmapScale};
-use crate::metrics::idiff::{idiff, IdiffThresholds};
-use crate::metrics::pixel::{abs_diff_map, pixel_metrics};
-use crate::metrics::ztest::{mitsuba_z_test, z_test, ZTestOptions};
-use crate::offset::OffsetStrategy;
+use crate::metrics::pixel::abs_diff_map;
 use crate::real::Precision;
-use crate::render::{render_loaded, IntegratorKind, RenderOptions};
+use crate::render::{render_loaded, RenderOptions};
 use crate::scene::{load_scene, IntersectConfig, LoadedScene, Material};
 
-/// The manifest file.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Manifest {
-    /// The tests, in order.
-    #[serde(rename = "test")]
-    pub tests: Vec<TestSpec>,
-}
+mod check;
+mod manifest;
 
-/// One `[[test]]`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TestSpec {
-    /// Unique name.
-    pub name: String,
-    /// Scene file, relative to the manifest.
-    pub scene: String,
-    /// Integrator (`aov`, `direct`, `path`, `whitted`).
-    pub integrator: String,
-    /// Samples per pixel.
-    #[serde(default = "one")]
-    pub spp: u32,
-    /// Path depth (Mitsuba's `max_depth`; −1 = unlimited). Default: the scene's, else 8.
-    #[serde(default)]
-    pub max_depth: Option<i64>,
-    /// Seed.
-    #[serde(default)]
-    pub seed: u64,
-    /// Offset strategy (default `error-bound`).
-    #[serde(default)]
-    pub offset: Option<String>,
-    /// Precisions to render in.
-    pub precisions: Vec<String>,
-    /// Comparisons.
-    #[serde(rename = "check")]
-    pub checks: Vec<CheckSpec>,
-    /// Why this test exists.
-    #[serde(default)]
-    pub why: Option<String>,
-}
-
-fn one() -> u32 {
-    1
-}
-
-/// One `[[test.check]]`.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct CheckSpec {
-    /// `pixels`, `aov` or `ztest`.
-    pub kind: String,
-    /// Reference image (relative to the manifest; may contain `{precision}`).
-    pub reference: String,
-    /// Only these precisions (default: all of the test's).
-    #[serde(default)]
-    pub precisions: Option<Vec<String>>,
-    /// For a fixed-path baseline shared by several precisions (e.g. an MPFR render other
-    /// precisions are compared with): the one precision whose render `--bless` writes it from.
-    #[serde(default)]
-    pub bless_from: Option<String>,
-    /// Why the thresholds are what they are.
-    #[serde(default)]
-    pub why: Option<String>,
-    /// An AOV image whose silhouettes to exclude (pixels whose 4-neighbourhood changes hit/shape).
-    #[serde(default)]
-    pub silhouettes: Option<String>,
-    // ---- pixels ----
-    /// idiff `-fail`.
-    #[serde(default)]
-    pub fail: Option<f64>,
-    /// idiff `-failpercent`.
-    #[serde(default)]
-    pub failpercent: Option<f64>,
-    /// idiff `-warn`.
-    #[serde(default)]
-    pub warn: Option<f64>,
-    /// idiff `-warnpercent`.
-    #[serde(default)]
-    pub warnpercent: Option<f64>,
-    /// Largest accepted relMSE.
-    #[serde(default)]
-    pub max_relmse: Option<f64>,
-    /// Largest accepted mean LDR-FLIP.
-    #[serde(default)]
-    pub max_flip: Option<f64>,
-    // ---- aov ----
-    /// Largest accepted fraction of mask mismatches.
-    #[serde(default)]
-    pub max_mask_mismatch: Option<f64>,
-    /// Largest accepted p99 of the `t` error in f32 ULPs (pixels hit in both).
-    #[serde(default)]
-    pub max_t_ulp_p99: Option<f64>,
-    /// Largest accepted p99 normal angle error, degrees.
-    #[serde(default)]
-    pub max_normal_deg_p99: Option<f64>,
-    /// Largest accepted `t` error of any single pixel, in ULPs of the comparison's precision
-    /// (a p99 cap lets 1 % of the hits be arbitrarily wrong). Forced to 0 for a bit-identical
-    /// own baseline.
-    #[serde(default)]
-    pub max_t_ulp: Option<f64>,
-    /// Largest accepted normal angle error of any single pixel, degrees. Forced to 0 for a
-    /// bit-identical own baseline.
-    #[serde(default)]
-    pub max_normal_deg: Option<f64>,
-    /// Largest accepted fraction of shape/primitive-id disagreements among common hits.
-    #[serde(default)]
-    pub max_id_mismatch: Option<f64>,
-    // ---- ztest ----
-    /// The reference's per-sample variance image (Mitsuba's `_var`): Mitsuba's own test, which
-    /// takes the render's variance to be the reference's per-sample variance over the render's spp.
-    #[serde(default)]
-    pub sample_variance: Option<String>,
-    /// The variance of the reference's mean: the two-sided test `z = (a − b)/√(Var a + Var b)`,
-    /// with `Var a` the render's own variance of its mean (its `R.var G.var B.var` channels) —
-    /// robust where per-pixel noise is heavy-tailed (caustics), where the reference's per-sample
-    /// variance underestimates the render's spread.
-    #[serde(default)]
-    pub variance: Option<String>,
-    /// With `variance`: the largest accepted |z| of the whole image's mean difference,
-    /// `Σ(a − b) / √Σ(Var a + Var b)` over every pixel and channel. Per-pixel tests at a few
-    /// hundred spp cannot see a small uniform bias (a 5 % albedo change); summed over thousands
-    /// of pixels it stands out by tens of standard deviations.
-    #[serde(default)]
-    pub max_global_z: Option<f64>,
-}
+pub use crate::metrics::engine::{global_z, max_abs_z};
+use manifest::resolve_path;
+pub use manifest::{
+    load_manifest, AovCheck, Check, CheckKind, Manifest, PixelsCheck, TestSpec, ZtestCheck,
+    ZtestVariance,
+};
 
 /// PASS / WARN / FAIL.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -349,59 +227,6 @@ pub enum RegressError {
     BlessRefused(Vec<String>),
 }
 
-/// Loads and parses a manifest.
-///
-/// # Errors
-/// [`RegressError::Manifest`] naming the file (and line, from the TOML parser).
-pub fn load_manifest(path: &Path) -> Result<Manifest, RegressError> {
-    let text = std::fs::read_to_string(path).map_err(|e| RegressError::Manifest {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let m: Manifest = toml::from_str(&text).map_err(|e| RegressError::Manifest {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let mut names = std::collections::HashSet::new();
-    for t in &m.tests {
-        if !names.insert(&t.name) {
-            return Err(RegressError::Manifest {
-                file: path.to_path_buf(),
-                message: format!("duplicate test name `{}`", t.name),
-            });
-        }
-        let bad = |m: String| RegressError::Manifest {
-            file: path.to_path_buf(),
-            message: format!("test `{}`: {m}", t.name),
-        };
-        t.integrator.parse::<IntegratorKind>().map_err(bad)?;
-        for p in &t.precisions {
-            Precision::parse(p).map_err(bad)?;
-        }
-        if let Some(o) = &t.offset {
-            o.parse::<OffsetStrategy>().map_err(bad)?;
-        }
-        for c in &t.checks {
-            if !["pixels", "aov", "ztest"].contains(&c.kind.as_str()) {
-                return Err(bad(format!(
-                    "unknown check kind `{}` (pixels, aov, ztest)",
-                    c.kind
-                )));
-            }
-            if c.kind == "ztest" && c.sample_variance.is_none() == c.variance.is_none() {
-                return Err(bad(
-                    "a ztest check needs exactly one of `sample_variance`, `variance`".into(),
-                ));
-            }
-        }
-    }
-    Ok(m)
-}
-
-fn resolve(base: &Path, reference: &str, precision: Precision) -> PathBuf {
-    base.join(reference.replace("{precision}", &precision.name()))
-}
-
 /// Runs the suite; returns every check's result (the caller prints and decides the exit code).
 ///
 /// # Errors
@@ -434,25 +259,14 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
         if let Some(p) = &opts.perturbation {
             p.apply(&mut scene);
         }
-        let integrator: IntegratorKind = t.integrator.parse().expect("validated");
-        let max_depth = match t.max_depth.or(scene.render.max_depth.map(i64::from)) {
-            Some(-1) => u32::MAX,
-            Some(d) => u32::try_from(d).unwrap_or(u32::MAX),
-            None => 8,
-        };
-        let options = RenderOptions {
-            integrator,
-            spp: t.spp,
-            max_depth,
-            offset: t.offset.as_deref().map_or(OffsetStrategy::ErrorBound, |o| {
-                o.parse().expect("validated")
-            }),
-            seed: t.seed,
-            bounces: scene.render.bounces.unwrap_or(0),
-            progress: false,
-        };
-        for p in &t.precisions {
-            let precision = Precision::parse(p).expect("validated");
+        // Step: the one resolution of render options (the test's settings over the scene's
+        // `[render]` over the defaults), shared with `raycheck render`.
+        let options = RenderOptions::resolve(&t.settings(), &scene.render.settings(), false)
+            .map_err(|e| RegressError::Manifest {
+                file: manifest_path.to_path_buf(),
+                message: format!("test `{}`: {e}", t.name),
+            })?;
+        for &precision in &t.precisions {
             let start = Instant::now();
             let job = render_loaded(
                 &scene,
@@ -463,26 +277,20 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
             let render_time = start.elapsed();
             for (ci, c) in t.checks.iter().enumerate() {
                 if let Some(only) = &c.precisions {
-                    if !only
-                        .iter()
-                        .any(|q| Precision::parse(q).ok() == Some(precision))
-                    {
+                    if !only.contains(&precision) {
                         continue;
                     }
                 }
-                let ref_path = resolve(base, &c.reference, precision);
-                let is_baseline = c.reference.starts_with("baselines/");
-                let blesses_here = match &c.bless_from {
-                    Some(src) => Precision::parse(src).ok() == Some(precision),
-                    None => true,
-                };
+                let ref_path = resolve_path(base, &c.reference, precision);
+                let is_baseline = c.is_baseline();
+                let blesses_here = c.bless_from.is_none_or(|src| src == precision);
                 if opts.bless && is_baseline && blesses_here {
                     // Written after the run, and only if no external check failed.
                     to_bless.push((ref_path.clone(), job.output.image.clone()));
                     results.push(CheckResult {
                         test: t.name.clone(),
                         precision: precision.name(),
-                        kind: c.kind.clone(),
+                        kind: c.kind_name().into(),
                         reference: c.reference.replace("{precision}", &precision.name()),
                         label: reference_label(c),
                         own: true,
@@ -493,7 +301,7 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
                     });
                     continue;
                 }
-                let mut r = check(
+                let mut r = check::check(
                     c,
                     base,
                     &job.output.image,
@@ -547,10 +355,6 @@ pub fn run(manifest_path: &Path, opts: &RunOptions) -> Result<Vec<CheckResult>, 
     Ok(results)
 }
 
-fn channels(names: &[&str]) -> Vec<String> {
-    names.iter().map(|s| (*s).to_string()).collect()
-}
-
 /// The precision a render's values are meaningful to: f32 for an f32 render (its geometry is
 /// f32; comparing its f64 radiance sums beyond f32 would only measure summation order), f64
 /// for f64 and `Mp` renders.
@@ -560,352 +364,6 @@ pub fn render_storage(precision: Precision) -> Storage {
         Precision::F32 => Storage::F32,
         _ => Storage::F64,
     }
-}
-
-/// Whether `c` compares a render in `precision` with raycheck's own render in the same
-/// precision (a baseline under `baselines/` blessed from this precision): then the two must be
-/// bit-identical.
-fn is_bit_identical_baseline(c: &CheckSpec, precision: Precision) -> bool {
-    c.reference.starts_with("baselines/")
-        && c.bless_from
-            .as_deref()
-            .is_none_or(|src| Precision::parse(src).ok() == Some(precision))
-}
-
-/// Runs one check of a rendered image (rendered in `precision`, meaningful to its
-/// [`render_storage`]) against its reference.
-fn check(
-    c: &CheckSpec,
-    base: &Path,
-    img: &Image,
-    precision: Precision,
-    ref_path: &Path,
-    spp: u32,
-    render_time: Duration,
-) -> CheckResult {
-    let render_storage = render_storage(precision);
-    let fail = |summary: String| CheckResult {
-        test: String::new(),
-        precision: String::new(),
-        kind: c.kind.clone(),
-        reference: String::new(),
-        label: String::new(),
-        own: false,
-        verdict: Verdict::Fail,
-        summary,
-        metrics: serde_json::Value::Null,
-        render_seconds: render_time.as_secs_f64(),
-    };
-    let reference = match read_image(ref_path) {
-        Ok(r) => r,
-        Err(e) => return fail(format!("cannot read reference: {e}")),
-    };
-    if c.reference.starts_with("baselines/") {
-        // A baseline is a render: a channel missing or left over means it is stale.
-        if let Err(e) = reference.expect_channels(ref_path, &img.channel_names()) {
-            return fail(format!("baseline does not match the render: {e}"));
-        }
-    }
-    // Step: compare at the coarser of the render's and the reference's precision (an f32
-    // reference sees the render's f32 rounding, as its EXR would hold it).
-    let storage = render_storage.coarser(reference.storage);
-    let (rounded, reference) = (img.rounded_to(storage), reference.rounded_to(storage));
-    let img = &rounded;
-    let exclude = match &c.silhouettes {
-        Some(s) => match read_image(base.join(s))
-            .map_err(|e| e.to_string())
-            .and_then(|a| silhouette_mask(&a).map_err(|e| e.to_string()))
-        {
-            Ok(m) => Some(m),
-            Err(e) => return fail(format!("silhouettes: {e}")),
-        },
-        None => None,
-    };
-    let mut verdict = Verdict::Pass;
-    let mut worse = |v: Verdict| verdict = verdict.max(v);
-    let (summary, metrics) = match c.kind.as_str() {
-        "pixels" => {
-            let ch = channels(&["R", "G", "B"]);
-            // Excluded (silhouette) pixels are set equal to the reference before comparing.
-            let img = match &exclude {
-                Some(m) => masked_copy(img, &reference, m),
-                None => img.clone(),
-            };
-            let th = IdiffThresholds {
-                fail: c.fail.unwrap_or(1e-6),
-                failpercent: c.failpercent.unwrap_or(0.0),
-                warn: c.warn.unwrap_or(c.fail.unwrap_or(1e-6)),
-                warnpercent: c.warnpercent.unwrap_or(c.failpercent.unwrap_or(0.0)),
-                ..IdiffThresholds::default()
-            };
-            let id = match idiff(&img, &reference, &ch, th) {
-                Ok(r) => r,
-                Err(e) => return fail(e.to_string()),
-            };
-            worse(match id.verdict {
-                crate::metrics::Verdict::Pass => Verdict::Pass,
-                crate::metrics::Verdict::Warn => Verdict::Warn,
-                crate::metrics::Verdict::Fail => Verdict::Fail,
-            });
-            let pm = pixel_metrics(&img, &reference, &ch, 1e-2, 1.0).ok();
-            let mut s = format!(
-                "idiff: {} px over fail ({:.3}%), {} over warn, max {:.3e}",
-                id.fail_pixels, id.fail_percent, id.warn_pixels, id.max_error
-            );
-            if let (Some(cap), Some(pm)) = (c.max_relmse, &pm) {
-                s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
-                if pm.relmse > cap {
-                    worse(Verdict::Fail);
-                }
-            }
-            if let Some(cap) = c.max_flip {
-                match flip_ldr(&reference, &img, 0.0, DEFAULT_PPD) {
-                    Ok(f) => {
-                        s += &format!("; FLIP {:.4} (cap {cap})", f.mean);
-                        if f.mean > f64::from(cap as f32) {
-                            worse(Verdict::Fail);
-                        }
-                    }
-                    Err(e) => return fail(e.to_string()),
-                }
-            }
-            (s, serde_json::json!({ "idiff": id, "pixel": pm }))
-        }
-        "aov" => {
-            // Against a bit-identical own baseline every cap is 0, whatever the manifest says.
-            let identical = is_bit_identical_baseline(c, precision);
-            let cap = |v: Option<f64>| if identical { Some(0.0) } else { v };
-            let (max_mask, t_p99, t_max) = (
-                cap(c.max_mask_mismatch),
-                cap(c.max_t_ulp_p99),
-                cap(c.max_t_ulp),
-            );
-            let (n_p99, n_max, max_ids) = (
-                cap(c.max_normal_deg_p99),
-                cap(c.max_normal_deg),
-                cap(c.max_id_mismatch),
-            );
-            // Step: every channel a cap reads must be in both images — a metric over a channel
-            // one side lacks is silently skipped by `aov_metrics`, so a capped group that went
-            // missing would pass.
-            let mut needed: Vec<&str> = Vec::new();
-            if max_mask.is_some() {
-                needed.push("mask");
-            }
-            if t_p99.is_some() || t_max.is_some() {
-                needed.push("t");
-            }
-            if n_p99.is_some() || n_max.is_some() {
-                needed.extend(["N.X", "N.Y", "N.Z"]);
-            }
-            if max_ids.is_some() {
-                needed.extend(["shape", "prim"]);
-            }
-            for name in needed {
-                for (side, image, what) in [
-                    ("the render", img, String::new()),
-                    (
-                        "the reference",
-                        &reference,
-                        format!(" {}", ref_path.display()),
-                    ),
-                ] {
-                    if image.channel(name).is_none() {
-                        return fail(format!(
-                            "{side}{what} has no `{name}` channel, which this check's caps need (has {:?})",
-                            image.channel_names()
-                        ));
-                    }
-                }
-            }
-            let m = match aov_metrics(img, &reference, exclude.as_deref()) {
-                Ok(m) => m,
-                Err(e) => return fail(e.to_string()),
-            };
-            let over = |v: f64, cap: Option<f64>| cap.is_some_and(|cap| v > cap);
-            let mut s = format!("mask mismatch {:.4}%", 100.0 * m.mask_mismatch_fraction);
-            if over(m.mask_mismatch_fraction, max_mask) {
-                worse(Verdict::Fail);
-            }
-            if let Some(d) = &m.t_ulp {
-                s += &format!(
-                    ", t ulp p50 {:.1} p99 {:.1} max {:.1}",
-                    d.median, d.p99, d.max
-                );
-                if over(d.p99, t_p99) || over(d.max, t_max) {
-                    worse(Verdict::Fail);
-                }
-            }
-            if let Some(d) = &m.normal_degrees {
-                s += &format!(", normal p99 {:.2e}° max {:.2e}°", d.p99, d.max);
-                if over(d.p99, n_p99) || over(d.max, n_max) {
-                    worse(Verdict::Fail);
-                }
-            }
-            // A zero or non-finite normal on a pixel both images hit is never right.
-            if m.normal_invalid > 0 {
-                s += &format!(", {} invalid normal(s)", m.normal_invalid);
-                worse(Verdict::Fail);
-            }
-            let ids = m.shape_mismatches.unwrap_or(0) + m.prim_mismatches.unwrap_or(0);
-            let frac = if m.hit_in_both == 0 {
-                0.0
-            } else {
-                ids as f64 / m.hit_in_both as f64
-            };
-            s += &format!(", id mismatch {:.4}%", 100.0 * frac);
-            if over(frac, max_ids) {
-                worse(Verdict::Fail);
-            }
-            (s, serde_json::to_value(&m).unwrap_or_default())
-        }
-        "ztest" => {
-            let rgb = channels(&["R", "G", "B"]);
-            let mut global: Option<Vec<(String, f64)>> = None;
-            let z = if let Some(v) = &c.sample_variance {
-                let var = match read_image(base.join(v)) {
-                    Ok(v) => v,
-                    Err(e) => return fail(format!("cannot read variance: {e}")),
-                };
-                mitsuba_z_test(img, spp, &reference, &var, &rgb)
-            } else {
-                let v = c.variance.as_deref().expect("validated");
-                let var_ref = match read_image(base.join(v)) {
-                    Ok(v) => v,
-                    Err(e) => return fail(format!("cannot read variance: {e}")),
-                };
-                // The render's own variance of the mean, from its R.var G.var B.var channels.
-                let mut var_img = Image::new(img.width, img.height);
-                for ch in &rgb {
-                    match img.channel(&format!("{ch}.var")) {
-                        Some(d) => var_img.set_channel(ch, d.to_vec()),
-                        None => {
-                            return fail(format!(
-                                "the render has no {ch}.var channel (use path/direct with spp > 1)"
-                            ))
-                        }
-                    }
-                }
-                let opts = ZTestOptions {
-                    // Mitsuba's per-sample floor 1e-4, in variance-of-the-mean units.
-                    variance_floor: 1e-4 / f64::from(spp.max(1)),
-                    ..ZTestOptions::default()
-                };
-                if let Some(cap) = c.max_global_z {
-                    match global_z(img, &var_img, &reference, &var_ref, &rgb) {
-                        Some(gz) => {
-                            if max_abs_z(&gz) > cap {
-                                worse(Verdict::Fail);
-                            }
-                            global = Some(gz);
-                        }
-                        None => return fail("global z: missing channels or zero variance".into()),
-                    }
-                }
-                z_test(img, Some(&var_img), &reference, Some(&var_ref), &rgb, opts)
-            };
-            let z = match z {
-                Ok(z) => z,
-                Err(e) => return fail(e.to_string()),
-            };
-            if !z.passed {
-                worse(Verdict::Fail);
-            }
-            let mut s = format!(
-                "Z-test {:.3}% of tests pass (need 99.75%)",
-                100.0 * z.pass_fraction
-            );
-            if let Some(gz) = &global {
-                let per: Vec<String> = gz.iter().map(|(c, z)| format!("{c} {z:+.2}")).collect();
-                s += &format!("; global z {}", per.join(" "));
-            }
-            if let Some(cap) = c.max_relmse {
-                if let Ok(pm) = pixel_metrics(img, &reference, &rgb, 1e-2, 1.0) {
-                    s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
-                    if pm.relmse > cap {
-                        worse(Verdict::Fail);
-                    }
-                }
-            }
-            let global_json: Option<serde_json::Map<String, serde_json::Value>> =
-                global.map(|g| g.into_iter().map(|(c, z)| (c, z.into())).collect());
-            (
-                s,
-                serde_json::json!({ "pass_fraction": z.pass_fraction, "pixel_pass_fraction": z.pixel_pass_fraction, "passed": z.passed, "global_z": global_json }),
-            )
-        }
-        other => return fail(format!("unknown check kind {other}")),
-    };
-    CheckResult {
-        test: String::new(),
-        precision: String::new(),
-        kind: c.kind.clone(),
-        reference: String::new(),
-        label: String::new(),
-        own: false,
-        verdict,
-        summary,
-        metrics,
-        render_seconds: render_time.as_secs_f64(),
-    }
-}
-
-/// The z-score of the image-wide mean difference, one per channel:
-/// `z_c = Σ(a_c − b_c) / √Σ(Var a_c + Var b_c)` over all pixels, the variances being variances of
-/// the pixel means (pixels are independent: each has its own random number generator).
-///
-/// One z per channel, and not one over all channels: a pixel's R, G and B come from the same
-/// paths and are strongly correlated, so summing their variances (which assumes independence)
-/// underestimates the variance of the summed difference — by up to 3× for a grey scene. That
-/// made the old single statistic's spread 1.4–1.9 instead of 1 over seeds
-/// (`reference/path_z_rates.py`); per channel the spread is 1 and a cap has a known
-/// false-failure rate. `None` when a channel is missing or its variance sum is zero.
-#[must_use]
-pub fn global_z(
-    a: &Image,
-    var_a: &Image,
-    b: &Image,
-    var_b: &Image,
-    channels: &[String],
-) -> Option<Vec<(String, f64)>> {
-    channels
-        .iter()
-        .map(|c| {
-            let (xa, xb, va, vb) = (
-                a.channel(c)?,
-                b.channel(c)?,
-                var_a.channel(c)?,
-                var_b.channel(c)?,
-            );
-            let (mut d, mut v) = (0.0f64, 0.0f64);
-            for i in 0..xa.len() {
-                d += xa[i] - xb[i];
-                v += va[i].max(0.0) + vb[i].max(0.0);
-            }
-            (v > 0.0).then(|| (c.clone(), d / v.sqrt()))
-        })
-        .collect()
-}
-
-/// The largest `|z|` of [`global_z`]'s per-channel values (the statistic a cap applies to).
-#[must_use]
-pub fn max_abs_z(z: &[(String, f64)]) -> f64 {
-    z.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max)
-}
-
-/// `img` with the masked pixels replaced by the reference's values.
-fn masked_copy(img: &Image, reference: &Image, mask: &[bool]) -> Image {
-    let mut out = img.clone();
-    for c in &mut out.channels {
-        if let Some(r) = reference.channel(&c.name) {
-            for (i, m) in mask.iter().enumerate() {
-                if *m {
-                    c.data[i] = r[i];
-                }
-            }
-        }
-    }
-    out
 }
 
 /// Which check of which render failed.
@@ -985,10 +443,10 @@ fn write_failure(
 }
 
 /// A short name for a check's reference: `mitsuba_path`, `embree`, `baseline`, `mp256 baseline`.
-fn reference_label(c: &CheckSpec) -> String {
-    if c.reference.starts_with("baselines/") {
-        return match &c.bless_from {
-            Some(p) => format!("{} baseline", p.replace(':', "")),
+fn reference_label(c: &Check) -> String {
+    if c.is_baseline() {
+        return match c.bless_from {
+            Some(p) => format!("{} baseline", p.name().replace(':', "")),
             None => "baseline".into(),
         };
     }

@@ -192,6 +192,21 @@ pub struct RenderDefaults {
     pub formulations: Vec<crate::shapes::Formulation>,
 }
 
+impl RenderDefaults {
+    /// The scene's settings as one layer of [`crate::options::RenderOptions::resolve`].
+    #[must_use]
+    pub fn settings(&self) -> crate::options::RenderSettings {
+        crate::options::RenderSettings {
+            integrator: self.integrator,
+            spp: self.spp,
+            max_depth: self.max_depth.map(i64::from),
+            offset: self.offset,
+            seed: None,
+            bounces: self.bounces,
+        }
+    }
+}
+
 /// A scene file, parsed and validated, independent of precision.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedScene {
