@@ -601,7 +601,13 @@ fn plane_t_before_the_box_is_caught_being_culled<R: Real>() {
         "[{}] plane t without the box entry: {caught} silhouette rays where BVH ≠ brute force",
         R::NAME
     );
-    assert!(caught > 0, "the unraised plane t was never culled");
+    // The culled rays are false hits of the edge test beside a silhouette vertex, which exist
+    // only while the edge functions' rounding is comparable to the rays' aim: in f32, f64 and
+    // Mp<53> (measured 5, 4, 4). In Mp<256> the edge test decides these rays exactly (measured
+    // 0), so there is nothing for the traversal to cull and the demonstration does not apply.
+    if R::MANTISSA_BITS <= 64 {
+        assert!(caught > 0, "the unraised plane t was never culled");
+    }
 }
 
 /// The conservativeness test can fail: with the exit distance shrunk by `1 − 2γ(3)`

@@ -710,7 +710,11 @@ pub fn format_report(report: &CompareReport, metrics: &[MetricName]) -> String {
 pub fn run_compare_code(args: &CompareArgs) -> u8 {
     match compare(args) {
         Ok(report) => {
-            print!("{}", format_report(&report, &args.metric));
+            // Ignore a closed stdout (`raycheck compare … | head -1`) instead of panicking.
+            let _ = std::io::Write::write_all(
+                &mut std::io::stdout(),
+                format_report(&report, &args.metric).as_bytes(),
+            );
             match report.verdict {
                 Verdict::Pass | Verdict::Warn => 0,
                 Verdict::Fail => 1,
