@@ -179,7 +179,10 @@ fn cmd_regress(args: &RegressArgs) -> Result<ExitCode, String> {
         raycheck::regress::run(&args.manifest, &opts)
     })?
     .map_err(|e| e.to_string())?;
-    say!("{}", raycheck::regress::table(&results).trim_end_matches('\n'));
+    say!(
+        "{}",
+        raycheck::regress::table(&results).trim_end_matches('\n')
+    );
     let summary = args.out_dir.join("summary.json");
     raycheck::regress::write_summary(&summary, &results).map_err(|e| e.to_string())?;
     say!(
