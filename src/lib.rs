@@ -14,6 +14,8 @@
 //! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
 //! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
 //! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
+//! - [`testkit`]: what tests, fuzz targets and `raycheck probe` share (meshes, queries, surveys;
+//!   with the `testkit` feature also proptest strategies and the fuzz judges).
 
 pub mod accel;
 pub mod geometry;
@@ -28,6 +30,7 @@ pub mod regress;
 pub mod render;
 pub mod scene;
 pub mod shapes;
+pub mod testkit;
 
 pub use geometry::{Ray, Vec3};
 pub use real::{Interval, Mp, Real};
