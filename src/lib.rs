@@ -10,7 +10,8 @@
 //! - [`geometry`]: [`Vec3`], [`Ray`].
 //! - [`shapes`]: one primitive per file, every textbook formulation side by side
 //!   ([`shapes::Formulation::ALL`]).
-//! - [`oracle`]: exact answers and ULP errors against them.
+//! - [`exact`]: exact numbers (rational and quadratic-irrational `t`, per-family exact solvers,
+//!   ULP errors); [`oracle`]: exact answers for shapes, built on it.
 //! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
 //! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
 //! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
@@ -18,6 +19,7 @@
 //!   with the `testkit` feature also proptest strategies and the fuzz judges).
 
 pub mod accel;
+pub mod exact;
 pub mod geometry;
 pub mod image;
 pub mod metrics;

@@ -269,8 +269,15 @@ impl<R: Real> Quadric<R> {
     /// The undecided case: the oracle's exact nearest hit, its `t` rounded to `R` (dropped in the
     /// rare case that rounding carries it out of the open range).
     fn exact_hit(&self, m: QuadricMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
-        let shape = super::Shape::Quadric(self.clone());
-        let exact = crate::oracle::exact_hit(&shape, ray, t_min, t_max)?;
+        let exact = crate::exact::quadric_hit(
+            &self.coef,
+            &self.origin,
+            &self.bounds.min,
+            &self.bounds.max,
+            ray,
+            t_min,
+            t_max,
+        )?;
         let t: R = exact.t.round();
         if !in_range(&t, t_min, t_max) {
             return None;
