@@ -14,10 +14,13 @@
 //! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
 //! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
 //! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
+//! - [`cli`]: the `raycheck` command line, one module per subcommand (`src/main.rs` calls
+//!   [`cli::main`]).
 //! - [`testkit`]: what tests, fuzz targets and `raycheck probe` share (meshes, queries, surveys;
 //!   with the `testkit` feature also proptest strategies and the fuzz judges).
 
 pub mod accel;
+pub mod cli;
 pub mod geometry;
 pub mod image;
 pub mod metrics;

@@ -24,6 +24,25 @@ pub enum IntegratorKind {
 }
 
 impl IntegratorKind {
+    /// Every integrator, in the order the command line lists them (the one list: the help of
+    /// `--integrator` and the parse error are generated from it).
+    pub const ALL: [IntegratorKind; 4] = [
+        IntegratorKind::Whitted,
+        IntegratorKind::Aov,
+        IntegratorKind::Direct,
+        IntegratorKind::Path,
+    ];
+
+    /// The names of [`IntegratorKind::ALL`] as a sentence: "whitted, aov, direct or path".
+    #[must_use]
+    pub fn choices() -> String {
+        let names: Vec<&str> = Self::ALL.iter().map(|k| k.name()).collect();
+        match names.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+            _ => names.join(""),
+        }
+    }
+
     /// The command-line name.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -45,15 +64,15 @@ impl fmt::Display for IntegratorKind {
 impl FromStr for IntegratorKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "whitted" => Ok(IntegratorKind::Whitted),
-            "aov" => Ok(IntegratorKind::Aov),
-            "direct" => Ok(IntegratorKind::Direct),
-            "path" => Ok(IntegratorKind::Path),
-            _ => Err(format!(
-                "unknown integrator `{s}`; expected whitted, aov, direct or path"
-            )),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown integrator `{s}`; expected {}",
+                    IntegratorKind::choices()
+                )
+            })
     }
 }
 

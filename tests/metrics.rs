@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Parser;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
+use raycheck::cli::compare::{compare, format_report, run_compare_code, CompareArgs};
 use raycheck::image::tonemap::tonemap_rgb8;
 use raycheck::image::{
     read_png, srgb_decode, srgb_encode, write_exr, write_npz, write_png_bytes, Image, Storage,
@@ -14,7 +15,6 @@ use raycheck::image::{
 use raycheck::metrics::aov::{
     angle_degrees, aov_metrics, silhouette_mask, ulp_distance, ulp_distance_f32, ulp_distance_f64,
 };
-use raycheck::metrics::cli::{compare, format_report, run_compare_code, CompareArgs};
 use raycheck::metrics::flip::{flip_ldr, flip_srgb8, DEFAULT_PPD};
 use raycheck::metrics::heatmap::{
     heatmap_rgb8, magma, write_heatmap, HeatmapScale, NON_FINITE_COLOUR,
@@ -891,7 +891,7 @@ fn compare_runs_the_z_test_with_variance_images() {
     assert!(report.idiff.is_none(), "idiff was not asked for");
     assert_eq!(
         report.heatmap.as_ref().unwrap().source,
-        raycheck::metrics::cli::HeatmapSource::Z
+        raycheck::cli::compare::HeatmapSource::Z
     );
     assert_eq!(run_compare_code(&z("img.exr")), 0);
     assert_eq!(run_compare_code(&z("biased.exr")), 1);

@@ -305,3 +305,16 @@ pub fn t_ulp_map(test: &Image, reference: &Image) -> Option<Vec<f32>> {
         .collect();
     Some(map)
 }
+
+/// The demo's summary of two AOV renders' agreement, from [`aov_metrics`] over every pixel:
+/// pixels whose hit mask or shape id differ, and the largest relative `t` difference
+/// `|t_a − t_b| / |t_b|` over pixels hit in both (0 when there are none).
+///
+/// # Errors
+/// As [`aov_metrics`]: a size mismatch, or an image without hit information.
+pub fn aov_diff(test: &Image, reference: &Image) -> Result<(usize, f64), MetricError> {
+    let m = aov_metrics(test, reference, None)?;
+    let mismatches = m.mask_mismatches + m.shape_mismatches.unwrap_or(0);
+    let max_relative = m.t_relative.map_or(0.0, |d| d.max);
+    Ok((mismatches, max_relative))
+}

@@ -2,8 +2,10 @@
 //! that `raycheck compare` prints and `raycheck regress` judges against a manifest's caps.
 //!
 //! A front end says which metrics it wants in a [`Request`] (with their parameters), and
-//! [`compute`] returns them in [`Metrics`]; thresholds and verdicts stay with the front end
-//! (idiff carries its own, being idiff's).
+//! [`compute`] returns them in [`Metrics`]; which caps apply stays with the front end (idiff
+//! carries its own thresholds, being idiff's), and every front end turns a metric and its cap
+//! into a verdict with the same functions ([`over_cap`], [`cap_verdict`], [`ztest_verdict`],
+//! [`worst`]).
 
 use serde::Serialize;
 
@@ -13,7 +15,7 @@ use super::idiff::{idiff, IdiffResult, IdiffThresholds};
 use super::pixel::{pixel_metrics, PixelMetrics};
 use super::ssim::ssim_luma;
 use super::ztest::{mitsuba_z_test, z_test, ZTestOptions, ZTestResult};
-use super::MetricError;
+use super::{MetricError, Verdict};
 use crate::image::{Image, Storage};
 
 /// The two images of a comparison, both rounded to the coarser of their precisions (an f32
@@ -247,4 +249,38 @@ pub fn masked_copy(img: &Image, reference: &Image, mask: &[bool]) -> Image {
         }
     }
     out
+}
+
+/// Whether `value` is over `cap` — the one cap test of `compare` and `regress`. No cap: never.
+/// NaN is over every cap (the test is `!(value <= cap)`), so a metric that came out undefined
+/// never passes.
+#[must_use]
+pub fn over_cap(value: f64, cap: Option<f64>) -> bool {
+    cap.is_some_and(|cap| !(value <= cap))
+}
+
+/// The verdict of `value` against `cap`: FAIL when [`over_cap`], else PASS.
+#[must_use]
+pub fn cap_verdict(value: f64, cap: f64) -> Verdict {
+    if over_cap(value, Some(cap)) {
+        Verdict::Fail
+    } else {
+        Verdict::Pass
+    }
+}
+
+/// The Z-test's verdict: PASS when enough of its tests passed ([`ZTestResult::passed`]).
+#[must_use]
+pub fn ztest_verdict(z: &ZTestResult) -> Verdict {
+    if z.passed {
+        Verdict::Pass
+    } else {
+        Verdict::Fail
+    }
+}
+
+/// The worst of `verdicts` (PASS when there are none): a comparison's overall verdict.
+#[must_use]
+pub fn worst(verdicts: impl IntoIterator<Item = Verdict>) -> Verdict {
+    verdicts.into_iter().max().unwrap_or(Verdict::Pass)
 }

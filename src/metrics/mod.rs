@@ -11,10 +11,9 @@
 //! - [`aov`]: geometric AOV agreement (mask, `t` in ULP, normal angle, ids).
 //! - [`idiff`]: OpenImageIO `idiff`'s fail/warn thresholds and verdict.
 //! - [`heatmap`]: error maps as PNGs with the magma colour map.
-//! - [`cli`]: the `raycheck compare` front end.
+//! - the `raycheck compare` front end is [`crate::cli::compare`].
 
 pub mod aov;
-pub mod cli;
 pub mod engine;
 pub mod flip;
 pub mod heatmap;

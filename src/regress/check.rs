@@ -10,7 +10,8 @@ use super::{render_storage, CheckResult, Verdict};
 use crate::image::{read_image, Image};
 use crate::metrics::aov::silhouette_mask;
 use crate::metrics::engine::{
-    compute, masked_copy, max_abs_z, render_variance, Pair, PixelParams, Request, ZVariance,
+    compute, masked_copy, max_abs_z, over_cap, render_variance, ztest_verdict, Pair, PixelParams,
+    Request, ZVariance,
 };
 use crate::metrics::flip::DEFAULT_PPD;
 use crate::metrics::idiff::IdiffThresholds;
@@ -134,18 +135,14 @@ fn pixels(p: &PixelsCheck, mut pair: Pair, exclude: Option<&[bool]>) -> Result<J
     };
     let m = compute(&pair, &request).map_err(|e| e.to_string())?;
     let (id, pm) = (m.idiff.expect("requested"), m.pixel.expect("requested"));
-    let mut verdict = match id.verdict {
-        crate::metrics::Verdict::Pass => Verdict::Pass,
-        crate::metrics::Verdict::Warn => Verdict::Warn,
-        crate::metrics::Verdict::Fail => Verdict::Fail,
-    };
+    let mut verdict = Verdict::from(id.verdict);
     let mut s = format!(
         "idiff: {} px over fail ({:.3}%), {} over warn, max {:.3e}",
         id.fail_pixels, id.fail_percent, id.warn_pixels, id.max_error
     );
     if let Some(cap) = p.max_relmse {
         s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
-        if pm.relmse > cap {
+        if over_cap(pm.relmse, Some(cap)) {
             verdict = Verdict::Fail;
         }
     }
@@ -153,7 +150,7 @@ fn pixels(p: &PixelsCheck, mut pair: Pair, exclude: Option<&[bool]>) -> Result<J
         s += &format!("; FLIP {:.4} (cap {cap})", f.mean);
         // Step: FLIP works in f32, so the cap is compared as its f32 value (a cap written as
         // FLIP's own printed mean must not fail by the f64 digits f32 cannot hold).
-        if f.mean > f64::from(cap as f32) {
+        if over_cap(f.mean, Some(f64::from(cap as f32))) {
             verdict = Verdict::Fail;
         }
     }
@@ -218,7 +215,7 @@ fn aov(
         .aov
         .expect("requested");
     let mut verdict = Verdict::Pass;
-    let over = |v: f64, cap: Option<f64>| cap.is_some_and(|cap| v > cap);
+    let over = over_cap;
     let mut s = format!("mask mismatch {:.4}%", 100.0 * m.mask_mismatch_fraction);
     if over(m.mask_mismatch_fraction, max_mask) {
         verdict = Verdict::Fail;
@@ -299,13 +296,9 @@ fn ztest(z: &ZtestCheck, base: &Path, pair: &Pair, spp: u32) -> Result<Judged, S
     };
     let m = compute(pair, &request).map_err(|e| e.to_string())?;
     let zr = m.ztest.expect("requested");
-    let mut verdict = if zr.passed {
-        Verdict::Pass
-    } else {
-        Verdict::Fail
-    };
+    let mut verdict = Verdict::from(ztest_verdict(&zr));
     if let (Some(cap), Some(gz)) = (max_global_z, &m.global_z) {
-        if max_abs_z(gz) > cap {
+        if over_cap(max_abs_z(gz), Some(cap)) {
             verdict = Verdict::Fail;
         }
     }
@@ -327,7 +320,7 @@ fn ztest(z: &ZtestCheck, base: &Path, pair: &Pair, spp: u32) -> Result<Judged, S
         // Z-test above already ran on the same channels) adds nothing.
         if let Ok(Some(pm)) = compute(pair, &pixel).map(|m| m.pixel) {
             s += &format!("; relMSE {:.3e} (cap {cap:.1e})", pm.relmse);
-            if pm.relmse > cap {
+            if over_cap(pm.relmse, Some(cap)) {
                 verdict = Verdict::Fail;
             }
         }

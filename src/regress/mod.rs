@@ -65,6 +65,16 @@ pub enum Verdict {
     Fail,
 }
 
+impl From<crate::metrics::Verdict> for Verdict {
+    fn from(v: crate::metrics::Verdict) -> Self {
+        match v {
+            crate::metrics::Verdict::Pass => Verdict::Pass,
+            crate::metrics::Verdict::Warn => Verdict::Warn,
+            crate::metrics::Verdict::Fail => Verdict::Fail,
+        }
+    }
+}
+
 impl std::fmt::Display for Verdict {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {

@@ -1,27 +1,31 @@
-//! The `raycheck compare` front end: load two images (EXR, NPZ or PNG), compute the metrics that
-//! apply, print a table, optionally write a heatmap and a JSON report, and turn the verdict into
-//! an exit code (0 PASS/WARN, 1 FAIL, 2 bad input).
+//! `raycheck compare`: load two images (EXR, NPZ or PNG), have the comparison engine
+//! ([`crate::metrics::engine`]) compute the metrics that apply, print a table
+//! ([`super::compare_report`]), optionally write a heatmap and a JSON report, and turn the
+//! verdict into an exit code (0 PASS/WARN, 1 FAIL, 2 bad input).
 //!
 //! The comparison runs at the coarser precision of the two inputs: two `.npz` files in f64;
 //! as soon as one is an `.exr` or `.png` (f32), both are rounded to f32 first.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use serde::Serialize;
 
-use super::aov::{has_aov_channels, silhouette_mask, t_ulp_map, AovMetrics};
-use super::engine::{compute, Metrics, Pair, PixelParams, Request, ZVariance};
-use super::flip::{flip_ldr, FlipResult, DEFAULT_PPD};
-use super::heatmap::{write_heatmap, HeatmapScale};
-use super::idiff::{IdiffResult, IdiffThresholds};
-use super::pixel::{abs_diff_map, PixelMetrics, DEFAULT_PEAK, RELMSE_EPSILON};
-use super::stats::Distribution;
-use super::ztest::{ZTestOptions, ZTestResult};
-use super::{default_channels, paired_channels, MetricError, Side, Verdict};
-use crate::image::{read_image, write_atomic, Image, ImageError, Storage};
+use super::compare_report::sci;
+pub use super::compare_report::{format_report, Check, CompareReport, HeatmapInfo};
+use super::{report_error, CliError};
+use crate::image::{read_image, write_atomic, Image, ImageError};
+use crate::metrics::aov::{has_aov_channels, silhouette_mask, t_ulp_map};
+use crate::metrics::engine::{
+    cap_verdict, compute, worst, ztest_verdict, Metrics, Pair, PixelParams, Request, ZVariance,
+};
+use crate::metrics::flip::{flip_ldr, DEFAULT_PPD};
+use crate::metrics::heatmap::{write_heatmap, HeatmapScale};
+use crate::metrics::idiff::IdiffThresholds;
+use crate::metrics::pixel::{abs_diff_map, DEFAULT_PEAK, RELMSE_EPSILON};
+use crate::metrics::ztest::ZTestOptions;
+use crate::metrics::{default_channels, paired_channels, MetricError, Side, Verdict};
 
 /// A metric `raycheck compare` can compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -137,73 +141,9 @@ pub struct CompareArgs {
     pub json: Option<PathBuf>,
 }
 
-/// One thresholded check and its outcome.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Check {
-    /// Which check (`idiff`, `ztest`, `relmse`).
-    pub name: String,
-    /// Its verdict.
-    pub verdict: Verdict,
-    /// One line on why.
-    pub detail: String,
-}
-
-/// The heatmap that was written.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct HeatmapInfo {
-    /// The PNG.
-    pub path: PathBuf,
-    /// What it shows.
-    pub source: HeatmapSource,
-    /// Its colour scale.
-    pub scale: HeatmapScale,
-}
-
-/// Everything `raycheck compare` computed.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CompareReport {
-    /// Image under test.
-    pub a: PathBuf,
-    /// Reference image.
-    pub b: PathBuf,
-    /// Width in pixels.
-    pub width: usize,
-    /// Height in pixels.
-    pub height: usize,
-    /// The precision the comparison ran at: the coarser of the two inputs'.
-    pub storage: Storage,
-    /// Channels of the pixel metrics, idiff and the Z-test.
-    pub channels: Vec<String>,
-    /// MSE, RMSE, relMSE, PSNR, mean/max absolute error.
-    pub pixel: Option<PixelMetrics>,
-    /// SSIM on display luma.
-    pub ssim: Option<f64>,
-    /// LDR-FLIP.
-    pub flip: Option<FlipResult>,
-    /// Z-test.
-    pub ztest: Option<ZTestResult>,
-    /// Geometric AOV metrics.
-    pub aov: Option<AovMetrics>,
-    /// idiff.
-    pub idiff: Option<IdiffResult>,
-    /// The thresholded checks.
-    pub checks: Vec<Check>,
-    /// The worst verdict of the checks (PASS when there are none).
-    pub verdict: Verdict,
-    /// The heatmap, when one was written.
-    pub heatmap: Option<HeatmapInfo>,
-}
-
-/// Bad input: the message names the file and, where it applies, the channel.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct InputError(pub String);
-
-impl From<ImageError> for InputError {
-    fn from(e: ImageError) -> Self {
-        InputError(e.to_string())
-    }
-}
+/// Bad input to `compare` (the message names the file and, where it applies, the channel):
+/// the command line's one error type.
+pub type InputError = CliError;
 
 /// The loaded inputs.
 struct Inputs {
@@ -214,7 +154,7 @@ struct Inputs {
 }
 
 /// Turns a metric error into a message that names the files.
-fn describe(err: &MetricError, args: &CompareArgs) -> InputError {
+fn describe(err: &MetricError, args: &CompareArgs) -> CliError {
     let file = |side: Side| -> String {
         let p = match side {
             Side::A => Some(&args.a),
@@ -224,7 +164,7 @@ fn describe(err: &MetricError, args: &CompareArgs) -> InputError {
         };
         p.map_or_else(|| side.to_string(), |p| p.display().to_string())
     };
-    InputError(match err {
+    CliError::Input(match err {
         MetricError::MissingChannel {
             side,
             channel,
@@ -256,10 +196,10 @@ fn describe(err: &MetricError, args: &CompareArgs) -> InputError {
 }
 
 /// Loads the inputs named by `args`, `a` and `b` rounded to the coarser of their precisions.
-fn load(args: &CompareArgs) -> Result<Inputs, InputError> {
+fn load(args: &CompareArgs) -> Result<Inputs, CliError> {
     let a = read_image(&args.a)?;
     let b = read_image(&args.b)?;
-    let var = |p: &Option<PathBuf>| -> Result<Option<Image>, InputError> {
+    let var = |p: &Option<PathBuf>| -> Result<Option<Image>, CliError> {
         p.as_ref().map(read_image).transpose().map_err(Into::into)
     };
     Ok(Inputs {
@@ -274,12 +214,12 @@ fn load(args: &CompareArgs) -> Result<Inputs, InputError> {
 /// # Errors
 /// [`InputError`] for bad input: a missing or unreadable file, a size mismatch, a missing
 /// channel, a metric asked for that does not apply, or an output that cannot be written.
-pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
+pub fn compare(args: &CompareArgs) -> Result<CompareReport, CliError> {
     let inputs = load(args)?;
     let pair = &inputs.pair;
     let (a, b) = (&pair.a, &pair.b);
     let err = |e: MetricError| describe(&e, args);
-    super::check_size(b, a, Side::A).map_err(err)?;
+    crate::metrics::check_size(b, a, Side::A).map_err(err)?;
 
     let explicit: Vec<MetricName> = args
         .metric
@@ -293,7 +233,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     let displayable = a.display_planes().is_some() && b.display_planes().is_some();
     let aov_inputs = has_aov_channels(a) && has_aov_channels(b);
     if args.mitsuba_spp.is_some() && (inputs.var_b.is_none() || inputs.var_a.is_some()) {
-        return Err(InputError(
+        return Err(CliError::Input(
             "--mitsuba-spp needs --variance-b (the reference's per-sample variance) and no \
              --variance-a"
                 .into(),
@@ -325,7 +265,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     let colour = |m: MetricName| (auto && displayable) || explicit.contains(&m);
     let ztest = if (auto && has_variance) || explicit.contains(&MetricName::Ztest) {
         if !has_variance {
-            return Err(InputError(
+            return Err(CliError::Input(
                 "the Z-test needs --variance-a and/or --variance-b".into(),
             ));
         }
@@ -399,11 +339,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     if let Some(z) = &ztest {
         checks.push(Check {
             name: "ztest".into(),
-            verdict: if z.passed {
-                Verdict::Pass
-            } else {
-                Verdict::Fail
-            },
+            verdict: ztest_verdict(z),
             detail: format!(
                 "{:.4}% of tests pass (need {:.2}%), α per pixel {}, min p {}",
                 100.0 * z.pass_fraction,
@@ -416,19 +352,11 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     if let (Some(limit), Some(p)) = (args.max_relmse, &pixel) {
         checks.push(Check {
             name: "relmse".into(),
-            verdict: if p.relmse <= limit {
-                Verdict::Pass
-            } else {
-                Verdict::Fail
-            },
+            verdict: cap_verdict(p.relmse, limit),
             detail: format!("relMSE {} vs limit {}", sci(p.relmse), sci(limit)),
         });
     }
-    let verdict = checks
-        .iter()
-        .map(|c| c.verdict)
-        .max()
-        .unwrap_or(Verdict::Pass);
+    let verdict = worst(checks.iter().map(|c| c.verdict));
 
     let mut report = CompareReport {
         a: args.a.clone(),
@@ -452,7 +380,7 @@ pub fn compare(args: &CompareArgs) -> Result<CompareReport, InputError> {
     }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)
-            .map_err(|e| InputError(format!("{}: JSON: {e}", path.display())))?;
+            .map_err(|e| CliError::Input(format!("{}: JSON: {e}", path.display())))?;
         write_atomic(path, |w| {
             w.write_all(text.as_bytes())
                 .and_then(|()| w.write_all(b"\n"))
@@ -473,7 +401,7 @@ fn heatmap(
     a: &Image,
     b: &Image,
     channels: &[String],
-) -> Result<HeatmapInfo, InputError> {
+) -> Result<HeatmapInfo, CliError> {
     let source = args.heatmap_of.unwrap_or(if report.ztest.is_some() {
         HeatmapSource::Z
     } else if report.flip.is_some() {
@@ -484,7 +412,7 @@ fn heatmap(
         HeatmapSource::Abs
     });
     let missing = |what: &str| {
-        InputError(format!(
+        CliError::Input(format!(
             "{}: a {what} heatmap needs the {what} metric (add it to --metric)",
             path.display()
         ))
@@ -511,7 +439,7 @@ fn heatmap(
             .ok_or_else(|| missing("ztest"))?
             .pixel_max_abs_z(),
         HeatmapSource::TUlp => t_ulp_map(a, b).ok_or_else(|| {
-            InputError(format!(
+            CliError::Input(format!(
                 "{}: a t-ulp heatmap needs `t` and hit information in both images",
                 path.display()
             ))
@@ -533,202 +461,34 @@ fn heatmap(
     })
 }
 
-/// A number in compact scientific notation (`inf` for infinity).
-fn sci(v: f64) -> String {
-    if v.is_infinite() {
-        if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else if v == 0.0 {
-        "0".into()
-    } else {
-        format!("{v:.4e}")
-    }
-}
-
-/// `median / p99 / max (n)` of a distribution.
-fn dist(d: Option<&Distribution>) -> String {
-    d.map_or_else(
-        || "-".into(),
-        |d| {
-            format!(
-                "median {}  p99 {}  max {}  (n = {})",
-                sci(d.median),
-                sci(d.p99),
-                sci(d.max),
-                d.count
-            )
-        },
-    )
-}
-
-/// The human-readable table of a report.
-#[must_use]
-pub fn format_report(report: &CompareReport, metrics: &[MetricName]) -> String {
-    let explicit: Vec<MetricName> = metrics
-        .iter()
-        .copied()
-        .filter(|m| *m != MetricName::All)
-        .collect();
-    let show = |m: MetricName| explicit.is_empty() || explicit.contains(&m);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "raycheck compare: {} (test) vs {} (reference), {}×{}, in {}, channels {}",
-        report.a.display(),
-        report.b.display(),
-        report.width,
-        report.height,
-        report.storage.name(),
-        report.channels.join(" ")
+/// Runs the comparison, prints the table (through the stdout-safe `say!`) and gives the
+/// verdict's exit status: 0 PASS/WARN, 1 FAIL.
+fn verdict_status(args: &CompareArgs) -> Result<u8, CliError> {
+    let report = compare(args)?;
+    say!(
+        "{}",
+        format_report(&report, &args.metric).trim_end_matches('\n')
     );
-    let mut row = |name: &str, value: String| {
-        let _ = writeln!(s, "  {name:<24} {value}");
-    };
-    if let Some(p) = &report.pixel {
-        if show(MetricName::Mse) {
-            row("MSE", sci(p.mse));
-        }
-        if show(MetricName::Rmse) {
-            row("RMSE", sci(p.rmse));
-        }
-        if show(MetricName::Relmse) {
-            row(
-                "relMSE",
-                format!("{}  (ε = {})", sci(p.relmse), p.relmse_epsilon),
-            );
-        }
-        if show(MetricName::Psnr) {
-            let v = if p.psnr_db.is_infinite() {
-                "inf".to_string()
-            } else {
-                format!("{:.3}", p.psnr_db)
-            };
-            row("PSNR [dB]", format!("{v}  (peak {})", p.peak));
-        }
-        if explicit.is_empty() {
-            row("mean |a-b|", sci(p.mean_abs_error));
-            row("max |a-b|", sci(p.max_abs_error));
-        }
-    }
-    if let Some(v) = report.ssim {
-        row("SSIM (display luma)", format!("{v:.6}"));
-    }
-    if let Some(f) = &report.flip {
-        row(
-            "FLIP (LDR)",
-            format!(
-                "mean {:.6}  weighted median {:.6}  q1 {:.6}  q3 {:.6}  min {:.6}  max {:.6}  (ppd {})",
-                f.mean, f.weighted_median, f.weighted_q1, f.weighted_q3, f.min, f.max, f.ppd
-            ),
-        );
-    }
-    if let Some(z) = &report.ztest {
-        row(
-            "Z-test",
-            format!(
-                "{}  {:.4}% of tests pass, {:.4}% of pixels; α/pixel {}; min p {}; max |z| {:.3}",
-                if z.passed { "pass" } else { "FAIL" },
-                100.0 * z.pass_fraction,
-                100.0 * z.pixel_pass_fraction,
-                sci(z.alpha_per_pixel),
-                sci(z.min_p_value),
-                z.max_abs_z
-            ),
-        );
-    }
-    if let Some(g) = &report.aov {
-        row(
-            "mask mismatches",
-            format!(
-                "{} of {} ({:.4}%), {} excluded",
-                g.mask_mismatches,
-                g.pixels_compared,
-                100.0 * g.mask_mismatch_fraction,
-                g.pixels_excluded
-            ),
-        );
-        row(
-            &format!("t error [{} ulp]", g.storage.name()),
-            dist(g.t_ulp.as_ref()),
-        );
-        row("t error [relative]", dist(g.t_relative.as_ref()));
-        row("normal error [deg]", dist(g.normal_degrees.as_ref()));
-        if let Some(m) = g.shape_mismatches {
-            row("shape id mismatches", m.to_string());
-        }
-        if let Some(m) = g.prim_mismatches {
-            row("prim id mismatches", m.to_string());
-        }
-    }
-    if let Some(r) = &report.idiff {
-        let psnr = if r.psnr_db.is_infinite() {
-            "inf".to_string()
-        } else {
-            format!("{:.3}", r.psnr_db)
-        };
-        let at = r.max_at.as_ref().map_or(String::new(), |m| {
-            format!(" @ ({}, {}, {})", m.x, m.y, m.channel)
-        });
-        row(
-            "idiff",
-            format!(
-                "mean {}  RMS {}  PSNR {psnr}  max {}{at}",
-                sci(r.mean_error),
-                sci(r.rms_error),
-                sci(r.max_error)
-            ),
-        );
-    }
-    for c in &report.checks {
-        row(
-            &format!("check {}", c.name),
-            format!("{}  {}", c.verdict, c.detail),
-        );
-    }
-    if let Some(h) = &report.heatmap {
-        row(
-            "heatmap",
-            format!(
-                "{} ({:?}; magma: {} = black … {} = pale yellow; cyan = non-finite)",
-                h.path.display(),
-                h.source,
-                h.scale.min,
-                h.scale.max
-            ),
-        );
-    }
-    let _ = writeln!(s, "verdict: {}", report.verdict);
-    s
+    Ok(match report.verdict {
+        Verdict::Pass | Verdict::Warn => 0,
+        Verdict::Fail => 1,
+    })
 }
 
-/// The exit code of a comparison: 0 PASS/WARN, 1 FAIL, 2 bad input; prints the table to stdout
-/// and errors to stderr.
+/// `raycheck compare`: prints the table; exit status 0 on PASS/WARN, 1 on FAIL.
+///
+/// # Errors
+/// Bad input, as [`compare`].
+pub fn run(args: &CompareArgs) -> Result<ExitCode, CliError> {
+    verdict_status(args).map(ExitCode::from)
+}
+
+/// The exit status of `raycheck compare` as a number: 0 PASS/WARN, 1 FAIL, 2 bad input (the
+/// error printed as every subcommand's, [`report_error`]).
 #[must_use]
 pub fn run_compare_code(args: &CompareArgs) -> u8 {
-    match compare(args) {
-        Ok(report) => {
-            // Ignore a closed stdout (`raycheck compare … | head -1`) instead of panicking.
-            let _ = std::io::Write::write_all(
-                &mut std::io::stdout(),
-                format_report(&report, &args.metric).as_bytes(),
-            );
-            match report.verdict {
-                Verdict::Pass | Verdict::Warn => 0,
-                Verdict::Fail => 1,
-            }
-        }
-        Err(e) => {
-            eprintln!("raycheck compare: {e}");
-            2
-        }
-    }
-}
-
-/// `raycheck compare`: see [`run_compare_code`] for the exit codes.
-#[must_use]
-pub fn run_compare(args: &CompareArgs) -> ExitCode {
-    ExitCode::from(run_compare_code(args))
+    verdict_status(args).unwrap_or_else(|e| {
+        report_error(&e);
+        2
+    })
 }
