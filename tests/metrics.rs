@@ -1213,3 +1213,74 @@ fn compare_reads_npz_and_runs_at_the_coarser_precision() {
     assert!(e.contains("bad.npz"), "{e}");
     assert_eq!(run_compare_code(&args(&[&p("bad.npz"), &p("ref.npz")])), 2);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The engine's one cap/verdict step, and the demo's AOV summary
+
+/// `over_cap` is the cap test of `compare` and `regress`: over the cap fails, at the cap passes,
+/// no cap never fails — and NaN fails every cap. The bare `v > cap` regress used before would
+/// let an undefined metric pass: the broken variant is run through the same cases and caught.
+#[test]
+fn over_cap_fails_nan_and_values_over_the_cap() {
+    use raycheck::metrics::engine::{cap_verdict, over_cap, worst};
+    let cases = [
+        (2.0, Some(1.0), true),
+        (1.0, Some(1.0), false),
+        (0.5, Some(1.0), false),
+        (f64::INFINITY, Some(1.0), true),
+        (f64::NAN, Some(1.0), true),
+        (f64::NAN, None, false),
+        (1e300, None, false),
+    ];
+    let agrees = |f: &dyn Fn(f64, Option<f64>) -> bool| {
+        cases.iter().all(|&(v, cap, over)| f(v, cap) == over)
+    };
+    assert!(agrees(&over_cap));
+    let broken = |v: f64, cap: Option<f64>| cap.is_some_and(|cap| v > cap);
+    assert!(!agrees(&broken), "the NaN case must catch a bare `v > cap`");
+    assert_eq!(cap_verdict(f64::NAN, 1.0), Verdict::Fail);
+    assert_eq!(cap_verdict(1.0, 1.0), Verdict::Pass);
+    assert_eq!(worst([]), Verdict::Pass);
+    assert_eq!(
+        worst([Verdict::Pass, Verdict::Warn, Verdict::Pass]),
+        Verdict::Warn
+    );
+    assert_eq!(worst([Verdict::Fail, Verdict::Warn]), Verdict::Fail);
+}
+
+/// `aov_diff` (the demo's line) counts mask and shape disagreements and the largest relative
+/// `t` difference over common hits; a perturbed copy is caught, an identical one is not.
+#[test]
+fn aov_diff_counts_mismatches_and_relative_t() {
+    use raycheck::metrics::aov::aov_diff;
+    let reference = aov_image_f64();
+    assert_eq!(aov_diff(&reference, &reference).unwrap(), (0, 0.0));
+    let mut test = reference.clone();
+    let t0 = test.channel("t").unwrap()[0];
+    let mut t = test.channel("t").unwrap().to_vec();
+    t[0] = t0 * (1.0 + 1e-3);
+    test.set_channel("t", t);
+    let mut mask = test.channel("mask").unwrap().to_vec();
+    mask[1] = 0.0;
+    test.set_channel("mask", mask);
+    let mut shape = test.channel("shape").unwrap().to_vec();
+    shape[2] = 1.0;
+    test.set_channel("shape", shape);
+    let (mismatches, max_rel) = aov_diff(&test, &reference).unwrap();
+    assert_eq!(mismatches, 2);
+    assert!((max_rel - 1e-3).abs() < 1e-9, "{max_rel}");
+    assert!(aov_diff(&Image::new(8, 4), &reference).is_err());
+}
+
+/// `--integrator`'s help and parse error list every integrator, from `IntegratorKind::ALL`,
+/// and every listed name parses back to its integrator.
+#[test]
+fn integrator_choices_list_every_integrator() {
+    use raycheck::render::IntegratorKind;
+    assert_eq!(IntegratorKind::choices(), "whitted, aov, direct or path");
+    for k in IntegratorKind::ALL {
+        assert_eq!(k.name().parse::<IntegratorKind>(), Ok(k));
+    }
+    let e = "nope".parse::<IntegratorKind>().unwrap_err();
+    assert!(e.contains(&IntegratorKind::choices()), "{e}");
+}

@@ -252,11 +252,11 @@ pub fn masked_copy(img: &Image, reference: &Image, mask: &[bool]) -> Image {
 }
 
 /// Whether `value` is over `cap` — the one cap test of `compare` and `regress`. No cap: never.
-/// NaN is over every cap (the test is `!(value <= cap)`), so a metric that came out undefined
-/// never passes.
+/// NaN is over every cap, so a metric that came out undefined never passes (a bare
+/// `value > cap` would let it through).
 #[must_use]
 pub fn over_cap(value: f64, cap: Option<f64>) -> bool {
-    cap.is_some_and(|cap| !(value <= cap))
+    cap.is_some_and(|cap| value.is_nan() || value > cap)
 }
 
 /// The verdict of `value` against `cap`: FAIL when [`over_cap`], else PASS.
