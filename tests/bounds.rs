@@ -1425,7 +1425,7 @@ per_precision!(
 /// with `error-bound`.
 #[test]
 fn probe_reports_the_table_and_writes_json() {
-    use raycheck::probe::cli::{run_probe, ProbeArgs};
+    use raycheck::cli::probe::{run_probe, ProbeArgs};
     use raycheck::real::Precision;
     let dir = std::env::temp_dir().join(format!("raycheck-probe-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -6,7 +6,6 @@
 //! The error of a formulation is then the difference between what it computes and the oracle's
 //! exact answer for the very same inputs.
 
-pub mod cli;
 pub mod experiments;
 pub mod mesh;
 pub mod survey;
