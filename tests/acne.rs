@@ -472,7 +472,7 @@ fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
             d
         })
     };
-    for kind in support::KINDS {
+    for kind in ShapeKind::ALL {
         for (what, leave, suffix) in [
             ("nothing departs", &nothing as DepartFn<'_, R>, " departs"),
             (

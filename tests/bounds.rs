@@ -35,9 +35,7 @@ use raycheck::real::{Interval, Real};
 use raycheck::shapes::{Formulation, Hit, HitBound, Shape, ShapeKind, Triangle, TriangleMethod};
 use rug::Rational;
 use support::strategies::{self as st, extreme_query};
-use support::{
-    assert_scope, markdown, percent, query, watertight_bounds, ScopeCount, ScopeMin, KINDS,
-};
+use support::{assert_scope, markdown, percent, query, watertight_bounds, ScopeCount, ScopeMin};
 
 // ---------------------------------------------------------------------------------------------
 // 1. Interval arithmetic
@@ -392,7 +390,7 @@ fn bound_counts<R: Real>(
             }
         }
     };
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         for (fam, distance) in [(0, 1.0), (1, 1e3), (2, 1e6), (3, 1e8), (5, 1e-8)] {
             for i in 0..n {
                 let (shape, ray) = query(kind, distance, 23, i);
@@ -1065,6 +1063,115 @@ fn box_hit_error_box_meets_the_face_but_not_the_exact_hit_point() {
     }
 }
 
+/// What one check must report of a broken variant, on one formulation's hits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Report {
+    /// Not asserted for this variant.
+    Unchecked,
+    /// No violation at all (the check must not see this variant).
+    Nothing,
+    /// At least one violation.
+    Some,
+    /// Violations on more than half of the hits in the check's scope.
+    Most,
+}
+
+/// The totals of one formulation's counts over every family: hits, the two scopes, and the
+/// violations of the three checks (surface `p_error`, `p_error` box vs exact point, hit bound).
+struct Totals {
+    hits: u64,
+    in_scope: u64,
+    hit_in_scope: u64,
+    checks: [u64; 3],
+}
+
+fn totals(counts: &[Vec<BoundCount>], fi: usize) -> Totals {
+    let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
+    Totals {
+        hits: sum(|c| c.hits),
+        in_scope: sum(|c| c.in_scope),
+        hit_in_scope: sum(|c| c.hit_in_scope),
+        checks: [
+            sum(|c| c.violations),
+            sum(|c| c.point_violations),
+            sum(|c| c.hit_violations),
+        ],
+    }
+}
+
+/// The broken-variant table: for every formulation, asserts that the surface, exact-point and
+/// hit-bound checks (in that order in `expect`'s row) report `variant` as the row says. The scope
+/// of `Report::Most` is the hits in scope (`in_scope` for the two `p_error` checks,
+/// `hit_in_scope` for the hit bound).
+fn assert_variant_reported<R: Real>(
+    variant: &str,
+    counts: &[Vec<BoundCount>],
+    expect: impl Fn(Formulation) -> [Report; 3],
+) {
+    const CHECKS: [&str; 3] = ["surface", "exact-point", "hit-bound"];
+    for (fi, f) in Formulation::ALL.iter().enumerate() {
+        let t = totals(counts, fi);
+        let [v, pv, hv] = t.checks;
+        println!(
+            "{variant}, {f} in {}: {v} surface, {pv} exact-point and {hv} hit-bound violations of {} hits ({} in scope, {} in the hit bound's)",
+            R::NAME,
+            t.hits,
+            t.in_scope,
+            t.hit_in_scope
+        );
+        for (c, want) in expect(*f).into_iter().enumerate() {
+            let (got, scope) = (
+                t.checks[c],
+                if c == 2 { t.hit_in_scope } else { t.in_scope },
+            );
+            let ok = match want {
+                Report::Unchecked => true,
+                Report::Nothing => got == 0,
+                Report::Some => got > 0,
+                Report::Most => 2 * got > scope,
+            };
+            assert!(
+                ok,
+                "{variant}, {f} in {}: the {} check should report {want:?}, reported {got} of {} hits ({scope} in scope)",
+                R::NAME,
+                CHECKS[c],
+                t.hits
+            );
+        }
+    }
+}
+
+/// The table helper fails when a check does not report as its row says: all-zero counts (no
+/// violation anywhere) against each of `Some` and `Most`, and one violation against `Nothing`.
+#[test]
+fn variant_table_fails_when_a_variant_is_not_reported() {
+    let mut counts = vec![vec![BoundCount::default(); Formulation::ALL.len()]; 1];
+    for c in &mut counts[0] {
+        (c.hits, c.in_scope, c.hit_in_scope) = (10, 10, 10);
+    }
+    let fails = |counts: &[Vec<BoundCount>], row: [Report; 3]| {
+        std::panic::catch_unwind(|| assert_variant_reported::<f64>("test", counts, |_| row))
+            .is_err()
+    };
+    assert!(!fails(&counts, [Report::Nothing; 3]));
+    for want in [Report::Some, Report::Most] {
+        for c in 0..3 {
+            let mut row = [Report::Unchecked; 3];
+            row[c] = want;
+            assert!(fails(&counts, row), "{row:?} passed with no violation");
+        }
+    }
+    counts[0][0].hit_violations = 1;
+    assert!(fails(
+        &counts,
+        [Report::Unchecked, Report::Unchecked, Report::Nothing]
+    ));
+    assert!(!fails(
+        &counts,
+        [Report::Unchecked, Report::Unchecked, Report::Unchecked]
+    ));
+}
+
 /// Broken variant 1 (issue 11, 3b): an intersector that reports `p_error = 0` on its (inexact)
 /// hits, and a hit bound of zero (`hit_error = 0`, `t_error = 0`). The surface check reports the
 /// zero `p_error` for every formulation whose hit point is not exactly on the surface (all but
@@ -1083,38 +1190,15 @@ fn zero_error_bound_is_reported<R: Real>() {
         hit_error: Vec3::zero(),
     };
     let counts = bound_counts::<R>(st::scaled(60), &zero, &zero_bound);
-    for (fi, f) in Formulation::ALL.iter().enumerate() {
-        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (hits, v, pv, hv) = (
-            sum(|c| c.hits),
-            sum(|c| c.violations),
-            sum(|c| c.point_violations),
-            sum(|c| c.hit_violations),
-        );
-        println!(
-            "zero bound, {f} in {}: {v} surface, {pv} exact-point and {hv} hit-bound violations of {hits} hits",
-            R::NAME
-        );
-        assert!(
-            pv > 0,
-            "{f} in {}: a zero box on {hits} hits not reported",
-            R::NAME
-        );
-        assert!(
-            hv > 0,
-            "{f} in {}: a zero hit bound on {hits} hits not reported",
-            R::NAME
-        );
-        if f.kind() != ShapeKind::Box {
-            assert!(
-                v > 0,
-                "{f} in {}: the surface check accepts a zero box",
-                R::NAME
-            );
+    // The surface check: a box hit's zero bound is right (its point is snapped onto the face).
+    assert_variant_reported::<R>("zero bound", &counts, |f| {
+        let surface = if f.kind() == ShapeKind::Box {
+            Report::Nothing
         } else {
-            assert_eq!(v, 0, "{f} in {}: a box hit is not on the face", R::NAME);
-        }
-    }
+            Report::Some
+        };
+        [surface, Report::Some, Report::Some]
+    });
 }
 
 /// Broken variant 1b (issue 11, 3b): the library's hit bound halved (`hit_error/2`,
@@ -1134,19 +1218,9 @@ fn halved_hit_bound_is_reported<R: Real>() {
         b
     };
     let counts = bound_counts::<R>(st::scaled(60), &lib, &half);
-    for (fi, f) in Formulation::ALL.iter().enumerate() {
-        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (n, hv) = (sum(|c| c.hit_in_scope), sum(|c| c.hit_violations));
-        println!(
-            "halved hit bound, {f} in {}: {hv} violations of {n} hits in scope",
-            R::NAME
-        );
-        assert!(
-            hv > 0,
-            "{f} in {}: a hit bound too small by half on {n} hits not reported",
-            R::NAME
-        );
-    }
+    assert_variant_reported::<R>("halved hit bound", &counts, |_| {
+        [Report::Unchecked, Report::Unchecked, Report::Some]
+    });
 }
 
 /// Broken variant 2 (issue 11, 3b): an intersector that reports, for each ray, its own correct
@@ -1165,33 +1239,11 @@ fn neighbouring_hit_is_reported<R: Real>() {
         s.intersect(f, &Ray::new(r.o.clone(), d), &R::zero(), &R::infinity())
     };
     let counts = bound_counts::<R>(st::scaled(60), &neighbour, &lib_bound);
-    for (fi, f) in Formulation::ALL.iter().enumerate() {
-        let sum = |g: fn(&BoundCount) -> u64| counts.iter().map(|r| g(&r[fi])).sum::<u64>();
-        let (n, v, pv, hv) = (
-            sum(|c| c.in_scope),
-            sum(|c| c.violations),
-            sum(|c| c.point_violations),
-            sum(|c| c.hit_violations),
-        );
-        println!("neighbouring hit, {f} in {}: {v} surface, {pv} exact-point and {hv} hit-bound violations of {n} hits in scope", R::NAME);
-        assert_eq!(
-            v,
-            0,
-            "{f} in {}: the neighbour's own bound is unsound",
-            R::NAME
-        );
-        assert!(
-            2 * pv > n,
-            "{f} in {}: only {pv} of {n} misplaced hits reported",
-            R::NAME
-        );
-        assert_eq!(
-            hv,
-            0,
-            "{f} in {}: the a-posteriori hit bound misses for a misplaced hit",
-            R::NAME
-        );
-    }
+    // Surface: the neighbour's own bound is sound; exact point: most misplaced hits reported;
+    // hit bound: a-posteriori, so it still contains the exact hit point of this ray.
+    assert_variant_reported::<R>("neighbouring hit", &counts, |_| {
+        [Report::Nothing, Report::Most, Report::Nothing]
+    });
 }
 
 /// Broken variant 3 (issue 11, 3c): an intersector whose every bound is infinite claims nothing,

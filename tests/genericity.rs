@@ -9,8 +9,8 @@ mod support;
 
 use raycheck::geometry::Ray;
 use raycheck::real::{Mp, Precision, Real};
-use raycheck::shapes::{aabb::robust_far_scale, Formulation, Shape};
-use support::{hit_bits, query, KINDS};
+use raycheck::shapes::{aabb::robust_far_scale, Formulation, Shape, ShapeKind};
+use support::{hit_bits, query};
 
 /// Queries per shape kind and distance.
 const QUERIES: u64 = 3000;
@@ -47,7 +47,7 @@ fn compare<Hw: Real, Sw: Real>(shape: &Shape<f64>, ray: &Ray<f64>, context: &str
 
 fn sweep<Hw: Real, Sw: Real>() {
     let mut hits = 0;
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         for distance in [1.0, 1e3, 1e5] {
             for i in 0..QUERIES {
                 let (shape, ray) = query(kind, distance, 7, i);
@@ -57,7 +57,7 @@ fn sweep<Hw: Real, Sw: Real>() {
     }
     // The comparison is only meaningful if most queries hit.
     assert!(
-        hits > (KINDS.len() as u64 * 3 * QUERIES) as usize,
+        hits > (ShapeKind::ALL.len() as u64 * 3 * QUERIES) as usize,
         "too few hits: {hits}"
     );
 }
@@ -104,7 +104,7 @@ fn wide_types_map_alike() {
 fn every_formulation_runs<R: Real>() {
     let mut hits = 0;
     let mut tried = 0;
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         for i in 0..40 {
             let (shape, ray) = query(kind, 10.0, 11, i);
             let (shape, ray): (Shape<R>, Ray<R>) = (shape.cast(), ray.cast());

@@ -6,8 +6,10 @@ mod support;
 use raycheck::geometry::{Ray, Vec3};
 use raycheck::oracle::exact_hit;
 use raycheck::real::Real;
-use raycheck::shapes::{Aabb, Disc, Formulation, Plane, Shape, ShapeError, Sphere, Triangle};
-use support::{query, KINDS};
+use raycheck::shapes::{
+    Aabb, Disc, Formulation, Plane, Shape, ShapeError, ShapeKind, Sphere, Triangle,
+};
+use support::query;
 
 fn bad_values<R: Real>() -> Vec<R> {
     vec![R::zero() / R::zero(), R::infinity(), -R::infinity()]
@@ -16,7 +18,7 @@ fn bad_values<R: Real>() -> Vec<R> {
 /// Every formulation on rays with a NaN/∞ component or a zero direction: `None`, and the
 /// oracle agrees.
 fn invalid_rays_never_hit<R: Real>() {
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         let (shape, ray) = query(kind, 1.0, 3, 0);
         let shape: Shape<R> = shape.cast();
         let ray: Ray<R> = ray.cast();
@@ -52,7 +54,7 @@ fn invalid_rays_never_hit<R: Real>() {
 /// A NaN `t_min` or `t_max` admits no `t`: no hit, no panic.
 fn nan_range_never_hits<R: Real>() {
     let nan = R::zero() / R::zero();
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         let (shape, ray) = query(kind, 1.0, 3, 1);
         let shape: Shape<R> = shape.cast();
         let ray: Ray<R> = ray.cast();

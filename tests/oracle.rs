@@ -27,7 +27,7 @@ use raycheck::shapes::{
     Aabb, Disc, Formulation, Plane, Quadric, Shape, ShapeKind, Sphere, Triangle,
 };
 use rug::{Float, Rational};
-use support::{query, strategies, KINDS};
+use support::{query, strategies};
 
 // ---------------------------------------------------------------------------------------------
 // Queries with exact ties. Every coordinate is s·(integer or quarter-integer) with |·| < 2²² and
@@ -393,7 +393,7 @@ fn tie_query(
 /// `±10^U(−8, 8)`), and the tie families on every lattice.
 fn all_queries() -> Vec<(&'static str, Shape<f64>, Ray<f64>)> {
     let mut out = Vec::new();
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         for distance in [1.0, 1e5, 1e8] {
             for i in 0..60 {
                 let (s, r) = query(kind, distance, 11, i);
@@ -740,7 +740,7 @@ fn rounding_check_catches_broken_roundings<R: Real>() {
 fn mp256_agrees_with_oracle_to_f64_ulp<R: Real>() {
     // R is only used for the query's representation: f64 inputs, run in Mp<256>.
     let mut hits = 0;
-    for kind in KINDS {
+    for kind in ShapeKind::ALL {
         for distance in [1.0, 1e3, 1e5] {
             for i in 0..300 {
                 let (shape, ray) = query(kind, distance, 13, i);

@@ -1,6 +1,7 @@
 //! The BVH's types and its conservative traversal (the build is in `build.rs`).
 
-use crate::geometry::{Ray, Vec3};
+use super::slab::RayCtx;
+use crate::geometry::Ray;
 use crate::real::Real;
 use crate::shapes::Aabb;
 
@@ -128,107 +129,6 @@ enum Step<R> {
     Closer(R),
     /// Done (any-hit found an occluder).
     Stop,
-}
-
-/// Per-ray constants of the slab test, computed once per query.
-struct RayCtx<R> {
-    o: Vec3<R>,
-    /// `1/d`, `±∞` for `±0` components.
-    inv_d: Vec3<R>,
-    /// Sign bits of `inv_d`: which slab plane is the near one, per axis.
-    neg: [bool; 3],
-    /// `1 + 2γ(3)`.
-    s_up: R,
-    /// `1 − 2γ(3)`.
-    s_down: R,
-    inf: R,
-    mode: BoxTest,
-}
-
-impl<R: Real> RayCtx<R> {
-    fn new(ray: &Ray<R>, mode: BoxTest) -> Self {
-        // The reciprocal direction, once per ray: the slab test then multiplies, never divides.
-        let inv_d = ray.d.map(|c| R::one() / c);
-        let neg = [
-            inv_d.x.is_sign_negative(),
-            inv_d.y.is_sign_negative(),
-            inv_d.z.is_sign_negative(),
-        ];
-        // Ize's factor, from γ(3) (never a decimal literal, see `robust_far_scale`).
-        let two_g3 = R::lit(2.0) * R::gamma(3);
-        RayCtx {
-            o: ray.o.clone(),
-            inv_d,
-            neg,
-            s_up: R::one() + &two_g3,
-            s_down: R::one() - two_g3,
-            inf: R::infinity(),
-            mode,
-        }
-    }
-
-    /// `x` moved up (towards +∞) by the relative margin `2γ(3)` in robust mode; `x` otherwise.
-    #[inline]
-    fn raise(&self, x: &R) -> R {
-        match self.mode {
-            // Multiplying by a factor > 1 raises a positive value but lowers a negative one.
-            BoxTest::Robust if *x < R::zero() => x.clone() * &self.s_down,
-            BoxTest::Robust => x.clone() * &self.s_up,
-            BoxTest::Plain | BoxTest::TightenedTestOnly | BoxTest::ExitMarginOnly => x.clone(),
-        }
-    }
-
-    /// `x` moved down by the relative margin `2γ(3)` in robust mode; `x` otherwise.
-    #[inline]
-    fn lower(&self, x: &R) -> R {
-        match self.mode {
-            BoxTest::Robust if *x < R::zero() => x.clone() * &self.s_up,
-            BoxTest::Robust => x.clone() * &self.s_down,
-            BoxTest::Plain | BoxTest::TightenedTestOnly | BoxTest::ExitMarginOnly => x.clone(),
-        }
-    }
-
-    /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
-    /// `[t_lo, t_hi]`, else `None`.
-    #[inline]
-    fn enter(&self, b: &Aabb<R>, t_lo: &R, t_hi: &R) -> Option<R> {
-        // Slab distances: for each axis the near plane (chosen by the sign bit of 1/d, so that ±0
-        // behave alike) and the far plane, t = (plane − o)·(1/d): three roundings each.
-        let mut t_near = t_lo.clone();
-        let mut t_far = self.inf.clone();
-        for axis in 0..3 {
-            let (near_b, far_b) = if self.neg[axis] {
-                (&b.max[axis], &b.min[axis])
-            } else {
-                (&b.min[axis], &b.max[axis])
-            };
-            let t0 = (near_b.clone() - &self.o[axis]) * &self.inv_d[axis];
-            let t1 = (far_b.clone() - &self.o[axis]) * &self.inv_d[axis];
-            // Written so that NaN (origin on a slab plane, d_i = 0: 0·∞) fails and is ignored.
-            if t0 > t_near {
-                t_near = t0;
-            }
-            if t1 < t_far {
-                t_far = t1;
-            }
-        }
-        // The exit distance the overlap test uses. Robust: both slab distances carry a relative
-        // error of at most γ(3), so widening the exit by 2γ(3) keeps every box that the exact ray
-        // meets (Ize 2013). `raise` also handles a negative exit (box behind the origin, which
-        // matters only for negative t_min), where scaling by 1 + 2γ(3) would tighten instead.
-        let t_far = match self.mode {
-            BoxTest::Robust => self.raise(&t_far),
-            BoxTest::ExitMarginOnly => t_far * &self.s_up,
-            BoxTest::Plain => t_far,
-            BoxTest::TightenedTestOnly => t_far * &self.s_down,
-        };
-        // t_near already includes t_lo; t_hi is the (widened) closest distance so far.
-        if t_near <= t_far && t_near <= *t_hi {
-            Some(t_near)
-        } else {
-            None
-        }
-    }
 }
 
 impl<R: Real> Bvh<R> {
@@ -532,79 +432,5 @@ impl<R: Real> Bvh<R> {
                 }
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use rand::rngs::SmallRng;
-    use rand::{Rng, SeedableRng};
-
-    use super::*;
-    use crate::shapes::BoxMethod;
-
-    /// The traversal's slab test computes exactly the distances of `Aabb::slabs`, and with
-    /// `t_lo = −∞, t_hi = +∞` makes the same decision as `BoxMethod::RobustSlabs` (for exits at
-    /// or beyond the origin, where both scale by `1 + 2γ(3)`).
-    #[test]
-    fn slab_test_matches_shapes_aabb() {
-        let mut rng = SmallRng::seed_from_u64(7);
-        let mut r = |s: f64| rng.random_range(-s..s);
-        let (mut hits, mut negative) = (0, 0);
-        for i in 0..20_000 {
-            let lo = [r(2.0), r(2.0), r(2.0)];
-            let ext = |x: f64| if i % 5 == 0 { 0.0 } else { x.abs() };
-            let b = Aabb {
-                min: Vec3::<f32>::from_f64(lo),
-                max: Vec3::from_f64([
-                    lo[0] + ext(r(1.0)),
-                    lo[1] + ext(r(1.0)),
-                    lo[2] + ext(r(1.0)),
-                ]),
-            };
-            // Aim near the box's corner so about half the rays hit.
-            let o = [r(4.0), r(4.0), r(4.0)];
-            let mut d = [0.0; 3];
-            for a in 0..3 {
-                d[a] = lo[a] + r(0.5) - o[a];
-            }
-            if i % 7 == 0 {
-                d[i % 3] = 0.0;
-            }
-            let ray = Ray::from_f64(o, d);
-            let ctx = RayCtx::new(&ray, BoxTest::Robust);
-            let mine = ctx.enter(&b, &f32::NEG_INFINITY, &f32::INFINITY);
-            let theirs = b.slabs(&ray.o, &ctx.inv_d, BoxMethod::RobustSlabs);
-            match (&mine, &theirs) {
-                (Some(t), Some(s)) => {
-                    assert_eq!(t.to_bits(), s.t_near.to_bits());
-                    hits += 1;
-                }
-                (None, None) => {}
-                // Only possible for a negative exit, where `raise` widens and slabs tightens.
-                (Some(_), None) => {
-                    let plain = b.slabs(&ray.o, &ctx.inv_d, BoxMethod::Slabs);
-                    assert!(plain.is_none_or(|p| p.t_far < 0.0), "{b:?} {ray:?}");
-                    negative += 1;
-                }
-                (None, Some(_)) => panic!("disagree on {b:?} {ray:?}: {mine:?} vs {theirs:?}"),
-            }
-        }
-        assert!(hits > 1000, "{hits} hits");
-        assert!(negative < 100, "{negative} negative exits");
-    }
-
-    /// The robust margin really is > 1 in every precision (the `1.0f + 2e-23f` trap).
-    #[test]
-    fn robust_margins_are_not_one() {
-        let ray = Ray::<f32>::from_f64([0.0; 3], [1.0, 0.0, 0.0]);
-        let c = RayCtx::new(&ray, BoxTest::Robust);
-        assert!(c.s_up > 1.0 && c.s_down < 1.0);
-        let ray = Ray::<f64>::from_f64([0.0; 3], [1.0, 0.0, 0.0]);
-        let c = RayCtx::new(&ray, BoxTest::Robust);
-        assert!(c.s_up > 1.0 && c.s_down < 1.0);
-        assert!(c.raise(&-1.0) > -1.0 && c.lower(&-1.0) < -1.0);
-        assert!(c.raise(&1.0) > 1.0 && c.lower(&1.0) < 1.0);
-        assert_eq!(c.raise(&0.0), 0.0);
     }
 }

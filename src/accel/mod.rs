@@ -79,6 +79,7 @@ mod build;
 mod bvh;
 pub mod mesh;
 pub mod scaling;
+mod slab;
 
 pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
 pub use mesh::{sphere_bounds, triangle_bounds, IndexedMesh};

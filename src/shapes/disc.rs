@@ -10,9 +10,8 @@ use crate::real::Real;
 
 use crate::real::Interval;
 
-use super::{
-    in_range, interval_dot, interval_vec, plane_residual_bound, plane_t_enclosure, Hit, ShapeError,
-};
+use super::plane::{exact_plane_t, intersect_plane, PlaneMethod};
+use super::{Hit, ShapeError};
 
 // The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
 super::method_enum! {
@@ -68,48 +67,34 @@ impl<R: Real> Disc<R> {
         })
     }
 
-    /// The nearest hit in `(t_min, t_max)` with formulation `m`: `t` from the supporting plane,
-    /// then `|p − c|² ≤ r²`. Parallel rays (`n·d = 0`) return `None`, as for the plane.
+    /// The nearest hit in `(t_min, t_max)` with formulation `m`: `t` from the supporting plane
+    /// ([`super::plane::intersect_plane`]), then `|p − c|² ≤ r²`. Parallel rays (`n·d = 0`)
+    /// return `None`, as for the plane.
     #[must_use]
     pub fn intersect(&self, m: DiscMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
-        if !ray.is_valid() {
-            return None;
-        }
-        let nd = self.normal.dot(&ray.d);
-        if nd.is_zero() {
-            return None;
-        }
-        let num = match m {
-            // The Hesse distance n·c is rounded on its own, then the large n·o is subtracted.
-            DiscMethod::Hesse => self.normal.dot(&self.center) - self.normal.dot(&ray.o),
-            DiscMethod::PointNormal => self.normal.dot(&(&self.center - &ray.o)),
+        // The disc's formulations are the supporting plane's, through the centre.
+        let pm = match m {
+            DiscMethod::Hesse => PlaneMethod::Hesse,
+            DiscMethod::PointNormal => PlaneMethod::PointNormal,
         };
-        let t = num / nd;
-        if !in_range(&t, t_min, t_max) {
-            return None;
-        }
-        let p = ray.at(&t);
-        // Inside test on the squared distance (no square root needed).
-        if (&p - &self.center).length_squared() > self.radius.sqr() {
-            return None;
-        }
-        // The exact plane is n·x = n·c; enclose n·c and bound the residual at p.
-        let dist = interval_dot(&interval_vec(&self.normal), &interval_vec(&self.center));
-        let p_error = plane_residual_bound(&p, &self.normal, &dist);
-        Some(Hit {
-            t,
-            p,
-            n: self.normal.clone(),
-            bary: None,
-            p_error,
-        })
+        intersect_plane(
+            &self.normal,
+            &self.center,
+            // The Hesse distance n·c, rounded as a plane's cached `dist` is.
+            || self.normal.dot(&self.center),
+            pm,
+            ray,
+            (t_min, t_max),
+            // Outside test on the squared distance (no square root needed).
+            |p| (p - &self.center).length_squared() > self.radius.sqr(),
+        )
     }
 
     /// An enclosure of the exact parameter at which `ray` meets the disc's supporting plane
-    /// `n·(x − c) = 0` ([`super::plane_t_enclosure`]); the exact hit point of a disc hit is that
+    /// `n·(x − c) = 0` ([`super::plane::exact_plane_t`]); the exact hit point of a disc hit is that
     /// plane point (the rim test decides hit or miss, not where).
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {
-        plane_t_enclosure(&interval_vec(&self.normal), &self.center, ray)
+        exact_plane_t(&self.normal, &self.center, ray)
     }
 }

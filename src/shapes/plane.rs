@@ -85,34 +85,15 @@ impl<R: Real> Plane<R> {
     /// (`n·d = 0`), including one lying in it, has no isolated hit and returns `None`.
     #[must_use]
     pub fn intersect(&self, m: PlaneMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
-        if !ray.is_valid() {
-            return None;
-        }
-        let nd = self.normal.dot(&ray.d);
-        if nd.is_zero() {
-            return None;
-        }
-        // The signed distance from the ray origin to the plane, times |n| = 1.
-        let num = match m {
-            PlaneMethod::Hesse => self.dist.clone() - self.normal.dot(&ray.o),
-            PlaneMethod::PointNormal => self.normal.dot(&(&self.point - &ray.o)),
-        };
-        let t = num / nd;
-        if !in_range(&t, t_min, t_max) {
-            return None;
-        }
-        let p = ray.at(&t);
-        // The bound is against the represented plane n·x = n·p₀, with n·p₀ enclosed (not the
-        // rounded `dist`, which is the Hesse formulation's approximation of it).
-        let dist = interval_dot(&interval_vec(&self.normal), &interval_vec(&self.point));
-        let p_error = plane_residual_bound(&p, &self.normal, &dist);
-        Some(Hit {
-            t,
-            p,
-            n: self.normal.clone(),
-            bary: None,
-            p_error,
-        })
+        intersect_plane(
+            &self.normal,
+            &self.point,
+            || self.dist.clone(),
+            m,
+            ray,
+            (t_min, t_max),
+            |_| false,
+        )
     }
 
     /// An enclosure of the exact parameter at which `ray` meets the represented plane
@@ -122,6 +103,63 @@ impl<R: Real> Plane<R> {
     /// shows as the distance from its `t` to this enclosure (honestly large), not as a wider box.
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {
-        plane_t_enclosure(&interval_vec(&self.normal), &self.point, ray)
+        exact_plane_t(&self.normal, &self.point, ray)
     }
+}
+
+/// The plane `n·(x − q) = 0` through `q` with unit normal `n` hit by `ray` with formulation `m`,
+/// the one intersector of planes and of discs (their supporting plane): `hesse_dist` gives the
+/// Hesse form's rounded `n·q` (a plane's cached `dist`, a disc's `n·c` rounded the same way), and
+/// `reject` decides on the hit point whether the hit is dropped (a disc's rim test; a plane drops
+/// none).
+/// A ray parallel to the plane (`n·d = 0`), including one lying in it, has no isolated hit.
+#[must_use]
+pub(crate) fn intersect_plane<R: Real>(
+    n: &Vec3<R>,
+    q: &Vec3<R>,
+    hesse_dist: impl FnOnce() -> R,
+    m: PlaneMethod,
+    ray: &Ray<R>,
+    (t_min, t_max): (&R, &R),
+    reject: impl FnOnce(&Vec3<R>) -> bool,
+) -> Option<Hit<R>> {
+    if !ray.is_valid() {
+        return None;
+    }
+    let nd = n.dot(&ray.d);
+    if nd.is_zero() {
+        return None;
+    }
+    // The signed distance from the ray origin to the plane, times |n| = 1.
+    let num = match m {
+        // The Hesse distance n·q is rounded on its own, then the large n·o is subtracted.
+        PlaneMethod::Hesse => hesse_dist() - n.dot(&ray.o),
+        PlaneMethod::PointNormal => n.dot(&(q - &ray.o)),
+    };
+    let t = num / nd;
+    if !in_range(&t, t_min, t_max) {
+        return None;
+    }
+    let p = ray.at(&t);
+    if reject(&p) {
+        return None;
+    }
+    // The bound is against the represented plane n·x = n·q, with n·q enclosed (not the rounded
+    // Hesse distance, which is that formulation's approximation of it).
+    let dist = interval_dot(&interval_vec(n), &interval_vec(q));
+    let p_error = plane_residual_bound(&p, n, &dist);
+    Some(Hit {
+        t,
+        p,
+        n: n.clone(),
+        bary: None,
+        p_error,
+    })
+}
+
+/// An enclosure of the exact parameter at which `ray` meets the plane `n·(x − q) = 0` (a plane's
+/// or a disc's supporting plane): [`super::plane_t_enclosure`] from the exact `n`.
+#[must_use]
+pub(crate) fn exact_plane_t<R: Real>(n: &Vec3<R>, q: &Vec3<R>, ray: &Ray<R>) -> Interval<R> {
+    plane_t_enclosure(&interval_vec(n), q, ray)
 }
