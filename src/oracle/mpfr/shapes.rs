@@ -7,8 +7,18 @@ use super::interval::{Bound, Cand, Ctx, Tri, V};
 use super::{Answer, Iv, Undecided};
 use crate::oracle::Feature;
 
-/// Plane: the represented plane `n·(x − p₀) = 0` at `t = n·(p₀ − o) / n·d` (no isolated hit when
-/// `n·d = 0`, the ray parallel to or in the plane).
+/// The crossing of the plane `n·(x − q) = 0` (a plane's, or a disc's supporting plane through
+/// its centre): the candidate `t = n·(q − o) / n·d`, or `None` when `n·d = 0` (the ray parallel to
+/// or in the plane: no isolated hit).
+fn plane_crossing(cx: &Ctx, n: &V, q: &V, o: &V, d: &V) -> Result<Option<Cand>, Undecided> {
+    let nd = cx.dot(n, d);
+    if cx.sign(&nd, "n·d ≠ 0")? == Ordering::Equal {
+        return Ok(None);
+    }
+    Ok(Some(cx.cand(cx.dot(n, &cx.sub3(q, o)), nd, "n·d")?))
+}
+
+/// Plane: the represented plane `n·(x − p₀) = 0` at its crossing ([`plane_crossing`]).
 pub(super) fn plane(
     cx: &Ctx,
     n: &V,
@@ -18,11 +28,9 @@ pub(super) fn plane(
     t_min: &Bound,
     t_max: &Bound,
 ) -> Result<Answer, Undecided> {
-    let nd = cx.dot(n, d);
-    if cx.sign(&nd, "n·d ≠ 0")? == Ordering::Equal {
+    let Some(c) = plane_crossing(cx, n, p0, o, d)? else {
         return Ok(Answer::Miss);
-    }
-    let c = cx.cand(cx.dot(n, &cx.sub3(p0, o)), nd, "n·d")?;
+    };
     let cond = cx.in_range(&c, t_min, t_max);
     cx.first(vec![(c, cond, Feature::Interior)])
 }
@@ -92,21 +100,21 @@ pub(super) fn disc(
     t_min: &Bound,
     t_max: &Bound,
 ) -> Result<Answer, Undecided> {
-    let nn = cx.dot(n, d);
-    if cx.sign(&nn, "n·d ≠ 0")? == Ordering::Equal {
+    // The supporting plane's crossing: `num = n·(c − o)`, `den = N` (its sign decided first, so
+    // the rim test below cannot be reached for an undecided or zero `N`).
+    let Some(cand) = plane_crossing(cx, n, c, o, d)? else {
         return Ok(Answer::Miss);
-    }
-    let tnum = cx.dot(n, &cx.sub3(c, o));
+    };
+    let (tnum, nn) = (&cand.num, &cand.den);
     let oc = cx.sub3(o, c);
-    let scaled: V = std::array::from_fn(|i| cx.add(&cx.mul(&nn, &oc[i]), &cx.mul(&tnum, &d[i])));
-    let r2n2 = cx.mul(&cx.mul(r, r), &cx.mul(&nn, &nn));
+    let scaled: V = std::array::from_fn(|i| cx.add(&cx.mul(nn, &oc[i]), &cx.mul(tnum, &d[i])));
+    let r2n2 = cx.mul(&cx.mul(r, r), &cx.mul(nn, nn));
     let mut tie = false;
     let inside = cx.non_negative(
         &cx.sub(&r2n2, &cx.dot(&scaled, &scaled)),
         "|p − c| ≤ r",
         &mut tie,
     );
-    let cand = cx.cand(tnum, nn, "n·d")?;
     let cond = inside.and(cx.in_range(&cand, t_min, t_max));
     let feature = if tie {
         Feature::Boundary
