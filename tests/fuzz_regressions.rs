@@ -1,18 +1,17 @@
 //! The fuzz targets' checks under `cargo test`, without cargo-fuzz: every committed corpus file
 //! (`fuzz/corpus/<target>/*`) goes through exactly the checks of its target
-//! (`fuzz/fuzz_targets/common.rs`, included below), and every crash the fuzzer ever found has a
+//! (`raycheck::testkit::fuzz`), and every crash the fuzzer ever found has a
 //! named test with its minimal input.
 //!
 //! The seed corpora are written by the ignored test `write_seed_corpora` from the cases listed
 //! here (`cargo test --release --test fuzz_regressions -- --ignored write_seed_corpora`), so each
 //! seed is readable as source.
 
-#[path = "../fuzz/fuzz_targets/common.rs"]
-mod common;
+use raycheck::testkit::fuzz;
 
 use std::path::{Path, PathBuf};
 
-use common::{
+use fuzz::{
     check_box, check_bytes, check_obj, check_quadric, check_scene, check_triangle, BoxCase,
     DiscCase, PlaneCase, QuadricCase, RayCase, SphereCase, TriangleCase, TARGETS,
 };
@@ -331,7 +330,7 @@ fn seeds_pass_the_fuzz_checks() {
         // The scene seeds must get past the mesh guard and parse, or they would test nothing.
         if target == "scene" {
             let text = std::str::from_utf8(&bytes).expect("UTF-8 seed");
-            assert!(!common::may_name_mesh(text), "{name} mentions a mesh");
+            assert!(!fuzz::may_name_mesh(text), "{name} mentions a mesh");
             raycheck::scene::parse_scene(text, &dir.join("seed.toml")).expect(name);
         }
     }
@@ -404,7 +403,7 @@ fn watertight_claims_on_clear_cases() {
         )
         .ok()?;
         let r = Ray::<f64>::from_f64(o, d).cast::<R>();
-        common::watertight_claim(&t, &r, &R::zero(), &R::infinity())
+        fuzz::watertight_claim(&t, &r, &R::zero(), &R::infinity())
     }
     let unit = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     let far = [
@@ -448,13 +447,13 @@ fn watertight_claims_on_clear_cases() {
 /// The scene target's file guard: anything that could spell `mesh` is skipped.
 #[test]
 fn scene_guard_refuses_meshes_and_escapes() {
-    assert!(common::may_name_mesh("type = \"mesh\""));
-    assert!(common::may_name_mesh("type = \"MESH\""));
-    assert!(common::may_name_mesh("type = \"\\u006desh\""));
-    assert!(!common::may_name_mesh("type = \"sphere\""));
+    assert!(fuzz::may_name_mesh("type = \"mesh\""));
+    assert!(fuzz::may_name_mesh("type = \"MESH\""));
+    assert!(fuzz::may_name_mesh("type = \"\\u006desh\""));
+    assert!(!fuzz::may_name_mesh("type = \"sphere\""));
     // And the example that has a mesh is indeed refused before parsing.
     let text = std::fs::read_to_string(repo().join("scenes/mesh.toml")).expect("mesh scene");
-    assert!(common::may_name_mesh(&text));
+    assert!(fuzz::may_name_mesh(&text));
     check_scene(&text, Path::new("/nonexistent"));
 }
 
@@ -485,7 +484,7 @@ fn haines_sphere_below_resolution_gives_nan_point() {
         radius: 1e-9,
         ray: ray([0.0; 3], [1.0, 2.0, 3.0]),
     };
-    common::check_sphere(&case);
+    fuzz::check_sphere(&case);
     let s = Shape::Sphere(
         raycheck::shapes::Sphere::new(Vec3::<f32>::from_f64(case.center), 1e-9f32).unwrap(),
     );
@@ -649,7 +648,7 @@ fn plane_hit_point_beyond_f64_is_exempt() {
         normal: [1.0, 0.0, 0.0],
         ray: ray([0.0; 3], [1e-10, 1e10, 0.0]),
     };
-    common::check_plane(&case);
+    fuzz::check_plane(&case);
     use raycheck::{Formulation, Ray, Shape, Vec3};
     let p = Shape::Plane(
         raycheck::shapes::Plane::new(
@@ -685,7 +684,7 @@ fn plane_normal_too_small_to_square_is_prescaled() {
         normal: [0.0, 0.0, 1e-21],
         ray: ray([1.0, 2.0, 0.0], [0.0, 0.0, 1.0]),
     };
-    common::check_plane(&case);
+    fuzz::check_plane(&case);
     if let Ok(p) = Plane::new(
         &Vec3::<f32>::from_f64(case.point),
         &Vec3::from_f64(case.normal),
@@ -838,11 +837,11 @@ fn quadric_normal_with_underflowing_gradient_is_unit() {
 /// watertight test sees the ray through the vertex exactly and reports a vertex hit; exactly it
 /// misses. The check's claim that the miss had a margin was the bug: its f64 magnitude estimates
 /// overflowed (|det| ≈ 10³¹², |a|² ≈ 10⁵⁵⁴), which made the condition estimate 0, and Mp's
-/// overflow limit let that through. Fixed in `fuzz_targets/common.rs`: a non-finite estimate
+/// overflow limit let that through. Fixed in `raycheck::testkit::fuzz::watertight`: a non-finite estimate
 /// makes no claim. The library's answer is the algorithm's, rounding included.
 #[test]
 fn watertight_claim_skips_magnitudes_beyond_f64() {
-    use common::watertight_claim;
+    use fuzz::watertight_claim;
     use raycheck::geometry::{Ray, Vec3};
     use raycheck::real::{Mp, Real};
     use raycheck::shapes::{Triangle, TriangleMethod};
@@ -1090,7 +1089,7 @@ fn watertight_claim_skips_underflowing_products() {
 // ---------------------------------------------------------------------------------------------
 
 mod exact_judge {
-    use super::common::{
+    use super::fuzz::{
         exact_claim, judge, judge_exact, judge_watertight_edges, judge_watertight_pair, neighbour,
         watertight_claim, watertight_edge_claim, Claim,
     };
@@ -1367,7 +1366,7 @@ fn reproduce_fuzz_case() {
 /// The cost of the exact judgement, per target: every input of the grown scratch corpus
 /// (`fuzz/target/corpus/<target>`, left by `scripts/fuzz.sh SECONDS`) or, without one, 20000
 /// pseudo-random inputs, through the target's checks with and without the judgement
-/// (`common::SKIP_EXACT_JUDGEMENT`). The ratio is what `scripts/fuzz.sh` divides the `--ci`
+/// (`fuzz::SKIP_EXACT_JUDGEMENT`). The ratio is what `scripts/fuzz.sh` divides the `--ci`
 /// execution counts by. Run: `cargo test --release --test fuzz_regressions -- --ignored
 /// exact_judgement_cost --nocapture`.
 #[test]
@@ -1400,7 +1399,7 @@ fn exact_judgement_cost() {
         };
         let mut secs = [0.0; 2];
         for (k, skip) in [true, false].into_iter().enumerate() {
-            common::SKIP_EXACT_JUDGEMENT.store(skip, Relaxed);
+            fuzz::SKIP_EXACT_JUDGEMENT.store(skip, Relaxed);
             let t0 = std::time::Instant::now();
             for _ in 0..10 {
                 for i in &inputs {
@@ -1409,7 +1408,7 @@ fn exact_judgement_cost() {
             }
             secs[k] = t0.elapsed().as_secs_f64() / 10.0;
         }
-        common::SKIP_EXACT_JUDGEMENT.store(false, Relaxed);
+        fuzz::SKIP_EXACT_JUDGEMENT.store(false, Relaxed);
         eprintln!(
             "{target}: {} {source}: {:.1} µs per input with the judgement, {:.1} µs without, ratio {:.2}",
             inputs.len(),

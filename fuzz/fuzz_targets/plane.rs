@@ -1,8 +1,9 @@
-//! Fuzz target `plane`: every plane formulation in f64, f32 and Mp<64> on an arbitrary case
-//! (see `common::check_plane` and `common::check_hit` for the checks).
+//! Fuzz target `plane`: every plane formulation, in each precision of the fuzz kit's loop, on an
+//! arbitrary case (see `raycheck::testkit::fuzz::check_plane` and `check_hit` for the checks).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use raycheck_fuzz::common::{check_plane, PlaneCase};
+use raycheck::testkit::fuzz::{check_plane, PlaneCase};
+use raycheck_fuzz::Case;
 
-fuzz_target!(|case: PlaneCase| check_plane(&case));
+fuzz_target!(|case: Case<PlaneCase>| check_plane(&case.0));

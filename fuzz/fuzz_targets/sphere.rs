@@ -1,8 +1,9 @@
-//! Fuzz target `sphere`: every sphere formulation in f64, f32 and Mp<64> on an arbitrary case
-//! (see `common::check_sphere` and `common::check_hit` for the checks).
+//! Fuzz target `sphere`: every sphere formulation, in each precision of the fuzz kit's loop, on an
+//! arbitrary case (see `raycheck::testkit::fuzz::check_sphere` and `check_hit` for the checks).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use raycheck_fuzz::common::{check_sphere, SphereCase};
+use raycheck::testkit::fuzz::{check_sphere, SphereCase};
+use raycheck_fuzz::Case;
 
-fuzz_target!(|case: SphereCase| check_sphere(&case));
+fuzz_target!(|case: Case<SphereCase>| check_sphere(&case.0));

@@ -1,8 +1,9 @@
-//! Fuzz target `triangle`: every triangle formulation in f64, f32 and Mp<64> on an arbitrary case
-//! (see `common::check_triangle` and `common::check_hit` for the checks).
+//! Fuzz target `triangle`: every triangle formulation, in each precision of the fuzz kit's loop, on an
+//! arbitrary case (see `raycheck::testkit::fuzz::check_triangle` and `check_hit` for the checks).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use raycheck_fuzz::common::{check_triangle, TriangleCase};
+use raycheck::testkit::fuzz::{check_triangle, TriangleCase};
+use raycheck_fuzz::Case;
 
-fuzz_target!(|case: TriangleCase| check_triangle(&case));
+fuzz_target!(|case: Case<TriangleCase>| check_triangle(&case.0));

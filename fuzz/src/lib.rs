@@ -1,25 +1,30 @@
-//! The fuzz crate's library: the shared checks and the `arbitrary` glue.
+//! The fuzz crate's library: the `arbitrary` glue of the case types, and the scene target's
+//! empty folder.
 //!
-//! [`common`] is the file `fuzz_targets/common.rs`, which `tests/fuzz_regressions.rs` in the
-//! main crate includes too (so it cannot depend on `arbitrary` itself). Here every case type gets
-//! an [`arbitrary::Arbitrary`] impl that hands the whole input to the case's own `decode`: the
-//! fuzz targets take typed cases (and `cargo fuzz fmt` prints them), while a corpus file means the
-//! same case under libFuzzer and under `cargo test`.
-
-#[path = "../fuzz_targets/common.rs"]
-pub mod common;
+//! The checks and the case types are the main crate's [`raycheck::testkit::fuzz`], which
+//! `tests/fuzz_regressions.rs` uses too (so it does not depend on `arbitrary`). Here every case
+//! type gets an [`arbitrary::Arbitrary`] impl, through the wrapper [`Case`] (the orphan rule
+//! forbids implementing a foreign trait for a foreign type), that hands the whole input to the
+//! case's own `decode`: the fuzz targets take typed cases (and `cargo fuzz fmt` prints them),
+//! while a corpus file means the same case under libFuzzer and under `cargo test`.
 
 use arbitrary::{Arbitrary, Result, Unstructured};
 
-use common::{BoxCase, DiscCase, PlaneCase, QuadricCase, SphereCase, TriangleCase};
+use raycheck::testkit::fuzz::{
+    BoxCase, DiscCase, PlaneCase, QuadricCase, SphereCase, TriangleCase,
+};
+
+/// A case of the main crate's fuzz kit, decoded from the whole fuzz input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case<T>(pub T);
 
 /// `Arbitrary` for a case type: the rest of the input, through the type's `decode`.
 macro_rules! arbitrary_by_decode {
     ($($t:ty),* $(,)?) => {$(
-        impl<'a> Arbitrary<'a> for $t {
+        impl<'a> Arbitrary<'a> for Case<$t> {
             fn arbitrary(u: &mut Unstructured<'a>) -> Result<Self> {
                 let n = u.len();
-                Ok(<$t>::decode(u.bytes(n)?))
+                Ok(Case(<$t>::decode(u.bytes(n)?)))
             }
         }
     )*};
@@ -35,7 +40,8 @@ arbitrary_by_decode!(
 );
 
 /// An empty folder, private to this process, that the `scene` target passes as the scene file's
-/// folder: a second guard (after `common::may_name_mesh`) against reading any file.
+/// folder: a second guard (after `raycheck::testkit::fuzz::may_name_mesh`) against reading any
+/// file.
 #[must_use]
 pub fn empty_scene_dir() -> &'static std::path::Path {
     static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
