@@ -1097,7 +1097,7 @@ mod exact_judge {
         Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
         QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
     };
-    use raycheck::{Mp, Ray, Real, Vec3};
+    use raycheck::{Ray, Real, Vec3};
 
     fn v<R: Real>(x: [f64; 3]) -> Vec3<R> {
         Vec3::<f64>::from_f64(x).cast()
@@ -1320,27 +1320,8 @@ mod exact_judge {
         assert!(err.contains("`watertight-no-leak`"), "{err}");
     }
 
-    macro_rules! per_precision {
-        ($($name:ident),* $(,)?) => {$(
-            mod $name {
-                use super::*;
-                #[test]
-                fn f32() {
-                    super::$name::<f32>();
-                }
-                #[test]
-                fn f64() {
-                    super::$name::<f64>();
-                }
-                #[test]
-                fn mp64() {
-                    super::$name::<Mp<64>>();
-                }
-            }
-        )*};
-    }
-
-    per_precision!(
+    // Every full rung of the one precision list, as the fuzz targets run them.
+    raycheck::per_precision_tests!(
         sphere_far_root,
         plane_t_off_by_10_ulp,
         disc_without_rim,

@@ -101,13 +101,21 @@ pub(crate) fn unit<R: Real>() -> f64 {
     pow2(-(R::MANTISSA_BITS as i32))
 }
 
-/// The least positive (subnormal) value of `R` as an `f64`: the absolute error one underflowing
-/// operation can add (0 for MPFR types, whose exponent range no fuzz input leaves).
+/// The absolute error one underflowing operation can add to a bound, as an `f64`: the least
+/// positive (subnormal) value of `R` for the hardware types; for MPFR types, whose exponent
+/// range no fuzz input leaves, that of `f64`, in which every bound is evaluated.
+///
+/// For `f32` and `f64` the type's own quantum is at least `f64`'s, so it also covers the
+/// underflow of the `f64` evaluation. For MPFR it used to be 0, and that evaluation was left
+/// uncovered: in `Mp<256>` (`u = 2⁻²⁵⁶`) a term `u·x` with `x` below `2⁻⁸¹⁸` underflows in
+/// `f64`, and a plane's t bound came out as `u·|t|` alone (0.55 ulp) against the formulation's
+/// 0.7 ulp. With `f64`'s quantum per operation the bound holds whatever `R`'s unit roundoff;
+/// for `Mp<64>` it adds at most 2⁻¹⁰⁷⁰ to bounds of at least 2⁻⁹⁶⁴.
 pub(crate) fn eta<R: Real>() -> f64 {
     if overflow_limit::<R>().is_finite() {
         R::zero().next_up().to_f64()
     } else {
-        0.0
+        f64::from_bits(1)
     }
 }
 

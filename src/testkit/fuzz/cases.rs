@@ -29,22 +29,20 @@ impl RayCase {
     /// Reads a ray case.
     pub fn decode(b: &mut Bytes<'_>) -> Self {
         RayCase {
-            flags: b.u8(),
-            o: b.vec3(),
-            d: b.vec3(),
-            aim: b.vec3(),
-            t_min: b.num(),
-            t_max: b.num(),
+            flags: Field::read(b),
+            o: Field::read(b),
+            d: Field::read(b),
+            aim: Field::read(b),
+            t_min: Field::read(b),
+            t_max: Field::read(b),
         }
     }
 
     /// Appends its encoding.
     pub fn encode(&self, out: &mut Vec<u8>) {
-        out.push(self.flags);
-        encode_all(out, &self.o);
-        encode_all(out, &self.d);
-        encode_all(out, &self.aim);
-        encode_all(out, &[self.t_min, self.t_max]);
+        self.flags.write(out);
+        [self.o, self.d, self.aim].write(out);
+        [self.t_min, self.t_max].write(out);
     }
 
     /// The `f64` ray and `t` range; `target` is the aimed-at point when bit 0 is set.
@@ -146,25 +144,6 @@ pub struct BoxCase {
 }
 
 impl SphereCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        SphereCase {
-            center: b.vec3(),
-            radius: b.num(),
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT];
-        encode_all(&mut out, &self.center);
-        encode_all(&mut out, &[self.radius]);
-        self.ray.encode(&mut out);
-        out
-    }
     pub(crate) fn target(&self) -> [f64; 3] {
         let l = dot(self.ray.aim, self.ray.aim).sqrt();
         add(self.center, scale(self.ray.aim, self.radius / l))
@@ -172,82 +151,18 @@ impl SphereCase {
 }
 
 impl PlaneCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        PlaneCase {
-            point: b.vec3(),
-            normal: b.vec3(),
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT];
-        encode_all(&mut out, &self.point);
-        encode_all(&mut out, &self.normal);
-        self.ray.encode(&mut out);
-        out
-    }
     pub(crate) fn target(&self) -> [f64; 3] {
-        let n = self.normal;
-        let a = self.ray.aim;
-        add(self.point, sub(a, scale(n, dot(a, n) / dot(n, n))))
+        on_plane(self.point, self.normal, self.ray.aim)
     }
 }
 
 impl DiscCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        DiscCase {
-            center: b.vec3(),
-            normal: b.vec3(),
-            radius: b.num(),
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT];
-        encode_all(&mut out, &self.center);
-        encode_all(&mut out, &self.normal);
-        encode_all(&mut out, &[self.radius]);
-        self.ray.encode(&mut out);
-        out
-    }
     pub(crate) fn target(&self) -> [f64; 3] {
-        let n = self.normal;
-        let a = self.ray.aim;
-        add(self.center, sub(a, scale(n, dot(a, n) / dot(n, n))))
+        on_plane(self.center, self.normal, self.ray.aim)
     }
 }
 
 impl TriangleCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        TriangleCase {
-            flags: b.u8(),
-            v: [b.vec3(), b.vec3(), b.vec3()],
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT, self.flags];
-        for v in &self.v {
-            encode_all(&mut out, v);
-        }
-        self.ray.encode(&mut out);
-        out
-    }
     /// The three vertices in `f64`.
     #[must_use]
     pub fn vertices(&self) -> [[f64; 3]; 3] {
@@ -266,30 +181,6 @@ impl TriangleCase {
 }
 
 impl QuadricCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        let flags = b.u8();
-        let coef = std::array::from_fn(|_| b.num());
-        QuadricCase {
-            flags,
-            coef,
-            min: b.vec3(),
-            max: b.vec3(),
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT, self.flags];
-        encode_all(&mut out, &self.coef);
-        encode_all(&mut out, &self.min);
-        encode_all(&mut out, &self.max);
-        self.ray.encode(&mut out);
-        out
-    }
     /// The coefficients `A..J`. With bit 0 of the flags the ten numbers are read as
     /// `[a, b, c, dxy, exz, fyz, cx, cy, cz, k]` of `a(x−cx)² + b(y−cy)² + c(z−cz)² +
     /// dxy(x−cx)(y−cy) + exz(x−cx)(z−cz) + fyz(y−cy)(z−cz) − k` and expanded (in `f64`): ellipsoids,
@@ -326,26 +217,6 @@ impl QuadricCase {
 }
 
 impl BoxCase {
-    /// Decodes a case from fuzz bytes.
-    #[must_use]
-    pub fn decode(data: &[u8]) -> Self {
-        let b = &mut Bytes::new(data);
-        BoxCase {
-            flags: b.u8(),
-            min: b.vec3(),
-            max: b.vec3(),
-            ray: RayCase::decode(b),
-        }
-    }
-    /// The bytes that decode to this case.
-    #[must_use]
-    pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![MODE_EXACT, self.flags];
-        encode_all(&mut out, &self.min);
-        encode_all(&mut out, &self.max);
-        self.ray.encode(&mut out);
-        out
-    }
     /// The corners, sorted per axis when bit 0 of the flags is set.
     #[must_use]
     pub fn corners(&self) -> ([f64; 3], [f64; 3]) {
@@ -356,4 +227,85 @@ impl BoxCase {
         let hi = std::array::from_fn(|i| self.min[i].max(self.max[i]));
         (lo, hi)
     }
+}
+
+/// `p + a` projected onto the plane through `p` with normal `n` (any length), in `f64`: the
+/// aimed-at point of planes and discs.
+fn on_plane(p: [f64; 3], n: [f64; 3], a: [f64; 3]) -> [f64; 3] {
+    add(p, sub(a, scale(n, dot(a, n) / dot(n, n))))
+}
+
+/// A field of a case, in the byte format of [`super::decode`]: read from the cursor, written
+/// back as raw bits (a flags byte as itself).
+trait Field: Sized {
+    fn read(b: &mut Bytes<'_>) -> Self;
+    fn write(&self, out: &mut Vec<u8>);
+}
+
+impl Field for u8 {
+    fn read(b: &mut Bytes<'_>) -> Self {
+        b.u8()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        out.push(*self);
+    }
+}
+
+impl Field for f64 {
+    fn read(b: &mut Bytes<'_>) -> Self {
+        b.num()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        encode_all(out, &[*self]);
+    }
+}
+
+impl<T: Field, const N: usize> Field for [T; N] {
+    fn read(b: &mut Bytes<'_>) -> Self {
+        std::array::from_fn(|_| T::read(b))
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        self.iter().for_each(|x| x.write(out));
+    }
+}
+
+impl Field for RayCase {
+    fn read(b: &mut Bytes<'_>) -> Self {
+        RayCase::decode(b)
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        self.encode(out);
+    }
+}
+
+/// `decode` and `encode` of a case type from its fields in byte order (a mode byte first, see
+/// [`Bytes::new`]; encoded cases use [`MODE_EXACT`]).
+macro_rules! case_codec {
+    ($($t:ident { $($field:ident),* })*) => {$(
+        impl $t {
+            /// Decodes a case from fuzz bytes.
+            #[must_use]
+            pub fn decode(data: &[u8]) -> Self {
+                let b = &mut Bytes::new(data);
+                // Struct expressions evaluate their fields in the order written: byte order.
+                $t { $($field: Field::read(b)),* }
+            }
+            /// The bytes that decode to this case.
+            #[must_use]
+            pub fn encode(&self) -> Vec<u8> {
+                let mut out = vec![MODE_EXACT];
+                $(self.$field.write(&mut out);)*
+                out
+            }
+        }
+    )*};
+}
+
+case_codec! {
+    SphereCase { center, radius, ray }
+    PlaneCase { point, normal, ray }
+    DiscCase { center, normal, radius, ray }
+    TriangleCase { flags, v, ray }
+    QuadricCase { flags, coef, min, max, ray }
+    BoxCase { flags, min, max, ray }
 }

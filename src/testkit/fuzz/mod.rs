@@ -19,9 +19,13 @@
 //! - [`inputs`]: the scene and OBJ parsers.
 //!
 //! ## Precisions
-//! Each case is built in every precision of `each_precision!` (each value correctly rounded,
-//! then validated by the primitive's own constructor, which may reject it), and every
-//! formulation of the family runs on it.
+//! Each case is built in every `full` rung of the one precision list (`f32`, `f64`, `Mp<53>`,
+//! `Mp<256>`, through `crate::each_precision_call!`; each value correctly rounded, then
+//! validated by the primitive's own constructor, which may reject it), and every formulation of
+//! the family runs on it. The bounds are evaluated in `f64`; what keeps them valid for any
+//! unit roundoff is the underflow quantum [`bounds::eta`] (`f64`'s own for MPFR types) and the
+//! relative errors formed as `γ(n)` times ratios of magnitudes. Not the `light` rungs: in
+//! `Mp<1024>` the unit roundoff `2⁻¹⁰²⁴` is itself below `f64`'s normal range.
 
 pub mod bounds;
 pub mod cases;
@@ -56,19 +60,16 @@ pub use watertight::{
 use bounds::{add, in_window, max_abs, mul, sub};
 use sanity::check_robust_slabs_superset;
 
-/// Runs `f::<R>()` for each precision under test: `f64`, `f32`, `Mp<64>` (the decoded values
-/// correctly rounded to each).
+/// Runs `f::<R>()` for each precision under test: the `full` rungs of the one precision list
+/// (`crate::each_precision_call!`: `f32`, `f64`, `Mp<53>`, `Mp<256>`), the decoded values
+/// correctly rounded to each.
 macro_rules! each_precision {
-    // f32, f64 and Mp<64>: the precisions the exact judgement's bounds were derived and fuzzed
-    // for. Not the precision list's `full` rungs (`each_precision_call!`): in Mp<256> the judge's
-    // f64-estimated t bound is below the formulation's last-ulp error (plane/hesse, a subnormal
-    // direction: 0.7 ulp off against a 0.55-ulp bound), a false claim of the judge, not of the
-    // library. Back to the list once the judge's bounds are computed in the type itself.
-    ($f:ident ( $($arg:expr),* )) => {{
-        $f::<f64>($($arg),*);
-        $f::<f32>($($arg),*);
-        $f::<crate::real::Mp<64>>($($arg),*);
-    }};
+    // Until the bounds' underflow quantum was f64's for MPFR types ([`bounds::eta`]), this was
+    // f32, f64 and Mp<64>: in Mp<256> a bound term `u·x` underflowed in the f64 evaluation and
+    // the judge falsely failed plane/hesse (0.7 ulp off against a 0.55-ulp bound).
+    ($f:ident ( $($arg:expr),* )) => {
+        crate::each_precision_call!($f($($arg),*))
+    };
 }
 
 /// The `sphere` target.

@@ -265,6 +265,11 @@ pub fn watertight_exact_edges<R: Real>(
     if !ray.is_valid() {
         return None;
     }
+    // The sheared coordinates, replicated from `src/shapes/triangle.rs` (the watertight setup:
+    // permute, shear, translate) on purpose rather than called: the judge must not share code
+    // with what it judges, or a mistake there would pass unseen. The replica's float edge
+    // functions are asserted bit-equal to the formulation's own (`watertight_bounds`, below), so
+    // it cannot silently drift from it either.
     let kz = ray.d.max_abs_axis();
     let mut kx = (kz + 1) % 3;
     let mut ky = (kx + 1) % 3;

@@ -55,8 +55,12 @@ pub(crate) fn plane_t<R: Real>(
     if !(est_ok(num.to_f64()) && est_ok(nd.to_f64())) {
         return None;
     }
-    let alpha = (gam(4.0, u) * s + 2.0 * eta) / num.to_f64().abs();
-    let beta = (gam(3.0, u) * dot(nf, df) + 2.0 * eta) / nd.to_f64().abs();
+    // Relative errors as `γ(n)` times a ratio of magnitudes (each ratio ≥ 1, so neither
+    // underflows in `f64`, whatever `R`'s unit roundoff: `γ(4)·S` itself is below `f64`'s range
+    // for an `Mp<256>` plane with `S ≈ 2⁻⁸⁸⁰`).
+    let (numf, ndf) = (num.to_f64().abs(), nd.to_f64().abs());
+    let alpha = gam(4.0, u) * (s / numf) + 2.0 * eta / numf;
+    let beta = gam(3.0, u) * (dot(nf, df) / ndf) + 2.0 * eta / ndf;
     if !(alpha <= 0.125 && beta <= 0.125) {
         return None;
     }
