@@ -12,6 +12,7 @@
 //!   ([`shapes::Formulation::ALL`]).
 //! - [`oracle`]: exact answers and ULP errors against them.
 //! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
+//! - [`mesh`]: the indexed triangle mesh ([`mesh::IndexedMesh`]) and procedural closed meshes.
 //! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
 //! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
 //! - [`testkit`]: what tests, fuzz targets and `raycheck probe` share (meshes, queries, surveys;
@@ -20,6 +21,7 @@
 pub mod accel;
 pub mod geometry;
 pub mod image;
+pub mod mesh;
 pub mod metrics;
 pub mod offset;
 pub mod options;

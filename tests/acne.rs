@@ -37,13 +37,14 @@ use std::collections::BTreeMap;
 use proptest::prelude::*;
 use rand::Rng;
 use raycheck::geometry::{Ray, Vec3};
+use raycheck::mesh;
 use raycheck::offset::OffsetStrategy;
 use raycheck::probe::experiments::{depart, gap_blocked, respawn, Departure, Respawn};
-use raycheck::probe::mesh::{self, random_rotation};
 use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::shapes::{Formulation, Shape, ShapeKind, Triangle, TriangleMethod};
-use support::strategies::{self as st, extreme_query};
+use raycheck::testkit::mesh::random_rotation;
+use raycheck::testkit::strategies::{self as st, extreme_query};
 use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 
 /// Spawned rays per hit: this many random directions and as many shadow rays to points.

@@ -33,8 +33,8 @@ use raycheck::probe::experiments::{
 use raycheck::probe::random_unit;
 use raycheck::real::{Interval, Real};
 use raycheck::shapes::{Formulation, Hit, HitBound, Shape, ShapeKind, Triangle, TriangleMethod};
+use raycheck::testkit::strategies::{self as st, extreme_query};
 use rug::Rational;
-use support::strategies::{self as st, extreme_query};
 use support::{
     assert_scope, markdown, percent, query, watertight_bounds, ScopeCount, ScopeMin, KINDS,
 };

@@ -7,9 +7,9 @@
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use raycheck::accel::{
-    sphere_bounds, triangle_bounds, BoxTest, BuildOptions, Bvh, IndexedMesh, TraversalCounters,
-    MAX_DEPTH,
+    sphere_bounds, triangle_bounds, BoxTest, BuildOptions, Bvh, TraversalCounters, MAX_DEPTH,
 };
+use raycheck::mesh::IndexedMesh;
 use raycheck::probe::{random_in_ball, random_unit};
 use raycheck::shapes::{Aabb, Hit, Sphere, SphereMethod, Triangle, TriangleMethod};
 use raycheck::{Ray, Real, Vec3};

@@ -66,11 +66,11 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use rand::Rng;
 use raycheck::geometry::{Ray, Vec3};
+use raycheck::mesh::rotate;
 use raycheck::offset::OffsetStrategy;
 use raycheck::oracle::quadratic::quadric_coefficients;
 use raycheck::oracle::rational::{self, Q3};
 use raycheck::oracle::{exact_hit, ExactT};
-use raycheck::probe::mesh::{random_rotation, rotate};
 use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
@@ -78,8 +78,9 @@ use raycheck::shapes::{
     Aabb, Disc, Formulation, Plane, Shape, ShapeKind, Sphere, SphereMethod, Triangle,
     TriangleMethod,
 };
+use raycheck::testkit::mesh::random_rotation;
+use raycheck::testkit::strategies::{self as st, ellipsoid};
 use rug::Rational;
-use support::strategies::{self as st, ellipsoid};
 use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 
 /// The constant of the max-norm estimates.
@@ -846,7 +847,7 @@ fn nothing_panics_on_hostile_input<R: Real>() {
         }
     }
     // The scene path: a mesh and a sphere scene, hostile rays through Scene::closest/occluded.
-    let mut spec = raycheck::probe::mesh::triangles_scene(vec![[
+    let mut spec = raycheck::testkit::mesh::triangles_scene(vec![[
         [0.0, 0.0, 0.0],
         [1.0, 0.0, 0.0],
         [0.0, 1.0, 0.0],

@@ -26,8 +26,9 @@ use raycheck::real::{Mp, Real};
 use raycheck::shapes::{
     Aabb, Disc, Formulation, Plane, Quadric, Shape, ShapeKind, Sphere, Triangle,
 };
+use raycheck::testkit::strategies;
 use rug::{Float, Rational};
-use support::{query, strategies, KINDS};
+use support::{query, KINDS};
 
 // ---------------------------------------------------------------------------------------------
 // Queries with exact ties. Every coordinate is s·(integer or quarter-integer) with |·| < 2²² and

@@ -7,7 +7,7 @@
 //! What "must hit" means, exactly:
 //! - **closed meshes**: a ray from a point strictly inside a closed, consistently oriented mesh
 //!   (as rounded to the precision under test) crosses the surface; "inside" is decided exactly
-//!   (`probe::mesh::inside_exact`: strictly on the inner side of every face plane, so the winding
+//!   (`testkit::mesh::inside_exact`: strictly on the inner side of every face plane, so the winding
 //!   number is ≥ 1). The rays aim at random directions, *exactly* at vertices, *exactly* at
 //!   representable points of shared edges, and at edge points at grazing angles.
 //! - **a triangle pair**: a ray through a representable point of the shared edge that crosses from
@@ -43,16 +43,16 @@ mod support;
 
 use proptest::prelude::*;
 use raycheck::geometry::{Ray, Vec3};
+use raycheck::mesh::{self, rotate};
 use raycheck::oracle::rational::{cross, dot, sub};
 use raycheck::oracle::{exact_hit, ExactT, Feature};
 use raycheck::probe::experiments::mesh_hit;
-use raycheck::probe::mesh::{
-    self, inside_by_construction, inside_exact, inside_ray, random_edge_point, ray_through, Aim,
-};
 use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
 use raycheck::shapes::{Shape, Triangle, TriangleMethod};
-use support::strategies::{self as st, mesh_case, pair_spec, MeshSpec, PairSpec};
+use raycheck::testkit::aims::{inside_ray, random_edge_point, ray_through, Aim};
+use raycheck::testkit::mesh::{self as closed, inside_by_construction, inside_exact, ClosedMesh};
+use raycheck::testkit::strategies::{self as st, mesh_case, pair_spec, MeshSpec, PairSpec};
 use support::{
     assert_scope, markdown, percent, watertight_delta_t, watertight_delta_t_wide, ScopeCount,
     ScopeMin,
@@ -129,13 +129,13 @@ fn mesh_ray<R: Real>(
     spec: &MeshSpec,
     aim: Aim,
     seed: u64,
-) -> Option<(mesh::Mesh, Vec<Triangle<R>>, Ray<R>)> {
+) -> Option<(ClosedMesh, Vec<Triangle<R>>, Ray<R>)> {
     let m = spec.build();
-    let (tris, _) = m.shapes::<R>();
-    if tris.len() != m.faces.len() {
+    let (tris, _) = m.mesh.nondegenerate_triangles::<R>();
+    if tris.len() != m.mesh.triangles.len() {
         return None;
     }
-    let verts = m.vertices_in::<R>();
+    let verts = m.mesh.vertices_in::<R>();
     let ray = inside_ray(&m, &verts, aim, &mut st::rng(seed))?;
     Some((m, tris, ray))
 }
@@ -356,7 +356,7 @@ fn pair_ray<R: Real>(spec: &PairSpec) -> Option<(Triangle<R>, Triangle<R>, Ray<R
             [s / l * theta.cos(), 1.0 / l * theta.cos(), up * theta.sin()]
         }
     };
-    let dir = mesh::rotate(&spec.rotation, dir_local);
+    let dir = rotate(&spec.rotation, dir_local);
     let dist = spec.scale * 2.0;
     let ef = e.to_f64();
     let o = Vec3::<R>::from_f64(std::array::from_fn(|i| ef[i] - dir[i] * dist));
@@ -800,7 +800,7 @@ fn embree_watertight_sphere_f32() {
     let centre = [148_376.0, 1234.0, -223_423.0];
     let mut report = String::new();
     for (segments, rays) in [(50u32, st::scaled(4000)), (200, st::scaled(400))] {
-        let m = mesh::uv_sphere(segments, 2.0, 0.0, &mut st::rng(0)).transformed(
+        let m = closed::uv_sphere(segments, 2.0, 0.0, &mut st::rng(0)).transformed(
             &mesh::IDENTITY,
             1.0,
             centre,
@@ -849,7 +849,7 @@ fn embree_watertight_sphere_f32() {
         }
         report += &format!(
             "Embree WatertightTest, sphere r=2 at {centre:?}, {segments} segments ({} triangles), f32\n{}",
-            m.faces.len(),
+            m.mesh.triangles.len(),
             markdown(&["formulation", "misses", "rate", "Embree's 2e-5 criterion"], &rows)
         );
     }
@@ -865,10 +865,10 @@ fn generated_meshes_are_closed_and_outward() {
     for _ in 0..200 {
         let spec = st::draw(&mut runner, &strategy);
         let m = spec.build();
-        assert!(m.is_closed(), "not closed: {spec:?}");
-        let verts = m.vertices_in::<f64>();
+        assert!(m.mesh.is_closed(), "not closed: {spec:?}");
+        let verts = m.mesh.vertices_in::<f64>();
         assert!(
-            inside_exact(&verts, &m.faces, &Vec3::from_f64(m.center)),
+            inside_exact(&verts, &m.mesh.triangles, &Vec3::from_f64(m.center)),
             "centre not inside: {spec:?}"
         );
     }

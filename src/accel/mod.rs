@@ -40,7 +40,8 @@
 //! each margin buys; the tests show the textbook slab test leaving holes in a closed mesh.
 //!
 //! [`scaling`] has the scaling measurement (mesh, camera, timing) shared by `benches/bvh.rs` and
-//! `examples/bvh_scaling.rs`; [`mesh`] has primitive boxes and procedural closed meshes.
+//! `examples/bvh_scaling.rs`; [`bounds`] has the primitive boxes. The meshes are
+//! [`crate::mesh::IndexedMesh`] (re-exported here for the BVH's users).
 //!
 //! # The callback contract
 //! * [`Bvh::closest_hit`]`(ray, t_min, t_max, test)` calls `test(prim, t_cur)` for candidate
@@ -75,10 +76,11 @@
 //! [`Aabb::new`]: crate::shapes::Aabb::new
 //! [`Real::to_f64`]: crate::real::Real::to_f64
 
+pub mod bounds;
 mod build;
 mod bvh;
-pub mod mesh;
 pub mod scaling;
 
+pub use crate::mesh::IndexedMesh;
+pub use bounds::{sphere_bounds, triangle_bounds};
 pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
-pub use mesh::{sphere_bounds, triangle_bounds, IndexedMesh};

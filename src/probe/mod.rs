@@ -8,7 +8,6 @@
 
 pub mod cli;
 pub mod experiments;
-pub mod mesh;
 pub mod survey;
 pub mod table;
 

@@ -41,8 +41,9 @@ use super::experiments::{
     depart, error_box_contains_exact_hit, error_box_meets_surface, mesh_hit, respawn, BoxVerdict,
     PointVerdict, Respawn,
 };
-use super::mesh::{self, Aim, Mesh};
 use super::{random_query, random_unit};
+use crate::testkit::aims::{self, Aim};
+use crate::testkit::mesh::{self, ClosedMesh};
 
 /// Spawned rays per hit for the re-hit rate (half unbounded, half shadow rays).
 pub const REHIT_DIRECTIONS: usize = 4;
@@ -265,7 +266,7 @@ fn time_per_test<R: Real>(f: Formulation, cfg: &ProbeConfig) -> f64 {
 }
 
 /// A random closed unit mesh at `magnitude` from the origin.
-fn probe_mesh(magnitude: f64, rng: &mut SmallRng) -> Mesh {
+fn probe_mesh(magnitude: f64, rng: &mut SmallRng) -> ClosedMesh {
     let base = match rng.random_range(0..4) {
         0 => mesh::uv_sphere(
             rng.random_range(3..=16),
@@ -289,13 +290,13 @@ fn leaks<R: Real>(m: TriangleMethod, cfg: &ProbeConfig) -> (u64, u64) {
         .map(|i| {
             let mut rng = SmallRng::seed_from_u64(cfg.seed ^ 0x1EA4 ^ i.wrapping_mul(0x2545_F491));
             let m_ = probe_mesh(cfg.magnitude, &mut rng);
-            let (tris, _) = m_.shapes::<R>();
-            if tris.len() != m_.faces.len() {
+            let (tris, _) = m_.mesh.nondegenerate_triangles::<R>();
+            if tris.len() != m_.mesh.triangles.len() {
                 return (0, 0);
             }
-            let verts = m_.vertices_in::<R>();
+            let verts = m_.mesh.vertices_in::<R>();
             let aim = Aim::ALL[(i % 4) as usize];
-            match mesh::inside_ray(&m_, &verts, aim, &mut rng) {
+            match aims::inside_ray(&m_, &verts, aim, &mut rng) {
                 Some(ray) => (1, u64::from(!mesh_hit(&tris, m, &ray))),
                 None => (0, 0),
             }

@@ -5,3 +5,14 @@
 //! thing everywhere. The half that only checking code needs (proptest strategies, the fuzz
 //! judges) is behind the cargo feature `testkit`, which the crate's own dev-dependency on itself
 //! turns on for tests, examples and benches; the library and the `raycheck` binary build without it.
+//!
+//! - [`mesh`]: closed test meshes with a known inside (jittered spheres, the cube, random
+//!   tetrahedra and convex polyhedra) and exact insideness tests.
+//! - [`aims`]: rays from inside a mesh aimed exactly at its vertices and edges, or grazing it.
+//! - [`strategies`] (feature `testkit`): the proptest strategies and the seeded runner of the
+//!   property suites.
+
+pub mod aims;
+pub mod mesh;
+#[cfg(feature = "testkit")]
+pub mod strategies;

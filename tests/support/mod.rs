@@ -1,13 +1,12 @@
-//! Shared test support: per-precision instantiation, seeded random queries, comparison helpers,
-//! and the proptest strategies of the precision property suites ([`strategies`]).
+//! Shared test support: per-precision instantiation, seeded random queries, comparison helpers.
+//! The proptest strategies of the precision property suites are the test kit's
+//! (`raycheck::testkit::strategies`).
 //!
 //! Each numerical test is written once as a generic `fn name<R: Real>()` and instantiated for
 //! every precision by [`per_precision!`]. Every random choice is seeded; `PROPTEST_CASES=N`
-//! scales the property suites (see [`strategies::cases`] and [`strategies::scaled`]).
+//! scales the property suites (see `strategies::cases` and `strategies::scaled`).
 
 #![allow(dead_code)]
-
-pub mod strategies;
 
 use rand::rngs::SmallRng;
 use rand::SeedableRng;
@@ -15,6 +14,7 @@ use raycheck::geometry::Ray;
 use raycheck::probe::{random_query, random_unit};
 use raycheck::real::Real;
 use raycheck::shapes::{Hit, Shape, ShapeKind};
+use raycheck::testkit::strategies;
 
 /// Instantiates generic test functions `fn t<R: Real>()` for the precisions of raycheck's one
 /// list (`raycheck::precision_list!`): one module per precision, one `#[test]` per function.

@@ -13,14 +13,18 @@
 
 use std::fmt::Debug;
 
+use super::aims::Aim;
+use super::mesh::{self, ClosedMesh, MeshKind};
+use crate::geometry::{Ray, Vec3};
+use crate::mesh::{rotate, rotation_from_quaternion, Rotation};
+use crate::shapes::{Aabb, Disc, Plane, Quadric, Shape, ShapeKind, Sphere, Triangle};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestError, TestRunner};
 use rand::rngs::SmallRng;
 use rand::SeedableRng;
-use raycheck::geometry::{Ray, Vec3};
-use raycheck::probe::mesh::{self, Aim, Mesh, MeshKind, Rotation};
-use raycheck::shapes::{Aabb, Disc, Plane, Quadric, Shape, ShapeKind, Sphere, Triangle};
+
+pub use crate::mesh::f64x3::{cross, norm};
 
 /// The reference case count that [`scaled`] measures `PROPTEST_CASES` against.
 pub const REFERENCE_CASES: u32 = 64;
@@ -172,7 +176,7 @@ pub fn rotation() -> impl Strategy<Value = Rotation> + Clone {
     (0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0).prop_map(|(u1, u2, u3)| {
         let tau = std::f64::consts::TAU;
         let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-        mesh::rotation_from_quaternion([
+        rotation_from_quaternion([
             a * (tau * u2).sin(),
             a * (tau * u2).cos(),
             b * (tau * u3).sin(),
@@ -213,7 +217,7 @@ pub struct MeshSpec {
 
 impl MeshSpec {
     /// Builds the mesh (deterministic).
-    pub fn build(&self) -> Mesh {
+    pub fn build(&self) -> ClosedMesh {
         let mut r = rng(self.seed);
         let base = match self.kind {
             MeshKind::Sphere => mesh::uv_sphere(self.segments, 1.0, self.jitter, &mut r),
@@ -274,7 +278,7 @@ pub fn aim() -> impl Strategy<Value = Aim> + Clone {
 }
 
 /// A mesh and an aimed ray from inside it: `(mesh, aim, ray seed)`; the ray itself is built in the
-/// precision under test by [`mesh::inside_ray`] from the seed.
+/// precision under test by [`super::aims::inside_ray`] from the seed.
 pub fn mesh_case(
     scale_lo: f64,
     scale_hi: f64,
@@ -427,20 +431,6 @@ pub fn ellipsoid(c: [f64; 3], s: f64, a: [f64; 3], x: [f64; 3]) -> Option<Quadri
     Quadric::new(coef, bounds).ok()
 }
 
-/// `a × b`.
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// `|a|`.
-pub fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
 /// Two triangles sharing the edge `(a, b)`, consistently oriented (the edge runs `a → b` in the
 /// first and `b → a` in the second), planar or folded about the edge, placed by a random
 /// similarity transform; with the parameters of a ray through a point of the shared edge.
@@ -472,7 +462,7 @@ impl PairSpec {
             [self.apex_b[0], -self.apex_b[1], self.apex_b[2]],
         ];
         local.map(|p| {
-            let r = mesh::rotate(&self.rotation, p.map(|c| c * self.scale));
+            let r = rotate(&self.rotation, p.map(|c| c * self.scale));
             std::array::from_fn(|i| r[i] + self.translation[i])
         })
     }
