@@ -205,3 +205,77 @@ fn grazing_ray<R: Real>(
     }
     ray_through(&o, &e)
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::SmallRng;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::testkit::mesh::{cube, random_convex, tetrahedron, uv_sphere};
+
+    /// FNV-1a over 64-bit words.
+    fn fnv(words: impl IntoIterator<Item = u64>) -> u64 {
+        words.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, w| {
+            (h ^ w).wrapping_mul(0x0100_0000_01b3)
+        })
+    }
+
+    /// Every bit of a closed mesh and of one ray per aim from inside it (`f64`).
+    fn fingerprint(m: &ClosedMesh, rng: &mut SmallRng) -> u64 {
+        let verts = m.mesh.vertices_in::<f64>();
+        let mut words: Vec<u64> = m
+            .mesh
+            .vertices
+            .iter()
+            .flatten()
+            .map(|c| c.to_bits())
+            .collect();
+        words.extend(m.mesh.triangles.iter().flatten().map(|&i| u64::from(i)));
+        words.extend(m.center.iter().map(|c| c.to_bits()));
+        words.push(m.inner_radius.to_bits());
+        for aim in Aim::ALL {
+            if let Some(r) = inside_ray(m, &verts, aim, rng) {
+                words.extend(
+                    r.o.to_f64()
+                        .iter()
+                        .chain(&r.d.to_f64())
+                        .map(|c| c.to_bits()),
+                );
+            }
+        }
+        fnv(words)
+    }
+
+    /// The generators' draws are part of their contract: a seed names a mesh and its rays, so
+    /// tests' cases and `raycheck probe` tables stay put. Pinned when the generators moved here
+    /// from `src/probe/mesh.rs` (the `raycheck probe` tables were checked identical across the
+    /// move); a change here changes every seeded mesh case (a `rand` upgrade that changes
+    /// `SmallRng` will too).
+    #[test]
+    fn generators_draw_the_pinned_values() {
+        let mut r = SmallRng::seed_from_u64(1);
+        let sphere = uv_sphere(7, 1.0, 0.2, &mut r);
+        let got = [
+            fingerprint(&sphere, &mut r),
+            fingerprint(&cube(), &mut SmallRng::seed_from_u64(2)),
+            fingerprint(&tetrahedron(&mut r), &mut r),
+            fingerprint(&random_convex(8, &mut r), &mut r),
+        ];
+        assert_eq!(got, PINNED);
+        // The fingerprint sees a one-ulp move of one vertex (so the pin can fail).
+        let mut moved = sphere.clone();
+        moved.mesh.vertices[3][1] = moved.mesh.vertices[3][1].next_up();
+        let mut r1 = SmallRng::seed_from_u64(9);
+        let mut r2 = SmallRng::seed_from_u64(9);
+        assert_ne!(fingerprint(&sphere, &mut r1), fingerprint(&moved, &mut r2));
+    }
+
+    /// Sphere (7 segments, jitter 0.2), cube, tetrahedron, convex hull of 8 points.
+    const PINNED: [u64; 4] = [
+        0xea92_25e4_d6e3_6810,
+        0x235a_7d69_bc6b_939d,
+        0x4f6c_6769_dbc1_2b90,
+        0x9ebe_28ae_ab57_7c23,
+    ];
+}
