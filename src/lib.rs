@@ -13,6 +13,7 @@
 //! - [`exact`]: exact numbers (rational and quadratic-irrational `t`, per-family exact solvers,
 //!   ULP errors); [`oracle`]: exact answers for shapes, built on it.
 //! - [`scene`]: the TOML scene format, OBJ meshes, the camera, a scene in precision `R`.
+//! - [`mesh`]: the indexed triangle mesh ([`mesh::IndexedMesh`]) and procedural closed meshes.
 //! - [`accel`]: the BVH. [`offset`]: secondary-ray offset strategies.
 //! - [`render`]: integrators and the parallel tile renderer. [`image`], [`metrics`].
 //! - [`cli`]: the `raycheck` command line, one module per subcommand (`src/main.rs` calls
@@ -25,6 +26,7 @@ pub mod cli;
 pub mod exact;
 pub mod geometry;
 pub mod image;
+pub mod mesh;
 pub mod metrics;
 pub mod offset;
 pub mod options;

@@ -7,7 +7,6 @@
 //! exact answer for the very same inputs.
 
 pub mod experiments;
-pub mod mesh;
 pub mod survey;
 pub mod table;
 
