@@ -1,7 +1,7 @@
 //! Prints the error table of the precision core: for each formulation × precision, the median,
 //! p99 and max error of `t` in ULPs against the exact oracle, at unit scale and 1e5 from the
 //! origin, plus the hit/miss disagreements; then the hard triangle cases (large, grazed and far
-//! triangles: `probe::TriangleCase`) for every triangle formulation.
+//! triangles: `testkit::queries::TriangleCase`) for every triangle formulation.
 //!
 //! ```text
 //! cargo run --release --example ulp_table -- [--rays 100000] [--seed 1] \
@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use clap::Parser;
 
-use raycheck::probe::survey::{markdown_table, survey, survey_triangle_cases};
+use raycheck::probe::ulp_table::{markdown_table, survey, survey_triangle_cases};
 use raycheck::real::Precision;
 use raycheck::shapes::ShapeKind;
 

@@ -40,9 +40,9 @@ use raycheck::geometry::{Ray, Vec3};
 use raycheck::offset::OffsetStrategy;
 use raycheck::probe::experiments::{depart, gap_blocked, respawn, Departure, Respawn};
 use raycheck::probe::mesh::{self, random_rotation};
-use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::shapes::{Formulation, Shape, ShapeKind, Triangle, TriangleMethod};
+use raycheck::testkit::queries::random_unit;
 use support::strategies::{self as st, extreme_query};
 use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};
 

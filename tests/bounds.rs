@@ -30,9 +30,9 @@ use raycheck::probe::experiments::{
     error_box_contains_exact_hit, error_box_meets_surface, exact_hit_parameter, BoxVerdict,
     PointVerdict,
 };
-use raycheck::probe::random_unit;
 use raycheck::real::{Interval, Real};
 use raycheck::shapes::{Formulation, Hit, HitBound, Shape, ShapeKind, Triangle, TriangleMethod};
+use raycheck::testkit::queries::random_unit;
 use rug::Rational;
 use support::strategies::{self as st, extreme_query};
 use support::{

@@ -10,8 +10,8 @@ use raycheck::accel::{
     sphere_bounds, triangle_bounds, BoxTest, BuildOptions, Bvh, IndexedMesh, TraversalCounters,
     MAX_DEPTH,
 };
-use raycheck::probe::{random_in_ball, random_unit};
 use raycheck::shapes::{Aabb, Hit, Sphere, SphereMethod, Triangle, TriangleMethod};
+use raycheck::testkit::queries::{random_in_ball, random_unit};
 use raycheck::{Ray, Real, Vec3};
 
 /// One `#[test]` per generic function and precision: the `full` rungs of raycheck's one list

@@ -71,13 +71,13 @@ use raycheck::oracle::quadratic::quadric_coefficients;
 use raycheck::oracle::rational::{self, Q3};
 use raycheck::oracle::{exact_hit, ExactT};
 use raycheck::probe::mesh::{random_rotation, rotate};
-use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
 use raycheck::shapes::{
     Aabb, Disc, Formulation, Plane, Shape, ShapeKind, Sphere, SphereMethod, Triangle,
     TriangleMethod,
 };
+use raycheck::testkit::queries::random_unit;
 use rug::Rational;
 use support::strategies::{self as st, ellipsoid};
 use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};

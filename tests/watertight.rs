@@ -347,7 +347,7 @@ fn pair_ray<R: Real>(spec: &PairSpec) -> Option<(Triangle<R>, Triangle<R>, Ray<R
     // The direction, in the pair's local frame (edge along x, first apex towards +y): random, or
     // crossing the edge from −y to +y at the grazing angle θ above or below the plane.
     let dir_local = match spec.grazing {
-        None => raycheck::probe::random_unit(&mut r),
+        None => raycheck::testkit::queries::random_unit(&mut r),
         Some(theta) => {
             use rand::Rng;
             let s: f64 = r.random_range(-1.0..1.0);
@@ -675,7 +675,7 @@ fn within_2x(x: (f64, f64, f64), of: (f64, f64, f64)) -> bool {
 const MAX_PLANE_T_ULPS: f64 = 4.0;
 
 /// Issue 10: the watertight test's `t` on large, grazed and far triangles
-/// (`probe::TriangleCase`) is within 2× of Möller–Trumbore's error — median, p99 and max —
+/// (`testkit::queries::TriangleCase`) is within 2× of Möller–Trumbore's error — median, p99 and max —
 /// against the exact oracle (floored at half an ulp: both can be exact). The watertight
 /// *decision* is not involved (the leak and crack suites above cover it); the reported `t` comes
 /// from the supporting plane, computed with error-free transformations, and is also held to an
@@ -685,7 +685,7 @@ const MAX_PLANE_T_ULPS: f64 = 4.0;
 /// regression this guards against.
 fn watertight_t_as_accurate_as_moller_trumbore_on_hard_triangles<R: Real>() {
     use raycheck::oracle::ulp_error;
-    use raycheck::probe::{triangle_case_query, TriangleCase};
+    use raycheck::testkit::queries::{triangle_case_query, TriangleCase};
     let n = st::scaled(400);
     let mut rows = Vec::new();
     for case in TriangleCase::ALL {

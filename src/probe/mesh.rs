@@ -23,7 +23,7 @@ use crate::real::Real;
 use crate::scene::{CameraSpec, Geometry, LoadedScene, Material, RenderDefaults, ShapeSpec};
 use crate::shapes::{Shape, Triangle};
 
-use super::{random_in_ball, random_unit};
+use crate::testkit::queries::{random_in_ball, random_unit};
 
 /// An indexed, closed, outward-oriented triangle mesh in `f64`.
 #[derive(Clone, Debug, PartialEq)]

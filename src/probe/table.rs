@@ -2,7 +2,8 @@
 //! library side of `raycheck probe`.
 //!
 //! For each formulation and precision, [`probe`] draws `rays` random queries whose primitives sit
-//! at distance `magnitude` from the origin (`probe::random_query`, unit-size primitives) and
+//! at distance `magnitude` from the origin (`testkit::queries::Family::Random`, unit-size primitives, through the
+//! one survey engine `testkit::survey`) and
 //! measures, against the exact oracle:
 //!
 //! - the ULP error of `t` on common hits (median, p99, max) and the false hit/miss counts;
@@ -32,9 +33,10 @@ use serde::Serialize;
 
 use crate::geometry::Ray;
 use crate::offset::OffsetStrategy;
-use crate::oracle::{exact_hit, ulp_error};
 use crate::real::{Precision, Real};
-use crate::shapes::{Formulation, Shape, ShapeKind, TriangleMethod};
+use crate::shapes::{Formulation, Shape, TriangleMethod};
+use crate::testkit::queries::{query, random_unit, Family, KINDS};
+use crate::testkit::survey::{fmt_ulps, survey_cells, Cell, Extra, Run};
 use crate::with_real;
 
 use super::experiments::{
@@ -42,7 +44,6 @@ use super::experiments::{
     PointVerdict, Respawn,
 };
 use super::mesh::{self, Aim, Mesh};
-use super::{random_query, random_unit};
 
 /// Spawned rays per hit for the re-hit rate (half unbounded, half shadow rays).
 pub const REHIT_DIRECTIONS: usize = 4;
@@ -128,14 +129,9 @@ impl ProbeRow {
     }
 }
 
-/// The statistics of one (formulation, precision) pair, shared by its offset rows.
-#[derive(Default)]
+/// What the probe measures beyond the survey's [`Cell`], per (formulation, precision): the bound
+/// checks and, per offset strategy, the re-hits.
 struct Acc {
-    queries: u64,
-    hits: u64,
-    false_hits: u64,
-    false_misses: u64,
-    ulps: Vec<f64>,
     bound_violations: u64,
     bounds_checked: u64,
     point_violations: u64,
@@ -144,112 +140,92 @@ struct Acc {
     rehits: Vec<u64>,
 }
 
-impl Acc {
-    fn new() -> Self {
+/// The probe's [`Extra`]: bound checks and re-hits on each run of the survey.
+struct ProbeExtra;
+
+impl Extra for ProbeExtra {
+    type Acc = Acc;
+
+    fn empty(&self) -> Acc {
         Acc {
+            bound_violations: 0,
+            bounds_checked: 0,
+            point_violations: 0,
+            points_checked: 0,
             spawned: vec![0; OffsetStrategy::ALL.len()],
             rehits: vec![0; OffsetStrategy::ALL.len()],
-            ..Acc::default()
         }
     }
-    fn merge(mut self, o: Acc) -> Acc {
-        self.queries += o.queries;
-        self.hits += o.hits;
-        self.false_hits += o.false_hits;
-        self.false_misses += o.false_misses;
-        self.ulps.extend(o.ulps);
-        self.bound_violations += o.bound_violations;
-        self.bounds_checked += o.bounds_checked;
-        self.point_violations += o.point_violations;
-        self.points_checked += o.points_checked;
-        for i in 0..self.spawned.len() {
-            self.spawned[i] += o.spawned[i];
-            self.rehits[i] += o.rehits[i];
+
+    fn merge(&self, into: &mut Acc, o: Acc) {
+        into.bound_violations += o.bound_violations;
+        into.bounds_checked += o.bounds_checked;
+        into.point_violations += o.point_violations;
+        into.points_checked += o.points_checked;
+        for i in 0..into.spawned.len() {
+            into.spawned[i] += o.spawned[i];
+            into.rehits[i] += o.rehits[i];
         }
-        self
     }
-}
 
-/// The seed of query `i` of kind `kind`.
-fn query_seed(seed: u64, kind: ShapeKind, i: u64) -> u64 {
-    seed ^ ((kind as u64) << 56) ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-}
-
-/// One query in `R`: the primitive at `magnitude` from the origin, and its ray.
-fn make_query<R: Real>(kind: ShapeKind, magnitude: f64, seed: u64) -> (Shape<R>, Ray<R>) {
-    let mut rng = SmallRng::seed_from_u64(seed);
-    let dir = random_unit(&mut rng);
-    let (shape, ray) = random_query(kind, dir.map(|c| c * magnitude), &mut rng);
-    (shape.cast(), ray.cast())
-}
-
-fn measure_query<R: Real>(f: Formulation, magnitude: f64, seed: u64) -> Acc {
-    let mut acc = Acc::new();
-    let (shape, ray) = make_query::<R>(f.kind(), magnitude, seed);
-    acc.queries = 1;
-    let hit = shape.intersect(f, &ray, &R::zero(), &R::infinity());
-    let exact = exact_hit(&shape, &ray, &R::zero(), &R::infinity());
-    match (&hit, &exact) {
-        (Some(h), Some(e)) => {
-            acc.hits = 1;
-            acc.ulps.push(ulp_error(&h.t, &e.t).abs());
-        }
-        (Some(_), None) => acc.false_hits = 1,
-        (None, Some(_)) => acc.false_misses = 1,
-        (None, None) => {}
-    }
-    if let Some(h) = &hit {
-        match error_box_meets_surface(&shape, &h.p, &h.p_error) {
-            BoxVerdict::Meets => acc.bounds_checked = 1,
-            BoxVerdict::Misses | BoxVerdict::NoSignChange => {
-                acc.bounds_checked = 1;
-                acc.bound_violations = 1;
+    fn measure<R: Real>(&self, run: &Run<'_, R>, acc: &mut Acc) {
+        let (shape, ray, f) = (run.shape, run.ray, run.formulation);
+        if let Some(h) = run.hit {
+            match error_box_meets_surface(shape, &h.p, &h.p_error) {
+                BoxVerdict::Meets => acc.bounds_checked += 1,
+                BoxVerdict::Misses | BoxVerdict::NoSignChange => {
+                    acc.bounds_checked += 1;
+                    acc.bound_violations += 1;
+                }
+                BoxVerdict::Infinite => {}
             }
-            BoxVerdict::Infinite => {}
-        }
-        // The exact hit point against the lazily computed exact-hit-point bound.
-        let hb = shape.hit_bound(&ray, &R::zero(), &R::infinity(), h);
-        let (t_min, t_max) = (R::zero(), R::infinity());
-        match error_box_contains_exact_hit(&shape, &ray, &t_min, &t_max, &h.p, &hb.hit_error) {
-            PointVerdict::Contains => acc.points_checked = 1,
-            PointVerdict::Excludes => {
-                acc.points_checked = 1;
-                acc.point_violations = 1;
+            // The exact hit point against the lazily computed exact-hit-point bound.
+            let (t_min, t_max) = (R::zero(), R::infinity());
+            let hb = shape.hit_bound(ray, &t_min, &t_max, h);
+            match error_box_contains_exact_hit(shape, ray, &t_min, &t_max, &h.p, &hb.hit_error) {
+                PointVerdict::Contains => acc.points_checked += 1,
+                PointVerdict::Excludes => {
+                    acc.points_checked += 1;
+                    acc.point_violations += 1;
+                }
+                PointVerdict::NoExactHit | PointVerdict::Infinite => {}
             }
-            PointVerdict::NoExactHit | PointVerdict::Infinite => {}
         }
-    }
-    // Re-hits: from the hit, a few directions per strategy (the same for all strategies).
-    if let Some(dep) = depart(&shape, f, &ray) {
-        let mut rng = SmallRng::seed_from_u64(seed ^ 0x5EED);
-        let dirs: Vec<([f64; 3], Option<f64>)> = (0..REHIT_DIRECTIONS)
-            .map(|k| {
-                let w = random_unit(&mut rng);
-                let to = (k % 2 == 1).then(|| 10f64.powf(rng.random_range(-2.0..2.0)));
-                (w, to)
-            })
-            .collect();
-        for (si, s) in OffsetStrategy::ALL.into_iter().enumerate() {
-            for &(w, to) in &dirs {
-                match respawn(&shape, f, &dep, w, s, to) {
-                    Respawn::Excluded => {}
-                    Respawn::Clean => acc.spawned[si] += 1,
-                    Respawn::Rehit { .. } => {
-                        acc.spawned[si] += 1;
-                        acc.rehits[si] += 1;
+        // Re-hits: from the hit, a few directions per strategy (the same for all strategies),
+        // drawn from the query's own seed.
+        if let Some(dep) = depart(shape, f, ray) {
+            let mut rng = SmallRng::seed_from_u64(run.seed ^ 0x5EED);
+            let dirs: Vec<([f64; 3], Option<f64>)> = (0..REHIT_DIRECTIONS)
+                .map(|k| {
+                    let w = random_unit(&mut rng);
+                    let to = (k % 2 == 1).then(|| 10f64.powf(rng.random_range(-2.0..2.0)));
+                    (w, to)
+                })
+                .collect();
+            for (si, s) in OffsetStrategy::ALL.into_iter().enumerate() {
+                for &(w, to) in &dirs {
+                    match respawn(shape, f, &dep, w, s, to) {
+                        Respawn::Excluded => {}
+                        Respawn::Clean => acc.spawned[si] += 1,
+                        Respawn::Rehit { .. } => {
+                            acc.spawned[si] += 1;
+                            acc.rehits[si] += 1;
+                        }
                     }
                 }
             }
         }
     }
-    acc
 }
 
 /// Nanoseconds per intersection test of `f` in `R`, over up to 2000 of the queries, sequentially.
 fn time_per_test<R: Real>(f: Formulation, cfg: &ProbeConfig) -> f64 {
     let n = cfg.rays.min(2000);
     let queries: Vec<(Shape<R>, Ray<R>)> = (0..n)
-        .map(|i| make_query::<R>(f.kind(), cfg.magnitude, query_seed(cfg.seed, f.kind(), i)))
+        .map(|i| {
+            let (s, r) = query(f.kind(), cfg.magnitude, cfg.seed, i);
+            (s.cast(), r.cast())
+        })
         .collect();
     let (t_min, t_max) = (R::zero(), R::infinity());
     let reps = (20_000 / n.max(1)).clamp(1, 50);
@@ -303,13 +279,6 @@ fn leaks<R: Real>(m: TriangleMethod, cfg: &ProbeConfig) -> (u64, u64) {
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    Some(sorted[((sorted.len() - 1) as f64 * q).round() as usize])
-}
-
 fn key(f: Formulation, p: Precision, s: OffsetStrategy) -> String {
     format!("{}/{}/{}", f.name(), p.name(), s)
 }
@@ -335,22 +304,15 @@ pub fn selected(cfg: &ProbeConfig) -> Vec<(Formulation, Precision)> {
     out
 }
 
+/// The rows of `(f, p)` from its survey cell and the probe's measurements, with the timing and
+/// (for triangles) the leak counts measured here.
 fn rows_for<R: Real>(
     f: Formulation,
     p: Precision,
     cfg: &ProbeConfig,
-    tick: &(dyn Fn(u64) + Sync),
+    cell: &Cell,
+    acc: &Acc,
 ) -> Vec<ProbeRow> {
-    let acc = (0..cfg.rays)
-        .into_par_iter()
-        .map(|i| {
-            let a = measure_query::<R>(f, cfg.magnitude, query_seed(cfg.seed, f.kind(), i));
-            tick(1);
-            a
-        })
-        .reduce(Acc::new, Acc::merge);
-    let mut ulps = acc.ulps.clone();
-    ulps.sort_by(f64::total_cmp);
     let ns = time_per_test::<R>(f, cfg);
     let (leak_rays, leak_count) = match f {
         Formulation::Triangle(m) => {
@@ -368,13 +330,13 @@ fn rows_for<R: Real>(
             formulation: f.name().to_string(),
             precision: p.name(),
             offset: s.to_string(),
-            queries: acc.queries,
-            hits: acc.hits,
-            false_hits: acc.false_hits,
-            false_misses: acc.false_misses,
-            ulp_median: quantile(&ulps, 0.5),
-            ulp_p99: quantile(&ulps, 0.99),
-            ulp_max: ulps.last().copied(),
+            queries: cell.queries,
+            hits: cell.hits,
+            false_hits: cell.false_hits,
+            false_misses: cell.false_misses,
+            ulp_median: cell.quantile_opt(0.5),
+            ulp_p99: cell.quantile_opt(0.99),
+            ulp_max: cell.abs_ulps.last().copied(),
             bound_violations: acc.bound_violations,
             bounds_checked: acc.bounds_checked,
             point_violations: acc.point_violations,
@@ -392,15 +354,37 @@ fn rows_for<R: Real>(
 /// called with the number of queries done (for a progress bar).
 #[must_use]
 pub fn probe(cfg: &ProbeConfig, tick: &(dyn Fn(u64) + Sync)) -> Vec<ProbeRow> {
+    let pairs = selected(cfg);
+    // One survey per shape kind over that kind's selected pairs (each query's oracle answers
+    // shared between them), then the rows in table order.
+    let mut measured: Vec<Option<(Cell, Acc)>> = pairs.iter().map(|_| None).collect();
+    for kind in KINDS {
+        let idx: Vec<usize> = (0..pairs.len())
+            .filter(|&j| pairs[j].0.kind() == kind)
+            .collect();
+        if idx.is_empty() {
+            continue;
+        }
+        let cells: Vec<(Formulation, Precision)> = idx.iter().map(|&j| pairs[j]).collect();
+        let family = Family::Random {
+            kind,
+            magnitude: cfg.magnitude,
+        };
+        let out = survey_cells(family, &cells, cfg.rays, cfg.seed, &ProbeExtra, tick);
+        for (j, r) in idx.into_iter().zip(out) {
+            measured[j] = Some(r);
+        }
+    }
     let mut rows = Vec::new();
-    for (f, p) in selected(cfg) {
-        rows.extend(with_real!(p, R => rows_for::<R>(f, p, cfg, tick)));
+    for ((f, p), m) in pairs.into_iter().zip(measured) {
+        let (cell, acc) = m.expect("every selected pair is of a listed kind");
+        rows.extend(with_real!(p, R => rows_for::<R>(f, p, cfg, &cell, &acc)));
     }
     rows
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
-    x.map_or("—".into(), super::survey::fmt_ulps)
+    x.map_or("—".into(), fmt_ulps)
 }
 
 fn fmt_rate(part: u64, whole: u64) -> String {

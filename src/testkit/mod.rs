@@ -5,3 +5,6 @@
 //! thing everywhere. The half that only checking code needs (proptest strategies, the fuzz
 //! judges) is behind the cargo feature `testkit`, which the crate's own dev-dependency on itself
 //! turns on for tests, examples and benches; the library and the `raycheck` binary build without it.
+
+pub mod queries;
+pub mod survey;

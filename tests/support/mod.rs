@@ -9,10 +9,7 @@
 
 pub mod strategies;
 
-use rand::rngs::SmallRng;
-use rand::SeedableRng;
 use raycheck::geometry::Ray;
-use raycheck::probe::{random_query, random_unit};
 use raycheck::real::Real;
 use raycheck::shapes::{Hit, Shape, ShapeKind};
 
@@ -27,31 +24,19 @@ macro_rules! per_precision {
     };
 }
 
-/// Every shape kind.
-pub const KINDS: [ShapeKind; 6] = [
-    ShapeKind::Sphere,
-    ShapeKind::Plane,
-    ShapeKind::Disc,
-    ShapeKind::Triangle,
-    ShapeKind::Quadric,
-    ShapeKind::Box,
-];
+/// Every shape kind (the kit's list).
+pub use raycheck::testkit::queries::KINDS;
 
 /// The `i`-th query of a seeded sequence: a random primitive of `kind` at a random point
-/// `distance` from the origin, and a ray aimed at it (about 80 % hit).
+/// `distance` from the origin, and a ray aimed at it (about 80 % hit); the kit's one generator
+/// (`raycheck::testkit::queries::query`, seeded by its one rule).
 pub fn query(kind: ShapeKind, distance: f64, seed: u64, i: u64) -> (Shape<f64>, Ray<f64>) {
     // A soak run (RAYCHECK_TEST_SEED) moves the sequence too; `name_seed` mixes its seed in.
     let seed = match strategies::soak_seed() {
         Some(_) => seed ^ strategies::name_seed("query"),
         None => seed,
     };
-    let mut rng = SmallRng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ i);
-    let dir = random_unit(&mut rng);
-    random_query(
-        kind,
-        [dir[0] * distance, dir[1] * distance, dir[2] * distance],
-        &mut rng,
-    )
+    raycheck::testkit::queries::query(kind, distance, seed, i)
 }
 
 /// The bit patterns of an `f32`/`f64`-convertible real, for exact comparisons (NaN-safe,
