@@ -2,9 +2,8 @@
 //! library side of `raycheck probe`.
 //!
 //! For each formulation and precision, [`probe`] draws `rays` random queries whose primitives sit
-//! at distance `magnitude` from the origin (`testkit::queries::Family::Random`, unit-size primitives, through the
-//! one survey engine `testkit::survey`) and
-//! measures, against the exact oracle:
+//! at distance `magnitude` from the origin ([`Family::Random`], unit-size primitives) and
+//! measures, through the one survey engine ([`survey_cells`]) and against the exact oracle:
 //!
 //! - the ULP error of `t` on common hits (median, p99, max) and the false hit/miss counts;
 //! - **bound violations**: hits whose error box `[p − p_error, p + p_error]` contains no point of
@@ -22,7 +21,8 @@
 //!   meshes at that distance (random, vertex, edge and grazing aims, a quarter each), any that
 //!   hits no triangle counting.
 //!
-//! Each query is generated from its own seed, so the table is the same whatever the thread count.
+//! Each query is generated from its own seed (the kit's one rule,
+//! [`crate::testkit::queries::query_seed`]), so the table is the same whatever the thread count.
 
 use std::time::Instant;
 

@@ -307,7 +307,11 @@ mod tests {
             assert_eq!(c32, d32, "f32, query {i}");
             assert_eq!(c24, d24, "mp24, query {i}");
             // Two representations, so two oracle calls, however many precisions.
-            assert!(cache.0.len() <= 2, "query {i}: {} answers cached", cache.0.len());
+            assert!(
+                cache.0.len() <= 2,
+                "query {i}: {} answers cached",
+                cache.0.len()
+            );
             // The broken variant: the f64 answer handed to f32.
             broken_differs += u32::from(d64 != d32);
         }

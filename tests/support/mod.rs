@@ -24,8 +24,9 @@ macro_rules! per_precision {
     };
 }
 
-/// Every shape kind (the kit's list).
-pub use raycheck::testkit::queries::KINDS;
+/// Every shape kind (the kit's list; a constant, not a `pub use`, so that suites which do not use
+/// it do not warn of an unused import).
+pub const KINDS: [ShapeKind; 6] = raycheck::testkit::queries::KINDS;
 
 /// The `i`-th query of a seeded sequence: a random primitive of `kind` at a random point
 /// `distance` from the origin, and a ray aimed at it (about 80 % hit); the kit's one generator
