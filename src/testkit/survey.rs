@@ -210,21 +210,32 @@ pub fn survey_cells<E: Extra>(
             let (shape, ray) = family.query(seed, i);
             let qseed = query_seed(seed, family, i);
             let mut oracle = OracleCache(Vec::new());
-            for (&(f, p), (cell, x)) in cells.iter().zip(acc.iter_mut()) {
+            // Per precision (in the order of first appearance), the query cast and the oracle
+            // asked once; then every cell of that precision runs on them.
+            for (j, &(_, p)) in cells.iter().enumerate() {
+                if cells[..j].iter().any(|&(_, q)| q == p) {
+                    continue;
+                }
                 with_real!(p, R => {
                     let (shape, ray) = (shape.cast::<R>(), ray.cast::<R>());
                     let exact = oracle.answer(&shape, &ray);
-                    let hit = shape.intersect(f, &ray, &R::zero(), &R::infinity());
-                    cell.push(Outcome::of(hit.as_ref(), exact.as_ref()));
-                    let run = Run {
-                        formulation: f,
-                        shape: &shape,
-                        ray: &ray,
-                        hit: hit.as_ref(),
-                        exact: exact.as_ref(),
-                        seed: qseed,
-                    };
-                    extra.measure(&run, x);
+                    for (&(f, _), (cell, x)) in cells
+                        .iter()
+                        .zip(acc.iter_mut())
+                        .filter(|((_, q), _)| *q == p)
+                    {
+                        let hit = shape.intersect(f, &ray, &R::zero(), &R::infinity());
+                        cell.push(Outcome::of(hit.as_ref(), exact.as_ref()));
+                        let run = Run {
+                            formulation: f,
+                            shape: &shape,
+                            ray: &ray,
+                            hit: hit.as_ref(),
+                            exact: exact.as_ref(),
+                            seed: qseed,
+                        };
+                        extra.measure(&run, x);
+                    }
                 });
             }
             tick(cells.len() as u64);
