@@ -71,7 +71,6 @@ use raycheck::offset::OffsetStrategy;
 use raycheck::oracle::quadratic::quadric_coefficients;
 use raycheck::oracle::rational::{self, Q3};
 use raycheck::oracle::{exact_hit, ExactT};
-use raycheck::probe::random_unit;
 use raycheck::real::Real;
 use raycheck::scene::{IntersectConfig, Scene};
 use raycheck::shapes::{
@@ -79,6 +78,7 @@ use raycheck::shapes::{
     TriangleMethod,
 };
 use raycheck::testkit::mesh::random_rotation;
+use raycheck::testkit::queries::random_unit;
 use raycheck::testkit::strategies::{self as st, ellipsoid};
 use rug::Rational;
 use support::{assert_scope, markdown, percent, ScopeCount, ScopeMin};

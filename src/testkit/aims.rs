@@ -12,8 +12,8 @@ use rug::Rational;
 use super::mesh::{inside_exact, ClosedMesh};
 use crate::geometry::{Ray, Vec3};
 use crate::mesh::f64x3::{add, cross, norm, scale, sub};
-use crate::probe::{random_in_ball, random_unit};
 use crate::real::Real;
+use crate::testkit::queries::{random_in_ball, random_unit};
 
 /// A ray from `o` that passes *exactly* through `target` at `t = 1`, both in `R`.
 ///

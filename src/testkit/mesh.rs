@@ -22,10 +22,10 @@ use crate::geometry::Vec3;
 use crate::mesh::f64x3::{add, cross, dot, norm, scale, sub};
 use crate::mesh::{rotation_from_quaternion, similarity, IndexedMesh, Rotation};
 use crate::oracle::rational::{self as rat, Q3};
-use crate::probe::{random_in_ball, random_unit};
 use crate::real::Real;
 use crate::scene::{CameraSpec, Geometry, LoadedScene, Material, RenderDefaults, ShapeSpec};
 use crate::shapes::Shape;
+use crate::testkit::queries::{random_in_ball, random_unit};
 
 /// A closed, outward-oriented [`IndexedMesh`] with a known inside.
 #[derive(Clone, Debug, PartialEq)]
