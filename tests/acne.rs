@@ -462,10 +462,6 @@ const REINTERSECTION_MINIMA: &[ScopeMin] = &[
 /// excluded cone leaves no direction provably outgoing. The property then checks nothing and
 /// passes; the minima report every guarded row of the kind (run on a few cases per kind).
 fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
-    let pi = support::PRECISIONS
-        .iter()
-        .position(|p| *p == R::NAME)
-        .unwrap();
     let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| None;
     let no_cone = |s: &Shape<R>, f: Formulation, r: &Ray<R>| {
         depart(s, f, r).map(|mut d| {
@@ -487,7 +483,11 @@ fn reintersection_minima_catch_a_departure_that_drops_everything<R: Real>() {
             let short = support::scope_shortfalls(R::NAME, &rows, REINTERSECTION_MINIMA);
             let guarded = REINTERSECTION_MINIMA
                 .iter()
-                .filter(|m| m.0 == format!("{kind:?}") && m.1.ends_with(suffix) && m.2[pi] > 0.0)
+                .filter(|m| {
+                    m.0 == format!("{kind:?}")
+                        && m.1.ends_with(suffix)
+                        && support::minimum(m, R::NAME) > 0.0
+                })
                 .count();
             let caught = short
                 .iter()

@@ -1260,16 +1260,18 @@ fn bound_scope_minima_catch_a_variant_with_nothing_in_scope<R: Real>() {
     let counts = bound_counts::<R>(st::scaled(20), &infinite, &none);
     let rows = bound_scope(&counts);
     assert!(rows.iter().all(|r| r.in_scope == 0));
-    let pi = support::PRECISIONS
+    let guarded = BOUND_MINIMA
         .iter()
-        .position(|p| *p == R::NAME)
-        .unwrap();
-    let guarded = BOUND_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+        .filter(|m| support::minimum(m, R::NAME) > 0.0)
+        .count();
     let short = support::scope_shortfalls(R::NAME, &rows, BOUND_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");
     let hit_rows = hit_scope(&counts);
     assert!(hit_rows.iter().all(|r| r.in_scope == 0));
-    let guarded = HIT_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+    let guarded = HIT_MINIMA
+        .iter()
+        .filter(|m| support::minimum(m, R::NAME) > 0.0)
+        .count();
     assert_eq!(guarded, Formulation::ALL.len());
     let short = support::scope_shortfalls(R::NAME, &hit_rows, HIT_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");

@@ -1231,11 +1231,10 @@ fn hit_miss_minima_catch_a_verdict_that_decides_nothing<R: Real>() {
     let nothing = |_: &Shape<R>, _: Formulation, _: &Ray<R>| Verdict::Undecided;
     let (_, scope, failures) = hit_miss_table::<R>(st::scaled(60), &nothing);
     assert!(failures.is_empty());
-    let pi = support::PRECISIONS
+    let guarded = HIT_MISS_MINIMA
         .iter()
-        .position(|p| *p == R::NAME)
-        .unwrap();
-    let guarded = HIT_MISS_MINIMA.iter().filter(|m| m.2[pi] > 0.0).count();
+        .filter(|m| support::minimum(m, R::NAME) > 0.0)
+        .count();
     let short = support::scope_shortfalls(R::NAME, &scope, HIT_MISS_MINIMA);
     assert_eq!(short.len(), guarded, "{short:#?}");
     assert!(guarded > 0);

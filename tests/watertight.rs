@@ -552,14 +552,10 @@ fn pair_table<R: Real>(
 /// column. The properties' tallies go through the same check: a tally that kept nothing is
 /// reported too.
 fn watertight_minima_catch_a_filter_that_drops_everything<R: Real>() {
-    let pi = support::PRECISIONS
-        .iter()
-        .position(|p| *p == R::NAME)
-        .unwrap();
     let guarded = |family: &str| {
         WATERTIGHT_MINIMA
             .iter()
-            .filter(|m| m.0 == family && m.2[pi] > 0.0)
+            .filter(|m| m.0 == family && support::minimum(m, R::NAME) > 0.0)
             .count()
     };
     let drop_exit = |_: &[Triangle<R>], _: &Ray<R>| false;

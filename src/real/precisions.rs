@@ -54,6 +54,7 @@ macro_rules! precision_list {
                 mp53 = 53, full;
                 mp64 = 64, light;
                 mp113 = 113, light;
+                mp128 = 128, light;
                 mp256 = 256, full;
                 mp1024 = 1024, light;
             }

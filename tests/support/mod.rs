@@ -117,8 +117,21 @@ pub fn watertight_bounds<R: Real>(
     tri.watertight_bounds(ray)
 }
 
-/// The precisions of [`per_precision!`], in its order: the index of `R` in a [`ScopeMin`].
-pub const PRECISIONS: [&str; 4] = ["f32", "f64", "mp53", "mp256"];
+/// The precisions whose in-scope fractions were measured, in the order of a [`ScopeMin`]'s columns.
+/// Data, not a second precision list: a rung added to the one list (`src/real/precisions.rs`)
+/// without a measured column is held to the weakest measured floor (see [`minimum`]).
+pub const MEASURED: [&str; 4] = ["f32", "f64", "mp53", "mp256"];
+
+/// The minimum of row `m` in precision `name`: its measured column, or — for a rung of the
+/// precision list that was not measured — the least of the measured columns, a floor that every
+/// measured precision met (still above 0 wherever the row is guarded, so a check that drops
+/// everything is still caught). Measure the rung and add its column to tighten it.
+pub fn minimum(m: &ScopeMin, name: &str) -> f64 {
+    match MEASURED.iter().position(|p| *p == name) {
+        Some(i) => m.2[i],
+        None => m.2.iter().copied().fold(f64::INFINITY, f64::min),
+    }
+}
 
 /// One row of an in-scope table: of `total` cases a suite drew for `(family, column)`, how many it
 /// kept (`in_scope`) after dropping those outside its properties' scope.
@@ -135,7 +148,7 @@ pub struct ScopeCount {
 }
 
 /// The least in-scope fraction a suite accepts for `(family, column)`, per precision in the order
-/// of [`PRECISIONS`]: `(family, column, [f32, f64, mp53, mp256])`. Each suite writes the measured
+/// of [`MEASURED`]: `(family, column, [f32, f64, mp53, mp256])`. Each suite writes the measured
 /// fractions beside its minima.
 pub type ScopeMin = (&'static str, &'static str, [f64; 4]);
 
@@ -144,9 +157,6 @@ pub type ScopeMin = (&'static str, &'static str, [f64; 4]);
 /// minimum with no row in a family that has rows (so a column that vanishes is noticed). Empty
 /// when all is well.
 pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) -> Vec<String> {
-    let Some(pi) = PRECISIONS.iter().position(|p| *p == name) else {
-        return vec![format!("unknown precision {name}")];
-    };
     let mut out = Vec::new();
     for c in counts {
         let Some(m) = minima.iter().find(|m| m.0 == c.family && m.1 == c.column) else {
@@ -161,10 +171,14 @@ pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) 
         } else {
             c.in_scope as f64 / c.total as f64
         };
-        if frac < m.2[pi] {
+        if frac < minimum(m, name) {
             out.push(format!(
                 "{name}: {} / {}: in scope {}/{} = {frac:.3} < minimum {}",
-                c.family, c.column, c.in_scope, c.total, m.2[pi]
+                c.family,
+                c.column,
+                c.in_scope,
+                c.total,
+                minimum(m, name)
             ));
         }
     }
@@ -182,15 +196,13 @@ pub fn scope_shortfalls(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) 
 
 /// The in-scope table as Markdown: fraction and counts per row, with the minimum of `name`.
 pub fn scope_table(name: &str, counts: &[ScopeCount], minima: &[ScopeMin]) -> String {
-    let pi = PRECISIONS.iter().position(|p| *p == name);
     let rows: Vec<Vec<String>> = counts
         .iter()
         .map(|c| {
             let min = minima
                 .iter()
                 .find(|m| m.0 == c.family && m.1 == c.column)
-                .zip(pi)
-                .map_or("—".into(), |(m, i)| format!("{}", m.2[i]));
+                .map_or("—".into(), |m| format!("{}", minimum(m, name)));
             let frac = if c.total == 0 {
                 "—".into()
             } else {
