@@ -247,7 +247,12 @@ fn cli_bad_input_exits_2_without_output() {
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("24, 53, 64, 113, 256, 1024"));
+    // The message lists the widths of the one precision list.
+    let widths: Vec<String> = raycheck::real::Precision::MP_WIDTHS
+        .iter()
+        .map(u32::to_string)
+        .collect();
+    assert!(String::from_utf8_lossy(&r.stderr).contains(&widths.join(", ")));
 }
 
 #[test]
