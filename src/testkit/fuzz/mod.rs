@@ -19,13 +19,13 @@
 //! - [`inputs`]: the scene and OBJ parsers.
 //!
 //! ## Precisions
-//! Each case is built in every `full` rung of the one precision list (`f32`, `f64`, `Mp<53>`,
-//! `Mp<256>`, through `crate::each_precision_call!`; each value correctly rounded, then
-//! validated by the primitive's own constructor, which may reject it), and every formulation of
-//! the family runs on it. The bounds are evaluated in `f64`; what keeps them valid for any
-//! unit roundoff is the underflow quantum [`bounds::eta`] (`f64`'s own for MPFR types) and the
-//! relative errors formed as `γ(n)` times ratios of magnitudes. Not the `light` rungs: in
-//! `Mp<1024>` the unit roundoff `2⁻¹⁰²⁴` is itself below `f64`'s normal range.
+//! Each case is built in `f32`, `f64` and `Mp<64>` (see `each_precision!` for why these and not
+//! the precision list's rungs; each value correctly rounded, then validated by the primitive's
+//! own constructor, which may reject it), and every formulation of the family runs on it. The
+//! bounds are evaluated in `f64`, with the underflow quantum [`bounds::eta`] (`f64`'s own for
+//! MPFR types) and the relative errors formed as `γ(n)` times ratios of magnitudes; that is not
+//! yet enough for `Mp<256>` (a sphere bound term still underflows), nor for `Mp<1024>`, whose unit
+//! roundoff `2⁻¹⁰²⁴` is itself below `f64`'s normal range.
 
 pub mod bounds;
 pub mod cases;
@@ -60,16 +60,21 @@ pub use watertight::{
 use bounds::{add, in_window, max_abs, mul, sub};
 use sanity::check_robust_slabs_superset;
 
-/// Runs `f::<R>()` for each precision under test: the `full` rungs of the one precision list
-/// (`crate::each_precision_call!`: `f32`, `f64`, `Mp<53>`, `Mp<256>`), the decoded values
+/// Runs `f::<R>()` for each precision under test: `f32`, `f64` and `Mp<64>`, the decoded values
 /// correctly rounded to each.
 macro_rules! each_precision {
-    // Until the bounds' underflow quantum was f64's for MPFR types ([`bounds::eta`]), this was
-    // f32, f64 and Mp<64>: in Mp<256> a bound term `u·x` underflowed in the f64 evaluation and
-    // the judge falsely failed plane/hesse (0.7 ulp off against a 0.55-ulp bound).
-    ($f:ident ( $($arg:expr),* )) => {
-        crate::each_precision_call!($f($($arg),*))
-    };
+    // Named, not the precision list's `full` rungs (`crate::each_precision_call!`): the judge's
+    // bounds are evaluated in f64, and in Mp<256> they fall below the formulations' real
+    // last-place errors where a bound term underflows in f64. Making the underflow quantum f64's
+    // for MPFR types ([`bounds::eta`]) mended plane/hesse (0.7 ulp against a 0.55-ulp bound), but a
+    // fresh-clone fuzz run then found sphere/geometric in Mp<256> 9.4e-184 from the exact root
+    // 1.18e-125 against a bound of 3.3e-201 (a ray direction component of 1.2e-182, whose square
+    // underflows in f64). Back to the list once the bounds are computed in the type itself.
+    ($f:ident ( $($arg:expr),* )) => {{
+        $f::<f64>($($arg),*);
+        $f::<f32>($($arg),*);
+        $f::<$crate::real::Mp<64>>($($arg),*);
+    }};
 }
 
 /// The `sphere` target.
