@@ -68,8 +68,9 @@ macro_rules! each_precision {
     // last-place errors where a bound term underflows in f64. Making the underflow quantum f64's
     // for MPFR types ([`bounds::eta`]) mended plane/hesse (0.7 ulp against a 0.55-ulp bound), but a
     // fresh-clone fuzz run then found sphere/geometric in Mp<256> 9.4e-184 from the exact root
-    // 1.18e-125 against a bound of 3.3e-201 (a ray direction component of 1.2e-182, whose square
-    // underflows in f64). Back to the list once the bounds are computed in the type itself.
+    // 1.18e-125 against a bound of 3.3e-201: a nearly tangent ray, whose error is the cancellation
+    // in r² − d², with the bound term u·|L|² ≈ 2⁻²⁵⁶·1.4e-250 underflowing in f64. Back to the
+    // list once the bounds are computed in the type itself.
     ($f:ident ( $($arg:expr),* )) => {{
         $f::<f64>($($arg),*);
         $f::<f32>($($arg),*);
