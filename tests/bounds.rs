@@ -355,7 +355,12 @@ fn bound_counts<R: Real>(
             let verdict = error_box_meets_surface(&s, &h.p, &h.p_error);
             let bad = match verdict {
                 BoxVerdict::Meets => false,
-                BoxVerdict::Misses | BoxVerdict::NoSignChange => true,
+                BoxVerdict::Misses => true,
+                // A formulation's quadric bound claims a sign change between the box's corners
+                // and centre; a certified rung's claims the exact hit point instead (check 2,
+                // asserted for it), and its box — at least the rounding of `p` and the ulp of
+                // `t` times `|d|` — can hold a whole small clipped patch, corners of one sign.
+                BoxVerdict::NoSignChange => !R::CERTIFIED,
                 // An infinite bound claims nothing false; a NaN one, or a non-finite point from
                 // finite inputs, is not a bound.
                 BoxVerdict::Infinite => {
@@ -918,18 +923,23 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
             }
         }
     }
-    assert_scope(
-        "hit-point bounds",
-        R::NAME,
-        &bound_scope(&counts),
-        BOUND_MINIMA,
-    );
-    assert_scope(
-        "exact-hit-point bounds",
-        R::NAME,
-        &hit_scope(&counts),
-        HIT_MINIMA,
-    );
+    // The minima are the formulations' hit rates; a certified rung answers for the exact
+    // primitive instead (fewer hits at 1e8, where the rounded query misses), and is held to
+    // more below: every hit's box holds the exact hit point.
+    if !R::CERTIFIED {
+        assert_scope(
+            "hit-point bounds",
+            R::NAME,
+            &bound_scope(&counts),
+            BOUND_MINIMA,
+        );
+        assert_scope(
+            "exact-hit-point bounds",
+            R::NAME,
+            &hit_scope(&counts),
+            HIT_MINIMA,
+        );
+    }
     for (fi, f) in Formulation::ALL.iter().enumerate() {
         let first = |g: fn(&BoundCount) -> &Option<String>| {
             counts
@@ -957,7 +967,15 @@ fn hit_point_bounds_contain_the_surface<R: Real>() {
         }
         // p_error promises only a surface point: its misses of the exact hit point are the
         // finding that motivated the hit bound, pinned in f32 and f64 (20–100 % of the hits).
-        if R::MANTISSA_BITS <= 53 {
+        if R::CERTIFIED {
+            assert_eq!(
+                total(fi, |c| c.point_violations),
+                0,
+                "{f} in {}: a certified hit's p_error box misses the exact hit point: {}",
+                R::NAME,
+                first(|c| &c.first_point)
+            );
+        } else if R::MANTISSA_BITS <= 53 {
             assert!(
                 total(fi, |c| c.point_violations) > 0,
                 "{f} in {}: every p_error box contains the exact hit point now: p_error promises more than documented",
@@ -1531,4 +1549,12 @@ fn probe_reports_the_table_and_writes_json() {
     };
     assert_eq!(run_probe(&bad), std::process::ExitCode::from(2));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The certified rung's hit records carry their own `p_error` (a static forward bound around
+/// `o + t·d`, `certified::hit_point_error`), the same for every formulation: the same checks,
+/// which a light rung does not get from `per_precision!`.
+#[test]
+fn hit_point_bounds_contain_the_surface_adaptive() {
+    hit_point_bounds_contain_the_surface::<raycheck::real::Adaptive>();
 }

@@ -68,33 +68,28 @@ impl<R: Real> MeshScene<R> {
     /// triangle decided exactly, ties to the lower index, as `Scene::closest` does
     /// ([`crate::shapes::certified::closer`]). Traversal counters are not kept on this path.
     fn closest_certified(&self, ray: &Ray<R>, t_min: &R) -> Option<(u32, Hit<R>)> {
-        use crate::shapes::certified::{closer, reach};
+        use crate::shapes::certified::{closer, hit_at, nearest_t, reach};
+        use crate::shapes::Shape;
         let t_max = R::infinity();
-        let mut best: Option<(u32, Hit<R>)> = None;
-        let exact = |i: u32| {
-            crate::shapes::Shape::Triangle(self.triangles[i as usize].clone())
-                .exact_hit(ray, t_min, &t_max)
-                .map(|h| h.t)
-        };
+        // The best so far as (triangle, certified t); its hit record is built once, at the end.
+        let mut best: Option<(u32, R)> = None;
+        let shape = |i: u32| Shape::Triangle(self.triangles[i as usize].clone());
+        let exact = |i: u32| shape(i).exact_hit(ray, t_min, &t_max).map(|h| h.t);
         self.bvh.visit_candidates(ray, t_min, &t_max, |p, _| {
-            let range = reach(best.as_ref().map(|b| &b.1.t), &t_max);
-            let h = self.triangles[p as usize].intersect(
-                TriangleMethod::Watertight,
-                ray,
-                t_min,
-                &range,
-            )?;
+            let range = reach(best.as_ref().map(|b| &b.1), &t_max);
+            let t = nearest_t(&shape(p), ray, t_min, &range)?;
             let is_closer = match &best {
                 None => true,
-                Some((q, b)) => closer((p, &h.t), (*q, &b.t), exact),
+                Some((q, tb)) => closer((p, &t), (*q, tb), exact),
             };
             if !is_closer {
                 return None;
             }
-            best = Some((p, h));
-            Some(reach(best.as_ref().map(|b| &b.1.t), &t_max))
+            best = Some((p, t));
+            Some(reach(best.as_ref().map(|b| &b.1), &t_max))
         });
-        best
+        let (p, t) = best?;
+        Some((p, hit_at(&shape(p), ray, t)?))
     }
 
     /// Traces every ray (closest hit); returns the number of hits.

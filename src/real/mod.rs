@@ -18,6 +18,7 @@ pub mod float;
 pub mod interval;
 pub mod mp;
 pub mod precisions;
+pub mod tracked;
 
 use std::fmt::{Debug, Display};
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -29,6 +30,7 @@ pub use dd::DoubleDouble;
 pub use interval::Interval;
 pub use mp::{Mp, Wider};
 pub use precisions::Precision;
+pub use tracked::Tracked;
 
 /// A real-number type the whole pipeline can run in.
 ///

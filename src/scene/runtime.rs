@@ -396,40 +396,44 @@ impl<R: Real> Scene<R> {
         t_max: &R,
         skip: Option<PrimId>,
     ) -> Option<SceneHit<R>> {
-        use crate::shapes::certified::{closer, reach};
-        let mut best: Option<SceneHit<R>> = None;
+        use crate::shapes::certified::{closer, hit_at, nearest_t, reach};
+        // The best so far as (primitive, certified t): the hit record is built once, for the
+        // primitive kept, not for every candidate that was closer for a while.
+        let mut best: Option<(PrimId, R)> = None;
         let exact = |i: PrimId| {
             self.prims[i as usize]
                 .shape
                 .exact_hit(ray, t_min, t_max)
                 .map(|h| h.t)
         };
-        let consider = |p: PrimId, best: &mut Option<SceneHit<R>>| -> bool {
+        let consider = |p: PrimId, best: &mut Option<(PrimId, R)>| -> bool {
             if Some(p) == skip {
                 return false;
             }
-            let range = reach(best.as_ref().map(|b| &b.hit.t), t_max);
-            let Some(h) = self.intersect_prim(p, ray, t_min, &range) else {
+            let range = reach(best.as_ref().map(|b| &b.1), t_max);
+            let Some(t) = nearest_t(&self.prims[p as usize].shape, ray, t_min, &range) else {
                 return false;
             };
             let is_closer = match best {
                 None => true,
-                Some(b) => closer((p, &h.t), (b.prim, &b.hit.t), exact),
+                Some((q, tb)) => closer((p, &t), (*q, tb), exact),
             };
             if is_closer {
-                *best = Some(SceneHit { hit: h, prim: p });
+                *best = Some((p, t));
             }
             is_closer
         };
         for &p in &self.unbounded {
             consider(p, &mut best);
         }
-        let start = reach(best.as_ref().map(|b| &b.hit.t), t_max);
+        let start = reach(best.as_ref().map(|b| &b.1), t_max);
         self.bvh.visit_candidates(ray, t_min, &start, |i, _| {
             let p = self.bounded[i as usize];
-            consider(p, &mut best).then(|| reach(best.as_ref().map(|b| &b.hit.t), t_max))
+            consider(p, &mut best).then(|| reach(best.as_ref().map(|b| &b.1), t_max))
         });
-        best
+        let (prim, t) = best?;
+        let hit = hit_at(&self.prims[prim as usize].shape, ray, t)?;
+        Some(SceneHit { hit, prim })
     }
 
     /// True when anything blocks the ray in `(t_min, t_max)` (ignoring `skip`); stops at the
@@ -437,16 +441,26 @@ impl<R: Real> Scene<R> {
     #[must_use]
     pub fn occluded(&self, ray: &Ray<R>, t_min: &R, t_max: &R, skip: Option<PrimId>) -> bool {
         for &p in &self.unbounded {
-            if Some(p) != skip && self.intersect_prim(p, ray, t_min, t_max).is_some() {
+            if Some(p) != skip && self.blocks(p, ray, t_min, t_max) {
                 return true;
             }
         }
         self.bvh
             .any_hit(ray, t_min, t_max, |i, _| {
                 let p = self.bounded[i as usize];
-                Some(p) != skip && self.intersect_prim(p, ray, t_min, t_max).is_some()
+                Some(p) != skip && self.blocks(p, ray, t_min, t_max)
             })
             .is_some()
+    }
+
+    /// Whether primitive `p` has a hit in `(t_min, t_max)`: for a certified precision the
+    /// certified decision alone, with no hit record ([`crate::shapes::certified::nearest_t`]).
+    fn blocks(&self, p: PrimId, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
+        if R::CERTIFIED {
+            let shape = &self.prims[p as usize].shape;
+            return crate::shapes::certified::nearest_t(shape, ray, t_min, t_max).is_some();
+        }
+        self.intersect_prim(p, ray, t_min, t_max).is_some()
     }
 
     /// The `[[shapes]]` index and within-shape index of a primitive.

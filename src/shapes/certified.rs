@@ -24,8 +24,9 @@
 //! So hit or miss is the oracle's on every query, and a hit's `t` is the exact `t` correctly
 //! rounded to `R` (which may equal `t_min` or `t_max` when the exact value lies within half an ulp
 //! of it: the decision is exact, the reported value its rounding). The hit point is `o + t·d` and
-//! its `p_error` the [`HitBound`](super::HitBound) box of the exact hit point (it holds
-//! `o + t_exact·d`, which lies on the exact surface); the normal is the primitive's at that point.
+//! its `p_error` a box around it that holds the exact hit point `o + t_exact·d`, which lies on
+//! the exact surface (a static forward bound, `hit_point_error`); the normal is the primitive's
+//! at that point.
 //!
 //! ## The triangle's filter
 //! With `A = v0 − o`, `B = v1 − o`, `C = v2 − o` the exact edge functions are the triple products
@@ -44,12 +45,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::{
-    interval_vec, unit_normal, Aabb, Decided, ExactRoots, Hit, HitBound, Shape, ShapeKind,
-    Triangle, Verdict,
+    interval_vec, unit_normal, Aabb, Decided, ExactRoots, Hit, Shape, ShapeKind, Triangle, Verdict,
 };
 use crate::exact::{self, open_range, quadratic, quadric_hit, rational, ExactHit};
 use crate::geometry::{Ray, Vec3};
-use crate::real::{Interval, Real};
+use crate::real::{Interval, Real, Tracked};
 
 /// The stage that decided a query (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -195,10 +195,14 @@ thread_local! {
 
 /// Counts one query of `kind`: the stage that decided it and, for a hit, the stage of its `t`.
 fn count(kind: ShapeKind, decided: Stage, t: Option<Stage>) {
+    // Only the owning thread writes its cells, so a plain load and store increments them: no
+    // locked read-modify-write (which costs more than a whole filter) on every query; readers
+    // see some recent value either way.
+    let bump = |a: &AtomicU64| a.store(a.load(Ordering::Relaxed) + 1, Ordering::Relaxed);
     LOCAL.with(|c| {
-        c[0][kind as usize][decided as usize].fetch_add(1, Ordering::Relaxed);
+        bump(&c[0][kind as usize][decided as usize]);
         if let Some(t) = t {
-            c[1][kind as usize][t as usize].fetch_add(1, Ordering::Relaxed);
+            bump(&c[1][kind as usize][t as usize]);
         }
     });
 }
@@ -242,12 +246,38 @@ pub fn intersect_with<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> Option<Hit<R>> {
+    let t = nearest_t_with(weak, shape, ray, t_min, t_max)?;
+    make_hit(shape, ray, t)
+}
+
+/// The certified `t` of [`intersect`] without the hit record: `Some` exactly when `intersect`
+/// is. For the searches that compare many candidates and keep one (the closest hit) or none
+/// (an occlusion test): the record ([`hit_at`]) is then built once, for the one kept.
+#[must_use]
+pub fn nearest_t<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<R> {
+    nearest_t_with(Weakness::None, shape, ray, t_min, t_max)
+}
+
+fn nearest_t_with<R: Real>(
+    weak: Weakness,
+    shape: &Shape<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> Option<R> {
     if !ray.is_valid() {
         return None;
     }
     let (t, decided) = certified_t(weak, shape, ray, t_min, t_max);
     count(shape.kind(), decided, t.as_ref().map(|(_, s)| *s));
-    make_hit(shape, ray, t?.0)
+    // An exact t beyond R's range for the hit point (`make_hit` would give no record).
+    t.map(|(t, _)| t).filter(|t| ray.at(t).is_finite())
+}
+
+/// The hit record of [`intersect`] at a certified `t` of this shape and ray ([`nearest_t`]).
+#[must_use]
+pub fn hit_at<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
+    make_hit(shape, ray, t)
 }
 
 /// The decision and the correctly rounded `t`: `(Some((t, stage of t)) or None, stage of the
@@ -259,46 +289,100 @@ fn certified_t<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> (Option<(R, Stage)>, Stage) {
-    // Stage 1: the filter in R.
-    let decided = match verdict(weak, shape, ray, t_min, t_max) {
-        Verdict::Miss => return (None, Stage::Filter),
-        // An enclosure that is a single value is the exact t itself.
-        Verdict::Hit(t) if t.lo == t.hi => return (Some((t.lo, Stage::Filter)), Stage::Filter),
-        Verdict::Hit(_) => Stage::Filter,
-        Verdict::Undecided if weak == Weakness::NoFallback => {
-            let t = plain_t(shape, ray, t_min, t_max);
-            return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
-        }
-        Verdict::Undecided => Stage::Exact,
+    let exact_t = || {
+        shape
+            .exact_hit(ray, t_min, t_max)
+            .map(|h| (h.t.round::<R>(), Stage::Exact))
     };
-    // Stage 2: the same filter in R::Wide, on the exactly widened query (for the decision if
-    // stage 1 had none, for the hit's t either way).
-    let wshape = widen_shape(shape);
+    // Rounding is monotone: when both ends of an enclosure in R::Wide round alike, so does the
+    // exact t.
+    let settle = |t: &Interval<R::Wide>| {
+        let (lo, hi) = (R::from_wide(&t.lo), R::from_wide(&t.hi));
+        (lo == hi).then_some(lo)
+    };
     let w = |p: &Vec3<R>| p.map(R::to_wide);
     let wray = Ray::new(w(&ray.o), w(&ray.d));
-    match verdict(weak, &wshape, &wray, &t_min.to_wide(), &t_max.to_wide()) {
-        Verdict::Miss if decided == Stage::Exact => return (None, Stage::Wide),
-        Verdict::Hit(t) => {
-            let decided = decided.min(Stage::Wide);
-            // Rounding is monotone: when both ends round alike, so does the exact t.
-            let (lo, hi) = (R::from_wide(&t.lo), R::from_wide(&t.hi));
-            if lo == hi {
-                return (Some((lo, Stage::Wide)), decided);
+    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
+    let wshape = widen_shape(shape);
+    // Stage 1, the filter: for spheres, planes, discs and boxes the static filter in R::Wide on
+    // the exactly widened query (its bounds are a few units of R::Wide's roundoff, so it
+    // decides nearly every query and settles t at once); for triangles (and quadrics) the
+    // filter in R, which decides the many misses of a BVH candidate list without widening.
+    let mut decided = None;
+    if let Some(v) = static_verdict::<R>(weak, &wshape, &wray, &wt_min, &wt_max) {
+        match v {
+            Verdict::Miss => return (None, Stage::Filter),
+            Verdict::Hit(t) => match settle(&t) {
+                Some(t) => return (Some((t, Stage::Filter)), Stage::Filter),
+                // The static bound is coarser than the interval one (it counts a rounding
+                // for every operation, even the exact ones): the interval filter may still
+                // settle t without the exact stage.
+                None => decided = Some(Stage::Filter),
+            },
+            Verdict::Undecided if weak == Weakness::NoFallback => {
+                let t = plain_t(shape, ray, t_min, t_max);
+                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
             }
-            let t = shape
-                .exact_hit(ray, t_min, t_max)
-                .map(|h| (h.t.round::<R>(), Stage::Exact));
+            Verdict::Undecided => {}
+        }
+    } else {
+        match verdict(weak, shape, ray, t_min, t_max) {
+            Verdict::Miss => return (None, Stage::Filter),
+            // An enclosure that is a single value is the exact t itself.
+            Verdict::Hit(t) if t.lo == t.hi => return (Some((t.lo, Stage::Filter)), Stage::Filter),
+            Verdict::Hit(_) => decided = Some(Stage::Filter),
+            Verdict::Undecided if weak == Weakness::NoFallback => {
+                let t = plain_t(shape, ray, t_min, t_max);
+                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
+            }
+            Verdict::Undecided => {}
+        }
+    }
+    // Stage 2: the interval filter in R::Wide (the triangle's static one), for the decision if
+    // stage 1 had none, for the hit's t either way.
+    match verdict(weak, &wshape, &wray, &wt_min, &wt_max) {
+        Verdict::Miss if decided.is_none() => return (None, Stage::Wide),
+        Verdict::Hit(t) => {
+            let decided = decided.unwrap_or(Stage::Wide);
+            let t = settle(&t).map(|t| (t, Stage::Wide)).or_else(exact_t);
             return (t, decided);
         }
         _ => {}
     }
-    // Stage 3: exact — the decision where neither filter had one (`decided` is then `Exact`),
-    // the t of a hit the wide filter left undecided, and whatever the two filters disagree on
-    // (which sound filters never do).
-    let t = shape
-        .exact_hit(ray, t_min, t_max)
-        .map(|h| (h.t.round::<R>(), Stage::Exact));
-    (t, decided)
+    // Stage 3: exact — the decision where neither filter had one, the t of a hit the wide
+    // filter left undecided, and whatever the two filters disagree on (which sound filters
+    // never do).
+    (exact_t(), decided.unwrap_or(Stage::Exact))
+}
+
+/// The static filter ([`crate::real::Tracked`] bounds) of spheres, planes, discs and boxes, in
+/// `S = R::Wide` on the widened query; `None` for the other kinds and when the bounds do not
+/// apply to `S` (arithmetic not correctly rounded).
+fn static_verdict<R: Real>(
+    weak: Weakness,
+    shape: &Shape<R::Wide>,
+    ray: &Ray<R::Wide>,
+    t_min: &R::Wide,
+    t_max: &R::Wide,
+) -> Option<Verdict<R::Wide>> {
+    if !Tracked::<R::Wide>::applies() {
+        return None;
+    }
+    let weak = weak == Weakness::NoBound;
+    Some(match shape {
+        Shape::Sphere(s) => s.static_roots(ray, weak).verdict(t_min, t_max),
+        Shape::Box(b) => b.static_roots(ray, weak).verdict(t_min, t_max),
+        Shape::Plane(p) => {
+            let lam = crate::real::tracked::underflow_term();
+            let h = super::plane::static_plane_hit(&p.normal, &p.point, ray, &lam, weak);
+            plane_verdict(h.t, None, t_min, t_max)
+        }
+        Shape::Disc(d) => {
+            let (t, rim) = d.static_hit(ray, weak);
+            plane_verdict(t, Some(rim), t_min, t_max)
+        }
+        Shape::Triangle(_) | Shape::Quadric(_) => return None,
+    })
 }
 
 /// The shape exactly widened to `R::Wide` ([`Real::to_wide`], no rational round trip: this is
@@ -541,8 +625,7 @@ fn triangle_verdict<S: Real>(
 }
 
 /// The hit record at the certified `t`: `p = o + t·d`, the primitive's normal there, barycentrics
-/// for triangles, and the [`HitBound`] box of the exact hit point as `p_error` (module
-/// documentation). `None` only when `p` is not finite (an exact `t` beyond `R`'s range).
+/// for triangles, and a box that holds the exact hit point as `p_error` ([`hit_point_error`]). `None` only when `p` is not finite (an exact `t` beyond `R`'s range).
 fn make_hit<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
     let p = ray.at(&t);
     if !p.is_finite() {
@@ -574,17 +657,41 @@ fn make_hit<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
         }
         Shape::Box(b) => box_normal(b, &p),
     };
-    let mut hit = Hit {
-        t: t.clone(),
+    let p_error = hit_point_error(ray, &t, &p);
+    Some(Hit {
+        t,
         p,
         n,
         bary,
-        p_error: Vec3::zero(),
+        p_error,
+    })
+}
+
+/// A bound per axis on `|p − x|` for `p = fl(o + q)`, `q = fl(t·d)` (as [`Ray::at`] computes
+/// it) and the exact hit point `x = o + T·d`, whose exact `T` lies within half an ulp of its
+/// correct rounding `t`, so `|T − t| ≤ δ/2` with `δ = max(t⁺ − t, t − t⁻)` (exact neighbour
+/// gaps). Two roundings, each relative to its own result: `|p − (o + q)| ≤ u/(1 − u)·|p|` and
+/// `|q − t·d| ≤ u/(1 − u)·|q|` (plus `η/2` should `t·d` underflow); so `|p − x| ≤ u/(1 −
+/// u)·(|p| + |q|) + (δ/2)·|d|`, evaluated as `fl(2u·fl(|p| + |q|)) + fl(¾δ·|d|) + η` — `2u(1 −
+/// u)² ≥ u/(1 − u)` and `¾(1 − u)² ≥ ½` cover the rounding of the bound's own operations, so no
+/// outward step is needed. Relative to `p`, not to `o`: a hit near the origin from a far ray
+/// origin gets the small box its rounding earns. (The [`HitBound`](super::HitBound) box of the
+/// interval form is about as tight and costs a dozen interval operations per hit.)
+fn hit_point_error<R: Real>(ray: &Ray<R>, t: &R, p: &Vec3<R>) -> Vec3<R> {
+    let delta = (t.next_up() - t).max_of(t.clone() - t.next_down());
+    let two_u = R::lit(2.0) * R::unit_roundoff();
+    // ¾δ is exact: δ is a power of two.
+    let delta = R::lit(0.75) * delta;
+    let eta = R::zero().next_up();
+    let axis = |p: &R, d: &R| {
+        let q = d.clone() * t;
+        two_u.clone() * (p.abs() + q.abs()) + delta.clone() * d.abs() + &eta
     };
-    // The exact t lies within half an ulp of its correct rounding, so in [t⁻, t⁺].
-    let t_exact = Interval::new(t.next_down(), t.next_up());
-    hit.p_error = HitBound::from_enclosure(t_exact, ray, &hit).hit_error;
-    Some(hit)
+    Vec3::new(
+        axis(&p.x, &ray.d.x),
+        axis(&p.y, &ray.d.y),
+        axis(&p.z, &ray.d.z),
+    )
 }
 
 /// Barycentrics of a point `p` (near the triangle's plane) by areas projected on the plane of

@@ -6,11 +6,12 @@
 //! to the distance from the ray origin (the default).
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::Real;
+use crate::real::tracked::underflow_term;
+use crate::real::{Real, Tracked};
 
 use crate::real::Interval;
 
-use super::plane::{exact_plane_t, intersect_plane, PlaneMethod};
+use super::plane::{exact_plane_t, intersect_plane, static_plane_hit, PlaneMethod};
 use super::{Hit, ShapeError};
 
 // The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
@@ -104,5 +105,34 @@ impl<R: Real> Disc<R> {
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {
         exact_plane_t(&self.normal, &self.center, ray)
+    }
+
+    /// The static filter of the certified intersector ([`crate::shapes::certified`]): the
+    /// supporting plane's hit ([`super::plane::static_plane_hit`]: `t = N/D`, `N = n·w`, `w = c −
+    /// o`, `D = n·d`) and the closed rim test on the exact hit point without dividing by `D`:
+    /// `o + t·d − c = (N·d − D·w)/D`, so the point lies in the closed disc iff `|N·d − D·w|² ≤
+    /// r²·D²`, a polynomial of the exact inputs whose sign [`Tracked`] bounds decide. Returns the
+    /// enclosure of `t` and the rim test's decision (`None` when in doubt: the exact point within
+    /// the bound of the rim).
+    pub(crate) fn static_hit(&self, ray: &Ray<R>, weak: bool) -> (Interval<R>, Option<bool>) {
+        let lam = underflow_term::<R>();
+        let h = static_plane_hit(&self.normal, &self.center, ray, &lam, weak);
+        if h.den.sign(weak) == 0 {
+            return (h.t, None);
+        }
+        let g: [Tracked<R>; 3] = std::array::from_fn(|i| {
+            h.num
+                .mul(&Tracked::exact(&ray.d[i]), &lam)
+                .sub(&h.den.mul(&h.w[i], &lam))
+        });
+        let r = Tracked::exact(&self.radius);
+        let rim =
+            Tracked::dot(&g, &g, &lam).sub(&r.mul(&r, &lam).mul(&h.den.mul(&h.den, &lam), &lam));
+        let inside = match rim.sign(weak) {
+            -1 => Some(true),
+            1 => Some(false),
+            _ => None,
+        };
+        (h.t, inside)
     }
 }

@@ -15,7 +15,7 @@
 //! Both report the same a-posteriori bound on the hit point, against the represented plane.
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::Real;
+use crate::real::{Real, Tracked};
 
 use crate::real::Interval;
 
@@ -170,4 +170,42 @@ pub(crate) fn intersect_plane<R: Real>(
 #[must_use]
 pub(crate) fn exact_plane_t<R: Real>(n: &Vec3<R>, q: &Vec3<R>, ray: &Ray<R>) -> Interval<R> {
     plane_t_enclosure(&interval_vec(n), q, ray)
+}
+
+/// The static filter's plane hit ([`static_plane_hit`]): the ray origin's offset `w = q − o`,
+/// numerator `n·w` and denominator `n·d` with their forward error bounds ([`Tracked`]), and the
+/// enclosure of the exact `t = n·w / n·d` (entire when the sign of `n·d` is in doubt: the ray
+/// may be parallel, and only the interval filter or the exact stage can say).
+pub(crate) struct StaticPlaneHit<R: Real> {
+    /// `q − o`, per component.
+    pub w: [Tracked<R>; 3],
+    /// `n·(q − o)`.
+    pub num: Tracked<R>,
+    /// `n·d`.
+    pub den: Tracked<R>,
+    /// The enclosure of the exact `t`.
+    pub t: Interval<R>,
+}
+
+/// The plane `n·(x − q) = 0` hit by `ray`, for the certified intersector's static filter (a
+/// plane's, and a disc's supporting plane): the quantities of [`exact_plane_t`] in plain `R`
+/// with [`Tracked`] bounds instead of intervals; `weak` drops the bounds (test-only variant).
+pub(crate) fn static_plane_hit<R: Real>(
+    n: &Vec3<R>,
+    q: &Vec3<R>,
+    ray: &Ray<R>,
+    lam: &R,
+    weak: bool,
+) -> StaticPlaneHit<R> {
+    let nt: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::exact(&n[i]));
+    let d: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::exact(&ray.d[i]));
+    let w: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::diff(&q[i], &ray.o[i]));
+    let num = Tracked::dot(&nt, &w, lam);
+    let den = Tracked::dot(&nt, &d, lam);
+    let t = if den.sign(weak) == 0 {
+        Interval::entire()
+    } else {
+        &num.interval(weak) / &den.interval(weak)
+    };
+    StaticPlaneHit { w, num, den, t }
 }

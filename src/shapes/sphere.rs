@@ -1,7 +1,8 @@
 //! Sphere: the algebraic, geometric and Haines et al. formulations.
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::{Interval, Real};
+use crate::real::tracked::underflow_term;
+use crate::real::{Interval, Real, Tracked};
 
 use super::{interval_dot, interval_vec, nearest_root, ExactRoots, Hit, ShapeError};
 
@@ -239,22 +240,66 @@ impl<R: Real> Sphere<R> {
             return ExactRoots::None;
         }
         let exist = (disc.lo > R::zero()).then_some(true);
-        let sq = disc.sqrt();
-        let zero = R::zero();
-        let (r0, r1) = if b.lo > zero {
-            // q > 0: q/a is the larger root, c'/q = (b' − √Δ')/a the smaller.
-            let q = &b + &sq;
-            (&c / &q, &q / &a)
-        } else if b.hi < zero {
-            // q < 0: q/a is the smaller root.
-            let q = &b - &sq;
-            (&q / &a, &c / &q)
-        } else {
-            (&(&b - &sq) / &a, &(&b + &sq) / &a)
-        };
-        ExactRoots::Some {
-            roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
-            exist,
+        ordered_roots(&a, &b, &c, &disc, exist)
+    }
+
+    /// The static filter of the certified intersector ([`crate::shapes::certified`]): the same
+    /// quadratic `a·t² − 2b'·t + c' = 0` (`f = o − c₀`, `a = d·d`, `b' = −d·f`, `c' = f·f − r²`)
+    /// and its discriminant `Δ' = b'² − a·c'` evaluated in plain `R` with the forward error
+    /// bounds of [`Tracked`] — a handful of extra operations where the interval form of
+    /// [`Self::exact_roots`] needs four products per product. `Δ'` certainly negative: no exact
+    /// root; certainly positive: the roots exist and are enclosed from the four enclosures, as
+    /// there; within its bound of zero (a tangent ray, or the cancellation of `b'² − a·c'` for a
+    /// sphere small against its distance, which Haines' form avoids): no claim, and the interval
+    /// filter decides. `weak` drops the bounds (the test-only variant).
+    pub(crate) fn static_roots(&self, ray: &Ray<R>, weak: bool) -> ExactRoots<R> {
+        let lam = underflow_term::<R>();
+        let f: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::diff(&ray.o[i], &self.center[i]));
+        let d: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::exact(&ray.d[i]));
+        let a = Tracked::dot(&d, &d, &lam);
+        let b = Tracked::dot(&d, &f, &lam).neg();
+        let r = Tracked::exact(&self.radius);
+        let c = Tracked::dot(&f, &f, &lam).sub(&r.mul(&r, &lam));
+        let disc = b.mul(&b, &lam).sub(&a.mul(&c, &lam));
+        match disc.sign(weak) {
+            -1 => ExactRoots::None,
+            1 => ordered_roots(
+                &a.interval(weak),
+                &b.interval(weak),
+                &c.interval(weak),
+                &disc.interval(weak),
+                Some(true),
+            ),
+            _ => ExactRoots::NoClaim,
         }
+    }
+}
+
+/// The two roots `(b' ± √Δ')/a` enclosed in increasing exact order from enclosures of `a > 0`,
+/// `b'`, `c'` and `Δ'`, by the stable form (no cancellation between `b'` and `√Δ'`): `q = b' +
+/// sign(b')·√Δ'`, roots `q/a` and `c'/q`; both differences when the sign of `b'` is in doubt.
+fn ordered_roots<R: Real>(
+    a: &Interval<R>,
+    b: &Interval<R>,
+    c: &Interval<R>,
+    disc: &Interval<R>,
+    exist: Option<bool>,
+) -> ExactRoots<R> {
+    let sq = disc.sqrt();
+    let zero = R::zero();
+    let (r0, r1) = if b.lo > zero {
+        // q > 0: q/a is the larger root, c'/q = (b' − √Δ')/a the smaller.
+        let q = b + &sq;
+        (c / &q, &q / a)
+    } else if b.hi < zero {
+        // q < 0: q/a is the smaller root.
+        let q = b - &sq;
+        (&q / a, c / &q)
+    } else {
+        (&(b - &sq) / a, &(b + &sq) / a)
+    };
+    ExactRoots::Some {
+        roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
+        exist,
     }
 }
