@@ -119,6 +119,57 @@ fn every_decision_is_the_oracles() {
     }
 }
 
+/// The decision-only test of occlusion queries (`certified::hits`) is the oracle's too, on the
+/// same families, for the open range `(0, ∞)` and for `(0, t_max)` with `t_max` the exact `t`
+/// correctly rounded: the exact hit then lies within half an ulp of the range's end, on either
+/// side, the hardest range decision there is. The same check catches a decision taken from the
+/// rounded `t` (a plain `nearest_t(..).map(|t| t < t_max)`, which misses the hits just below
+/// a `t_max` that their `t` rounds to).
+#[test]
+fn every_occlusion_decision_is_the_oracles() {
+    let mut rounded_wrong = 0;
+    for kind in ShapeKind::ALL {
+        let families = families(kind);
+        let n = (queries() / 4).div_ceil(families.len() as u64);
+        for (name, family) in families {
+            let mut wrong = 0;
+            let mut first = None;
+            for i in 0..n {
+                let (shape, ray) = family.query(0x0CC1, i);
+                let shape: Shape<Adaptive> = shape.cast();
+                let ray: Ray<Adaptive> = ray.cast();
+                let t_min = Adaptive::zero();
+                let mut ranges = vec![Adaptive::infinity()];
+                if let Some(e) = shape.exact_hit(&ray, &t_min, &Adaptive::infinity()) {
+                    ranges.push(e.t.round::<Adaptive>());
+                }
+                for t_max in ranges {
+                    let exact = shape.exact_hit(&ray, &t_min, &t_max).is_some();
+                    let got = certified::hits(&shape, &ray, &t_min, &t_max);
+                    let from_rounded =
+                        certified::nearest_t(&shape, &ray, &t_min, &Adaptive::infinity())
+                            .is_some_and(|t| t < t_max);
+                    rounded_wrong += u64::from(from_rounded != exact);
+                    if got != exact {
+                        wrong += 1;
+                        first.get_or_insert_with(|| {
+                            format!("query {i}: {shape:?} {ray:?} (0, {t_max:?}): certified {got}, exact {exact}")
+                        });
+                    }
+                }
+            }
+            assert_eq!(wrong, 0, "{kind:?} {name}: {}", first.unwrap_or_default());
+        }
+    }
+    assert!(
+        rounded_wrong > 0,
+        "a decision from the rounded t went unnoticed"
+    );
+    println!(
+        "occlusion decisions: a decision from the rounded t is wrong on {rounded_wrong} queries"
+    );
+}
+
 /// The checks above catch a filter without an error bound (at 10⁸, where the triangle's edge
 /// functions carry large rounding errors) and one that answers undecided queries in plain
 /// floating point.
@@ -137,12 +188,71 @@ fn the_decision_check_catches_weakened_filters() {
         no_bound > 0,
         "a triangle filter without a bound went unnoticed"
     );
+
     let no_fallback = caught(Weakness::NoFallback, &ShapeKind::ALL);
     assert!(
         no_fallback > 0,
         "answering undecided queries in plain floats went unnoticed"
     );
     println!("caught: no bound {no_bound}, no fallback {no_fallback} wrong decisions");
+}
+
+/// The static filters of spheres, planes, discs and boxes (`Tracked` forward bounds; run in
+/// `f64` on the `f32` query by the certified rung) are sound in any correctly rounded type: run
+/// here in `f32` itself, where the bounds matter, every decision they take is the oracle's
+/// (a miss has no exact hit; a hit has one, its correctly rounded `t` inside the enclosure), on
+/// every family. The same check catches each filter without its bounds.
+#[test]
+fn the_static_filters_are_sound_in_f32_and_need_their_bounds() {
+    let n = (queries() / 4).max(400);
+    for kind in [
+        ShapeKind::Sphere,
+        ShapeKind::Plane,
+        ShapeKind::Disc,
+        ShapeKind::Box,
+    ] {
+        let mut weak_wrong = 0;
+        let mut decided = 0;
+        for (name, family) in families(kind) {
+            for i in 0..n {
+                let (shape, ray) = family.query(0x57A7, i);
+                let shape: Shape<f32> = shape.cast();
+                let ray: Ray<f32> = ray.cast();
+                if !ray.is_valid() {
+                    continue;
+                }
+                let (t_min, t_max) = (0f32, f32::INFINITY);
+                let exact = shape
+                    .exact_hit(&ray, &t_min, &t_max)
+                    .map(|e| e.t.round::<f32>());
+                let wrong = |a: &certified::StaticAnswer<f32>| match (a, exact) {
+                    (certified::StaticAnswer::Miss, Some(_)) => true,
+                    (certified::StaticAnswer::Hit(..), None) => true,
+                    (certified::StaticAnswer::Hit(lo, hi), Some(t)) => !(*lo <= t && t <= *hi),
+                    _ => false,
+                };
+                let a = certified::static_answer(false, &shape, &ray, &t_min, &t_max);
+                assert!(
+                    !wrong(&a),
+                    "{kind:?} {name} query {i}: {a:?}, exact {exact:?}"
+                );
+                decided += u64::from(matches!(
+                    a,
+                    certified::StaticAnswer::Miss | certified::StaticAnswer::Hit(..)
+                ));
+                let w = certified::static_answer(true, &shape, &ray, &t_min, &t_max);
+                weak_wrong += u64::from(wrong(&w));
+            }
+        }
+        println!(
+            "static filter {kind:?} in f32: {decided} decided; without bounds {weak_wrong} wrong"
+        );
+        assert!(decided > 0, "{kind:?}: the static filter decides nothing");
+        assert!(
+            weak_wrong > 0,
+            "{kind:?}: a static filter without bounds went unnoticed"
+        );
+    }
 }
 
 /// The oracle's closest primitive: least exact `t`, ties to the lower index.

@@ -454,11 +454,11 @@ impl<R: Real> Scene<R> {
     }
 
     /// Whether primitive `p` has a hit in `(t_min, t_max)`: for a certified precision the
-    /// certified decision alone, with no hit record ([`crate::shapes::certified::nearest_t`]).
+    /// certified decision alone, with no `t` and no hit record ([`crate::shapes::certified::hits`]).
     fn blocks(&self, p: PrimId, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
         if R::CERTIFIED {
             let shape = &self.prims[p as usize].shape;
-            return crate::shapes::certified::nearest_t(shape, ray, t_min, t_max).is_some();
+            return crate::shapes::certified::hits(shape, ray, t_min, t_max);
         }
         self.intersect_prim(p, ray, t_min, t_max).is_some()
     }

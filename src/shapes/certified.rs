@@ -5,16 +5,23 @@
 //! stages, each only when the one before cannot decide (Shewchuk's adaptive scheme; the design's
 //! "certified adaptive intersection"):
 //!
-//! 1. **Filter, in `R`.** The exact hit equation evaluated in `R` with a certified error bound:
-//!    for triangles a static forward bound on the three edge functions (below), for the other
-//!    primitives the interval enclosures the hit-point certificates already use (each shape's
-//!    `exact_roots` / `exact_t_enclosure`, outward-rounded [`Interval`] arithmetic). A sign, a
-//!    comparison with `t_min`/`t_max` or a clip test is taken only when the bound puts it beyond
-//!    doubt; otherwise the query is *undecided*.
-//! 2. **The same filter in `R::Wide`** (`f32 → f64`, on the exactly widened inputs): decides
-//!    most of what the first stage could not, and gives `t` an enclosure narrow enough that both
-//!    ends usually round to the same value of `R` — which is then the correctly rounded exact `t`
-//!    (rounding is monotone). A hit decided in stage 1 comes here for its `t` only.
+//! 1. **Filter.** The exact hit equation evaluated in plain floats with a certified *static*
+//!    error bound, a few operations more than the plain test: for triangles in `R`, a forward
+//!    bound on the three edge functions (below), which settles the many misses of a BVH
+//!    candidate list without widening anything; for spheres, planes, discs and boxes in
+//!    `R::Wide` on the exactly widened query (`f32 → f64`), with the forward bounds of
+//!    [`Tracked`] (each shape's `static_roots` / `static_hit`): the bounds are a few units of
+//!    `f64`'s roundoff, so this one evaluation decides nearly every query *and* encloses `t`
+//!    narrowly enough that both ends round to the same value of `R` — which is then the
+//!    correctly rounded exact `t` (rounding is monotone). A sign, a comparison with
+//!    `t_min`/`t_max` or a clip test is taken only when the bound puts it beyond doubt;
+//!    otherwise the query is *undecided*. (Quadrics, whose polynomial is larger, have the
+//!    interval filter of stage 2, evaluated in `R`, as their stage 1.)
+//! 2. **Intervals in `R::Wide`**: the outward-rounded [`Interval`] enclosures the hit-point
+//!    certificates use (`exact_roots` / `exact_t_enclosure`; Haines' discriminant for
+//!    spheres, which does not cancel for a small sphere far away), or the triangle's filter
+//!    again in `R::Wide`: decides most of what stage 1 could not, and gives `t` for a hit whose
+//!    stage-1 enclosure did not settle it.
 //! 3. **Exact**, in rationals ([`Shape::exact_hit`], the oracle's own solvers): decides every
 //!    remaining query — exact ties (a ray through an edge or a vertex, a tangent ray, a hit exactly
 //!    at `t_min`) land here and are decided by the oracle's conventions (closed triangles, discs,
@@ -112,7 +119,7 @@ impl FallbackCounts {
         self.decisions[kind as usize][stage as usize]
     }
 
-    /// Hits of `kind` whose `t` came from `stage`.
+    /// Hits of `kind` whose `t` came from `stage` (a decision-only query, [`hits`], has none).
     #[must_use]
     pub fn t_from(&self, kind: ShapeKind, stage: Stage) -> u64 {
         self.t_values[kind as usize][stage as usize]
@@ -124,7 +131,7 @@ impl FallbackCounts {
         self.decisions[kind as usize].iter().sum()
     }
 
-    /// Hits of `kind`, all stages.
+    /// Hits of `kind` whose `t` was computed, all stages.
     #[must_use]
     pub fn hits(&self, kind: ShapeKind) -> u64 {
         self.t_values[kind as usize].iter().sum()
@@ -147,7 +154,8 @@ impl FallbackCounts {
     }
 
     /// One line per kind with queries: `triangle: 1234 queries decided by filter 99.1 %, wide
-    /// 0.8 %, exact 0.1 %; 456 hits, t from filter 0 %, wide 99.8 %, exact 0.2 %`.
+    /// 0.8 %, exact 0.1 %; 456 t values, from filter 0 %, wide 99.8 %, exact 0.2 %` (the `t`
+    /// values are those of the hits whose `t` was asked for: not of occlusion tests).
     #[must_use]
     pub fn summary(&self) -> Vec<String> {
         let shares = |row: &[u64; STAGES], n: u64| -> String {
@@ -166,7 +174,7 @@ impl FallbackCounts {
             .map(|&k| {
                 let (n, h) = (self.total(k), self.hits(k));
                 format!(
-                    "{}: {n} queries decided by {}; {h} hits, t from {}",
+                    "{}: {n} queries decided by {}; {h} t values, from {}",
                     format!("{k:?}").to_lowercase(),
                     shares(&self.decisions[k as usize], n),
                     shares(&self.t_values[k as usize], h)
@@ -280,6 +288,54 @@ pub fn hit_at<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
     make_hit(shape, ray, t)
 }
 
+/// Whether the exact ray hits the exact shape in `(t_min, t_max)` — the certified decision of
+/// [`nearest_t`] without its `t` (an occlusion test): a hit decided by a filter whose `t`
+/// enclosure does not settle the rounding is not taken further. (It can differ from
+/// `nearest_t(..).is_some()` only for an exact hit whose `t` rounds beyond `R`'s range.)
+#[must_use]
+pub fn hits<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
+    if !ray.is_valid() {
+        return false;
+    }
+    let (hit, decided) = certified_decision(shape, ray, t_min, t_max);
+    count(shape.kind(), decided, None);
+    hit
+}
+
+/// The stages of [`certified_t`] for the decision alone.
+fn certified_decision<R: Real>(
+    shape: &Shape<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> (bool, Stage) {
+    let w = |p: &Vec3<R>| p.map(R::to_wide);
+    let wray = Ray::new(w(&ray.o), w(&ray.d));
+    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
+    let weak = Weakness::None;
+    // Stage 1: the filter in R (triangles, quadrics) before anything is widened.
+    if matches!(shape, Shape::Triangle(_) | Shape::Quadric(_)) || !Tracked::<R::Wide>::applies() {
+        match verdict(weak, shape, ray, t_min, t_max) {
+            Verdict::Miss => return (false, Stage::Filter),
+            Verdict::Hit(_) => return (true, Stage::Filter),
+            Verdict::Undecided => {}
+        }
+    }
+    let wshape = widen_shape(shape);
+    if let Some(v) = static_verdict::<R::Wide>(weak, &wshape, &wray, &wt_min, &wt_max) {
+        match v {
+            Verdict::Miss => return (false, Stage::Filter),
+            Verdict::Hit(_) => return (true, Stage::Filter),
+            Verdict::Undecided => {}
+        }
+    }
+    match verdict(weak, &wshape, &wray, &wt_min, &wt_max) {
+        Verdict::Miss => (false, Stage::Wide),
+        Verdict::Hit(_) => (true, Stage::Wide),
+        Verdict::Undecided => (shape.exact_hit(ray, t_min, t_max).is_some(), Stage::Exact),
+    }
+}
+
 /// The decision and the correctly rounded `t`: `(Some((t, stage of t)) or None, stage of the
 /// decision)`.
 fn certified_t<R: Real>(
@@ -309,7 +365,7 @@ fn certified_t<R: Real>(
     // decides nearly every query and settles t at once); for triangles (and quadrics) the
     // filter in R, which decides the many misses of a BVH candidate list without widening.
     let mut decided = None;
-    if let Some(v) = static_verdict::<R>(weak, &wshape, &wray, &wt_min, &wt_max) {
+    if let Some(v) = static_verdict::<R::Wide>(weak, &wshape, &wray, &wt_min, &wt_max) {
         match v {
             Verdict::Miss => return (None, Stage::Filter),
             Verdict::Hit(t) => match settle(&t) {
@@ -358,14 +414,14 @@ fn certified_t<R: Real>(
 /// The static filter ([`crate::real::Tracked`] bounds) of spheres, planes, discs and boxes, in
 /// `S = R::Wide` on the widened query; `None` for the other kinds and when the bounds do not
 /// apply to `S` (arithmetic not correctly rounded).
-fn static_verdict<R: Real>(
+fn static_verdict<S: Real>(
     weak: Weakness,
-    shape: &Shape<R::Wide>,
-    ray: &Ray<R::Wide>,
-    t_min: &R::Wide,
-    t_max: &R::Wide,
-) -> Option<Verdict<R::Wide>> {
-    if !Tracked::<R::Wide>::applies() {
+    shape: &Shape<S>,
+    ray: &Ray<S>,
+    t_min: &S,
+    t_max: &S,
+) -> Option<Verdict<S>> {
+    if !Tracked::<S>::applies() {
         return None;
     }
     let weak = weak == Weakness::NoBound;
@@ -383,6 +439,45 @@ fn static_verdict<R: Real>(
         }
         Shape::Triangle(_) | Shape::Quadric(_) => return None,
     })
+}
+
+/// What the static filter alone answers for a query in `S` (tests only: it is sound in any
+/// correctly rounded `S`, and in `f32`, unlike `f64` on `f32` inputs, a filter without its bound
+/// decides wrongly often enough to show that the bound is what makes it sound).
+#[doc(hidden)]
+#[derive(Clone, Debug, PartialEq)]
+pub enum StaticAnswer<S: Real> {
+    /// No static filter for this kind (triangles have their own, quadrics none).
+    NotApplicable,
+    /// Certainly no exact hit in range.
+    Miss,
+    /// Certainly an exact hit, its `t` in `[lo, hi]`.
+    Hit(S, S),
+    /// Not decided.
+    Undecided,
+}
+
+/// [`StaticAnswer`] of the static filter in `S` (`no_bound`: the weakened variant).
+#[doc(hidden)]
+#[must_use]
+pub fn static_answer<S: Real>(
+    no_bound: bool,
+    shape: &Shape<S>,
+    ray: &Ray<S>,
+    t_min: &S,
+    t_max: &S,
+) -> StaticAnswer<S> {
+    let weak = if no_bound {
+        Weakness::NoBound
+    } else {
+        Weakness::None
+    };
+    match static_verdict(weak, shape, ray, t_min, t_max) {
+        None => StaticAnswer::NotApplicable,
+        Some(Verdict::Miss) => StaticAnswer::Miss,
+        Some(Verdict::Hit(t)) => StaticAnswer::Hit(t.lo, t.hi),
+        Some(Verdict::Undecided) => StaticAnswer::Undecided,
+    }
 }
 
 /// The shape exactly widened to `R::Wide` ([`Real::to_wide`], no rational round trip: this is
