@@ -315,7 +315,9 @@ pub const COST_MARGIN: f64 = 0.25;
 pub const EXPLORE_FACTOR: f64 = 2.0;
 
 /// The passing rows in order of preference: repeatedly, among the remaining rows within
-/// [`COST_MARGIN`] of the cheapest, the one of fewest significand bits (then the cheapest).
+/// [`COST_MARGIN`] of the cheapest, the one of fewest significand bits, then a plain rung
+/// before a certified one of the same bits (what passes without certification does not need
+/// it), then the cheapest.
 #[must_use]
 pub fn preference(rows: &[Row]) -> Vec<usize> {
     let mut left: Vec<usize> = (0..rows.len())
@@ -331,8 +333,10 @@ pub fn preference(rows: &[Row]) -> Vec<usize> {
             .enumerate()
             .take_while(|(_, &i)| ns(i) <= limit)
             .min_by(|(_, &a), (_, &b)| {
-                let bits = |i: usize| rows[i].candidate.precision.bits();
-                bits(a).cmp(&bits(b)).then(ns(a).total_cmp(&ns(b)))
+                let p = |i: usize| rows[i].candidate.precision;
+                (p(a).bits(), p(a).certified())
+                    .cmp(&(p(b).bits(), p(b).certified()))
+                    .then(ns(a).total_cmp(&ns(b)))
             })
             .unwrap_or((0, &fastest));
         out.push(left.remove(k));

@@ -132,6 +132,12 @@ macro_rules! __precision_items {
             pub fn bits(self) -> u32 {
                 $crate::with_real!(self, R => <R as $crate::real::Real>::MANTISSA_BITS)
             }
+
+            /// Whether the rung's intersections are certified ([`Real::CERTIFIED`](crate::real::Real::CERTIFIED)).
+            #[must_use]
+            pub fn certified(self) -> bool {
+                $crate::with_real!(self, R => <R as $crate::real::Real>::CERTIFIED)
+            }
         }
 
         // The Wide rule, checked at compile time for every rung, for its `Wide` and for the
