@@ -252,28 +252,19 @@ impl<R: Real> Aabb<R> {
     }
 
     /// The static filter of the certified intersector ([`crate::shapes::certified`]): the slabs
-    /// of [`Self::exact_roots`] with each `t̂ = fl(fl(b − o)/d)` enclosed by a forward bound
-    /// instead of interval division: two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so `|t̂ − T| ≤
-    /// γ(2)·|T| ≤ γ(4)·|t̂|`, plus `η/2` for a quotient that underflows. The enclosure is
-    /// `[fl(t̂ − E), fl(t̂ + E)]` with `E = fl(6u·|t̂|) + η`: the two units of `u·|t̂|` beyond
-    /// `γ(4)` cover the rounding of `E` and of the endpoints, so no outward step is needed (as
-    /// [`crate::real::Tracked::interval`]). An axis with `d = 0` is decided exactly, as there.
-    /// `weak` drops the bounds (test-only variant).
+    /// of [`Self::exact_roots`] computed plainly, `t̂ = fl(fl(b − o)/d)`, with one forward bound
+    /// for all of them instead of interval division: two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so
+    /// `|t̂ − T| ≤ γ(2)·|T| ≤ γ(4)·|t̂|`, plus `η/2` for a quotient that underflows. Every slab
+    /// is within `4u·B + η/2` of its exact value for `B` the largest `|t̂|`, so the exact
+    /// `t_near = maxᵢ` and `t_far = minᵢ` are within it of the computed max and min (both are
+    /// monotone); they are enclosed as `[fl(t − E), fl(t + E)]` with `E = fl(6u·B) + η`, the two
+    /// units of `u·B` beyond `4u` covering the rounding of `E` and of the endpoints (no outward
+    /// step, no per-slab interval). An axis with `d = 0` is decided exactly, as there. `weak`
+    /// drops the bound (test-only variant).
     pub(crate) fn static_roots(&self, ray: &Ray<R>, weak: bool) -> ExactRoots<R> {
-        let six_u = R::lit(6.0) * R::unit_roundoff();
-        let eta = R::zero().next_up();
-        let enclose = |t: R| -> Interval<R> {
-            if weak {
-                return Interval::point(t);
-            }
-            let e = six_u.clone() * t.abs() + &eta;
-            Interval {
-                lo: t.clone() - &e,
-                hi: t + e,
-            }
-        };
-        let mut near = Interval::point(-R::infinity());
-        let mut far = Interval::point(R::infinity());
+        let mut t_near = -R::infinity();
+        let mut t_far = R::infinity();
+        let mut largest = R::zero();
         for axis in 0..3 {
             let (o, d) = (&ray.o[axis], &ray.d[axis]);
             if d.is_zero() {
@@ -287,20 +278,26 @@ impl<R: Real> Aabb<R> {
             } else {
                 (&self.min[axis], &self.max[axis])
             };
-            let t0 = enclose((near_b.clone() - o) / d);
-            let t1 = enclose((far_b.clone() - o) / d);
-            if t0.is_nan() || t1.is_nan() || !t0.lo.is_finite() || !t1.hi.is_finite() {
-                return ExactRoots::NoClaim;
-            }
-            near = Interval {
-                lo: near.lo.max_of(t0.lo),
-                hi: near.hi.max_of(t0.hi),
-            };
-            far = Interval {
-                lo: far.lo.min_of(t1.lo),
-                hi: far.hi.min_of(t1.hi),
-            };
+            let t0 = (near_b.clone() - o) / d;
+            let t1 = (far_b.clone() - o) / d;
+            largest = largest.max_of(t0.abs()).max_of(t1.abs());
+            t_near = t_near.max_of(t0);
+            t_far = t_far.min_of(t1);
         }
+        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides nothing.
+        if !largest.is_finite() {
+            return ExactRoots::NoClaim;
+        }
+        let e = if weak {
+            R::zero()
+        } else {
+            R::lit(6.0) * R::unit_roundoff() * largest + R::zero().next_up()
+        };
+        let enclose = |t: &R| Interval {
+            lo: t.clone() - &e,
+            hi: t.clone() + &e,
+        };
+        let (near, far) = (enclose(&t_near), enclose(&t_far));
         // As in `exact_roots`: empty overlap certain, a miss; overlap certain, both exist.
         if near.lo > far.hi {
             return ExactRoots::None;

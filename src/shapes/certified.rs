@@ -309,11 +309,18 @@ fn certified_decision<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> (bool, Stage) {
-    let w = |p: &Vec3<R>| p.map(R::to_wide);
-    let wray = Ray::new(w(&ray.o), w(&ray.d));
-    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
     let weak = Weakness::None;
-    // Stage 1: the filter in R (triangles, quadrics) before anything is widened.
+    // Stage 1 in R, before anything is widened: no t is needed, so a filter in R that decides
+    // is enough — the static one (sound in any correctly rounded R; in f32 it decides every
+    // query whose margin exceeds a few f32 roundoffs, nearly all occlusion tests), else the
+    // filter in R of triangles and quadrics.
+    if Tracked::<R>::applies() {
+        match static_verdict(weak, shape, ray, t_min, t_max) {
+            Some(Verdict::Miss) => return (false, Stage::Filter),
+            Some(Verdict::Hit(_)) => return (true, Stage::Filter),
+            _ => {}
+        }
+    }
     if matches!(shape, Shape::Triangle(_) | Shape::Quadric(_)) || !Tracked::<R::Wide>::applies() {
         match verdict(weak, shape, ray, t_min, t_max) {
             Verdict::Miss => return (false, Stage::Filter),
@@ -321,6 +328,9 @@ fn certified_decision<R: Real>(
             Verdict::Undecided => {}
         }
     }
+    let w = |p: &Vec3<R>| p.map(R::to_wide);
+    let wray = Ray::new(w(&ray.o), w(&ray.d));
+    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
     let wshape = widen_shape(shape);
     if let Some(v) = static_verdict::<R::Wide>(weak, &wshape, &wray, &wt_min, &wt_max) {
         match v {
