@@ -103,8 +103,62 @@ pub fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
 #[inline(always)]
 #[must_use]
 pub fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    two_prod_with::<Libm>(a, b)
+}
+
+/// How a kernel computes `RN(a·b + c)`, the one correctly rounded FMA: every implementation gives
+/// the same bits, so a kernel's result does not depend on which one ran.
+trait Fma {
+    /// `RN(a·b + c)`, correctly rounded.
+    fn fma(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// `f64::mul_add`: the FMA instruction when the build enables it, else a call into libm's
+/// correctly rounded `fma`.
+struct Libm;
+
+impl Fma for Libm {
+    #[inline(always)]
+    fn fma(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+/// The FMA instruction written inline, for a build without `target-feature=+fma` (the default
+/// x86-64 target), where `f64::mul_add` is a call into libm. Inline assembly needs no
+/// `#[target_feature]` on the function around it, so a kernel built on it inlines into the
+/// generic (non-FMA) intersector code: no call per operation, no registers spilled around one.
+/// (A `#[target_feature(enable = "fma")]` kernel cannot be inlined there.) Only
+/// [`with_fma!`] uses it, and only after checking that the CPU has FMA.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+struct Hardware;
+
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+impl Fma for Hardware {
+    #[inline(always)]
+    fn fma(a: f64, b: f64, c: f64) -> f64 {
+        let mut r = a;
+        // SAFETY: the instruction reads and writes registers only; with_fma! reaches this
+        // only when the CPU has FMA. VEX.128 clears the upper lanes, so it mixes freely with the
+        // surrounding SSE2 code (no AVX transition penalty).
+        unsafe {
+            std::arch::asm!(
+                "vfmadd213sd {r}, {b}, {c}",
+                r = inout(xmm_reg) r,
+                b = in(xmm_reg) b,
+                c = in(xmm_reg) c,
+                options(pure, nomem, nostack, preserves_flags),
+            );
+        }
+        r
+    }
+}
+
+/// [`two_prod`] with the FMA `F`.
+#[inline(always)]
+fn two_prod_with<F: Fma>(a: f64, b: f64) -> (f64, f64) {
     let p = a * b;
-    (p, a.mul_add(b, -p))
+    (p, F::fma(a, b, -p))
 }
 
 /// DW + FP (JMP Algorithm 4, relative error ≤ 2u²).
@@ -126,9 +180,9 @@ fn add_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 
 /// DW × FP (JMP Algorithm 9, with FMA, ≤ 2u²).
 #[inline(always)]
-fn mul_fp(xh: f64, xl: f64, y: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, y);
-    fast_two_sum(ch, xl.mul_add(y, cl1))
+fn mul_fp<F: Fma>(xh: f64, xl: f64, y: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, y);
+    fast_two_sum(ch, F::fma(xl, y, cl1))
 }
 
 /// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²) for the operands in the order given: the exact
@@ -136,10 +190,10 @@ fn mul_fp(xh: f64, xl: f64, y: f64) -> (f64, f64) {
 /// `xh·yl` first; `xl·yl` (u²·|x·y|) rounded. Not symmetric: swapping `x` and `y` swaps which
 /// cross term the inner FMA takes, and may change the last bit of `lo`.
 #[inline(always)]
-fn mul_dw_ordered(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, yh);
-    let tl1 = xh.mul_add(yl, xl * yl);
-    let cl2 = xl.mul_add(yh, tl1);
+fn mul_dw_ordered<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, yh);
+    let tl1 = F::fma(xh, yl, xl * yl);
+    let cl2 = F::fma(xl, yh, tl1);
     fast_two_sum(ch, cl1 + cl2)
 }
 
@@ -155,11 +209,11 @@ fn mul_dw_ordered(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 /// `b` differ with the same magnitude (`a = −b`, possibly `±0`) does the order come from a key
 /// of the operands ([`mul_order_key`]), on a cold path.
 #[inline(always)]
-fn mul_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, yh);
+fn mul_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, yh);
     let t = xl * yl;
-    let a = xl.mul_add(yh, xh.mul_add(yl, t));
-    let b = yl.mul_add(xh, yh.mul_add(xl, t));
+    let a = F::fma(xl, yh, F::fma(xh, yl, t));
+    let b = F::fma(yl, xh, F::fma(yh, xl, t));
     let (abits, bbits) = (a.to_bits(), b.to_bits());
     let (ma, mb) = (abits & !(1u64 << 63), bbits & !(1u64 << 63));
     let cl2 = if ma == mb && abits != bbits {
@@ -196,23 +250,23 @@ fn mul_tie(xh: f64, xl: f64, yh: f64, yl: f64, a: f64, b: f64) -> f64 {
 /// DW ÷ DW (JMP Algorithm 18, with FMA, ≤ 9.8u²): the reciprocal of `y` to double-word accuracy
 /// by one Newton step from `1/yh` (the residual `1 − yh·th` is exact by FMA), then a product.
 #[inline(always)]
-fn div_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+fn div_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     let th = 1.0 / yh;
-    let rh = (-yh).mul_add(th, 1.0);
+    let rh = F::fma(-yh, th, 1.0);
     let rl = -(yl * th);
     let (eh, el) = fast_two_sum(rh, rl);
-    let (dh, dl) = mul_fp(eh, el, th);
+    let (dh, dl) = mul_fp::<F>(eh, el, th);
     let (mh, ml) = add_fp(dh, dl, th);
     // In the algorithm's order, x then the reciprocal (a quotient need not commute).
-    mul_dw_ordered(xh, xl, mh, ml)
+    mul_dw_ordered::<F>(xh, xl, mh, ml)
 }
 
 /// √DW for `xh > 0` (SQRTDWtoDW of Lefèvre et al. 2023, ≤ 25/8·u²): `sh = RN(√xh)`, then one
 /// Newton correction from the residual `x − sh²` (its high part exact by FMA).
 #[inline(always)]
-fn sqrt_dw(xh: f64, xl: f64) -> (f64, f64) {
+fn sqrt_dw<F: Fma>(xh: f64, xl: f64) -> (f64, f64) {
     let sh = xh.sqrt();
-    let rho1 = (-sh).mul_add(sh, xh);
+    let rho1 = F::fma(-sh, sh, xh);
     let rho2 = xl + rho1;
     fast_two_sum(sh, rho2 / (2.0 * sh))
 }
@@ -243,52 +297,48 @@ fn add_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 /// Algorithm 9, so the choice, like the order of [`mul_dw`], is symmetric in `x` and `y` and
 /// unchanged by negating either.
 #[inline(always)]
-fn mul_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     if yl == 0.0 {
         if xl == 0.0 {
-            let (ch, cl) = two_prod(xh, yh);
+            let (ch, cl) = two_prod_with::<F>(xh, yh);
             fast_two_sum(ch, cl)
         } else {
-            mul_fp(xh, xl, yh)
+            mul_fp::<F>(xh, xl, yh)
         }
     } else if xl == 0.0 {
-        mul_fp(yh, yl, xh)
+        mul_fp::<F>(yh, yl, xh)
     } else {
-        mul_dw(xh, xl, yh, yl)
+        mul_dw::<F>(xh, xl, yh, yl)
     }
 }
 
 /// DW × DW + DW: the product, then the accurate sum (not fused; see the contract).
 #[inline(always)]
-fn mul_add_dw(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (f64, f64) {
-    let (ph, pl) = mul_any(xh, xl, yh, yl);
+fn mul_add_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (f64, f64) {
+    let (ph, pl) = mul_any::<F>(xh, xl, yh, yl);
     add_any(ph, pl, zh, zl)
 }
 
-/// `$name` runs the kernel `$kernel` with hardware FMA. Without `target-feature=+fma` at build
-/// time (the default x86-64 target), `f64::mul_add` is a call into libm per FMA; so the kernel is
-/// also compiled into a function with FMA enabled and called once per operation when the CPU has
-/// it (checked at run time, cached by std), and libm's correctly rounded `fma` is the fallback.
-/// Both give the same bits: an FMA is correctly rounded either way.
+/// `$name` runs the kernel `$kernel` with a correctly rounded FMA. Without
+/// `target-feature=+fma` at build time (the default x86-64 target), `f64::mul_add` is a call
+/// into libm per FMA; so when the CPU has FMA (checked at run time, once per operation: std
+/// caches the answer in a static, so this is one load and a predictable branch) the kernel runs
+/// with the instruction inline ([`Hardware`]), and libm's correctly rounded `fma` otherwise. Both
+/// give the same bits: an FMA is correctly rounded either way. Both paths inline into the caller.
 macro_rules! with_fma {
     ($name:ident, $kernel:ident, ($($a:ident),*)) => {
         #[inline(always)]
         fn $name($($a: f64),*) -> (f64, f64) {
             #[cfg(any(target_feature = "fma", not(target_arch = "x86_64")))]
             {
-                $kernel($($a),*)
+                $kernel::<Libm>($($a),*)
             }
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             {
-                #[target_feature(enable = "fma")]
-                unsafe fn hardware($($a: f64),*) -> (f64, f64) {
-                    $kernel($($a),*)
-                }
                 if std::arch::is_x86_feature_detected!("fma") {
-                    // SAFETY: the CPU has FMA, checked just above.
-                    unsafe { hardware($($a),*) }
+                    $kernel::<Hardware>($($a),*)
                 } else {
-                    $kernel($($a),*)
+                    $kernel::<Libm>($($a),*)
                 }
             }
         }
