@@ -441,6 +441,25 @@ impl DoubleDouble {
         Self::checked((h, l), || f64::INFINITY)
     }
 
+    /// [`Real::down_one_rounding`] by the operators, for every value (its fast path covers
+    /// the values whose scaling by 2⁻¹⁰¹ is exact).
+    #[cold]
+    #[inline(never)]
+    fn down_one_rounding_general(&self) -> Self {
+        if !self.hi.is_finite() || self.hi == 0.0 {
+            return self.next_down();
+        }
+        // x − |x|·2⁻¹⁰¹: the exact value behind x is within u·|x|(1 + u) = 2⁻¹⁰²·|x|(1 + u) of
+        // it, and the subtraction's own error (3u²·|x|) leaves the result below x(1 − 2⁻¹⁰²).
+        let d = *self - self.abs() * Self::lit(pow2(-101));
+        if self.hi.abs() < pow2(-968) {
+            // lo is subnormal here: each operation may also err by a few units of 2⁻¹⁰⁷⁵.
+            d - Self::lit(pow2(-1071))
+        } else {
+            d
+        }
+    }
+
     /// The greatest grid point below a finite positive `self`.
     fn grid_down_positive(&self) -> Self {
         let g = self.grid();
@@ -568,20 +587,35 @@ impl Real for DoubleDouble {
         }
         x
     }
+    #[inline]
     fn down_one_rounding(&self) -> Self {
-        if !self.hi.is_finite() || self.hi == 0.0 {
-            return self.next_down();
-        }
-        // x − |x|·2⁻¹⁰¹: the exact value behind x is within u·|x|(1 + u) = 2⁻¹⁰²·|x|(1 + u) of
-        // it, and the subtraction's own error (3u²·|x|) leaves the result below x(1 − 2⁻¹⁰²).
-        let d = *self - self.abs() * Self::lit(pow2(-101));
-        if self.hi.abs() < pow2(-968) {
-            // lo is subnormal here: each operation may also err by a few units of 2⁻¹⁰⁷⁵.
-            d - Self::lit(pow2(-1071))
+        // The general formula, x − |x|·2⁻¹⁰¹ by the operators (down_one_rounding_general), with
+        // every step that is exact written out: one interval operation rounds both endpoints
+        // outward, so this runs twice per interval operation. When |hi| and |lo| (unless 0)
+        // are at least 2⁻⁹²¹, scaling by 2⁻¹⁰¹ stays normal, hence exact:
+        // - the product |x|·2⁻¹⁰¹ is exactly (p, q) = (|hi|·2⁻¹⁰¹, ±lo·2⁻¹⁰¹), which is what
+        //   the operator's DW × FP (or TwoProd) returns (its FMA residual is 0);
+        // - in the subtraction (Algorithm 6), TwoSum(hi, −p) is exactly (hi, −p) and
+        //   TwoSum(lo, −q) exactly (lo, −q): p and q are below 2⁻¹⁰⁰ of hi and lo, far under
+        //   half an ulp, so neither sum rounds away from hi or lo. Its two Fast2Sums remain;
+        // - with lo = ±0 the operator takes TwoSum(hi, −p) = (hi, −p), and the two Fast2Sums
+        //   below give that same pair (q = ±0 drops out);
+        // - the result is finite and non-zero (about hi), so no special case applies.
+        // Identical bits to the general formula (a unit test compares them), about a third of
+        // its flops and no FMA.
+        const SAFE: f64 = f64::from_bits((1023 - 921) << 52); // 2⁻⁹²¹
+        const SCALE: f64 = f64::from_bits((1023 - 101) << 52); // 2⁻¹⁰¹
+        let a = self.abs();
+        if a.hi >= SAFE && a.hi <= f64::MAX && (a.lo == 0.0 || a.lo.abs() >= SAFE) {
+            let (p, q) = (a.hi * SCALE, a.lo * SCALE);
+            let (vh, vl) = fast_two_sum(self.hi, self.lo - p);
+            let (hi, lo) = fast_two_sum(vh, vl - q);
+            DoubleDouble { hi, lo }
         } else {
-            d
+            self.down_one_rounding_general()
         }
     }
+    #[inline]
     fn up_one_rounding(&self) -> Self {
         -(-*self).down_one_rounding()
     }
@@ -715,6 +749,97 @@ impl fmt::Display for DoubleDouble {
             // At 113 bits (about 34 digits): enough to tell 106-bit neighbours apart.
             Some(q) => fmt::Display::fmt(&Float::with_val(113, q), f),
             None => fmt::Display::fmt(&self.hi, f),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+
+    /// Canonical pairs around every boundary of `down_one_rounding`'s fast path: `hi` of any
+    /// sign from subnormal to `MAX` (powers of two and the 2⁻⁹²¹ and 2⁻⁹⁶⁸ thresholds among
+    /// them), `lo` zero of either sign, as large as canonical allows, or far smaller (down to
+    /// subnormal), and ±0, ±∞, NaN.
+    fn boundary_values() -> Vec<DoubleDouble> {
+        let mut rng = SmallRng::seed_from_u64(0xDD_F457);
+        let mut v = vec![
+            DoubleDouble::lit(0.0),
+            DoubleDouble::lit(-0.0),
+            DoubleDouble::lit(f64::INFINITY),
+            DoubleDouble::lit(f64::NEG_INFINITY),
+            DoubleDouble::lit(f64::NAN),
+            DoubleDouble::lit(f64::MAX),
+            DoubleDouble::lit(f64::MIN_POSITIVE),
+            DoubleDouble::lit(pow2(-1074)),
+        ];
+        for _ in 0..200_000 {
+            let e = match rng.random_range(0..4) {
+                0 => rng.random_range(-1074..=1023),
+                1 => rng.random_range(-925..=-917),
+                2 => rng.random_range(-972..=-964),
+                _ => rng.random_range(-8..=8),
+            };
+            let m = if rng.random_bool(0.2) {
+                1.0
+            } else {
+                rng.random_range(1.0..2.0)
+            };
+            let hi = m * pow2(e.max(-1022)) * if e < -1022 { pow2(e + 1022) } else { 1.0 };
+            let gap = match rng.random_range(0..4) {
+                0 => 0,
+                1 => rng.random_range(53..=56),
+                2 => rng.random_range(53..=120),
+                _ => rng.random_range(53..=1100),
+            };
+            let lo = if gap == 0 {
+                if rng.random_bool(0.5) {
+                    0.0
+                } else {
+                    -0.0
+                }
+            } else {
+                let l = hi * rng.random_range(0.5..1.0) * pow2(-gap.min(1074));
+                if rng.random_bool(0.5) {
+                    l
+                } else {
+                    -l
+                }
+            };
+            let x = DoubleDouble::new(hi, lo);
+            // new() gives +0 for a zero lo; keep −0 as the operations can produce it.
+            let x = if lo == 0.0 {
+                DoubleDouble { hi: x.hi, lo }
+            } else {
+                x
+            };
+            v.push(if rng.random_bool(0.5) { x } else { -x });
+            // lo within 2⁻ᵏ of |hi|·2⁻¹⁰¹, positive: x − |x|·2⁻¹⁰¹ then cancels in lo, and the
+            // last, tiniest term (lo·2⁻¹⁰¹) decides bits.
+            let h = if rng.random_bool(0.5) { hi } else { -hi };
+            let near = hi.abs()
+                * pow2(-101)
+                * (1.0 + rng.random_range(-1.0..1.0) * pow2(-rng.random_range(0..60)));
+            v.push(DoubleDouble::new(h, near));
+        }
+        v
+    }
+
+    fn same(a: DoubleDouble, b: DoubleDouble) -> bool {
+        a.hi.to_bits() == b.hi.to_bits() && a.lo.to_bits() == b.lo.to_bits()
+    }
+
+    /// The fast path of `down_one_rounding` gives the general formula's bits.
+    #[test]
+    fn down_one_rounding_fast_path_is_the_general_formula() {
+        for x in boundary_values() {
+            let (fast, general) = (x.down_one_rounding(), x.down_one_rounding_general());
+            assert!(
+                same(fast, general) || (fast.hi.is_nan() && general.hi.is_nan()),
+                "{x:?}: {fast:?} vs {general:?}"
+            );
         }
     }
 }
