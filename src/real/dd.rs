@@ -319,12 +319,33 @@ fn mul_add_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (
     add_any(ph, pl, zh, zl)
 }
 
+/// Whether the CPU has FMA: 0 not yet asked, 1 no, 2 yes. std's `is_x86_feature_detected!`
+/// caches too, but behind a pointer and two tests; this is one byte compared per operation.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+static FMA_STATE: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// True when the CPU has FMA (asked once; a race only asks twice).
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+#[inline(always)]
+fn has_fma() -> bool {
+    use std::sync::atomic::Ordering::Relaxed;
+    match FMA_STATE.load(Relaxed) {
+        2 => true,
+        1 => false,
+        _ => {
+            let has = std::arch::is_x86_feature_detected!("fma");
+            FMA_STATE.store(if has { 2 } else { 1 }, Relaxed);
+            has
+        }
+    }
+}
+
 /// `$name` runs the kernel `$kernel` with a correctly rounded FMA. Without
 /// `target-feature=+fma` at build time (the default x86-64 target), `f64::mul_add` is a call
-/// into libm per FMA; so when the CPU has FMA (checked at run time, once per operation: std
-/// caches the answer in a static, so this is one load and a predictable branch) the kernel runs
-/// with the instruction inline ([`Hardware`]), and libm's correctly rounded `fma` otherwise. Both
-/// give the same bits: an FMA is correctly rounded either way. Both paths inline into the caller.
+/// into libm per FMA; so when the CPU has FMA ([`has_fma`], one predictable branch per
+/// operation) the kernel runs with the instruction inline ([`Hardware`]), and otherwise with
+/// libm's correctly rounded `fma`, out of line (cold: it keeps the common path's code small).
+/// Both give the same bits: an FMA is correctly rounded either way.
 macro_rules! with_fma {
     ($name:ident, $kernel:ident, ($($a:ident),*)) => {
         #[inline(always)]
@@ -335,10 +356,15 @@ macro_rules! with_fma {
             }
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             {
-                if std::arch::is_x86_feature_detected!("fma") {
+                #[cold]
+                #[inline(never)]
+                fn software($($a: f64),*) -> (f64, f64) {
+                    $kernel::<Libm>($($a),*)
+                }
+                if has_fma() {
                     $kernel::<Hardware>($($a),*)
                 } else {
-                    $kernel::<Libm>($($a),*)
+                    software($($a),*)
                 }
             }
         }
@@ -657,6 +683,24 @@ impl Real for DoubleDouble {
     fn unit_roundoff() -> Self {
         Self::lit(pow2(-102))
     }
+    #[inline]
+    fn gamma(n: u32) -> Self {
+        // The bounds call γ(n) for a few small constant n, once per test or more, and in
+        // double-double it is a division that the compiler cannot fold: look the small ones up
+        // in a table of γ(0..32), filled once by the same formula (so the same bits).
+        static TABLE: std::sync::OnceLock<[DoubleDouble; 33]> = std::sync::OnceLock::new();
+        let table = TABLE.get_or_init(|| std::array::from_fn(|n| gamma_formula(n as u32)));
+        match table.get(n as usize) {
+            Some(g) => *g,
+            None => gamma_formula(n),
+        }
+    }
+}
+
+/// Higham's `γ(n) = n·u / (1 − n·u)` by [`Real::gamma`]'s default formula.
+fn gamma_formula(n: u32) -> DoubleDouble {
+    let nu = DoubleDouble::lit(f64::from(n)) * DoubleDouble::unit_roundoff();
+    nu / (DoubleDouble::one() - nu)
 }
 
 impl Neg for DoubleDouble {
@@ -829,6 +873,16 @@ mod tests {
 
     fn same(a: DoubleDouble, b: DoubleDouble) -> bool {
         a.hi.to_bits() == b.hi.to_bits() && a.lo.to_bits() == b.lo.to_bits()
+    }
+
+    /// The table of `gamma` holds the default formula's bits (`Real::gamma`'s, written out).
+    #[test]
+    fn gamma_table_is_the_formula() {
+        for n in 0..40 {
+            let nu = DoubleDouble::lit(f64::from(n)) * DoubleDouble::unit_roundoff();
+            let formula = nu / (DoubleDouble::one() - nu);
+            assert!(same(DoubleDouble::gamma(n), formula), "γ({n})");
+        }
     }
 
     /// The fast path of `down_one_rounding` gives the general formula's bits.
