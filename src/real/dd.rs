@@ -103,8 +103,62 @@ pub fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
 #[inline(always)]
 #[must_use]
 pub fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    two_prod_with::<Libm>(a, b)
+}
+
+/// How a kernel computes `RN(a·b + c)`, the one correctly rounded FMA: every implementation gives
+/// the same bits, so a kernel's result does not depend on which one ran.
+trait Fma {
+    /// `RN(a·b + c)`, correctly rounded.
+    fn fma(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// `f64::mul_add`: the FMA instruction when the build enables it, else a call into libm's
+/// correctly rounded `fma`.
+struct Libm;
+
+impl Fma for Libm {
+    #[inline(always)]
+    fn fma(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+/// The FMA instruction written inline, for a build without `target-feature=+fma` (the default
+/// x86-64 target), where `f64::mul_add` is a call into libm. Inline assembly needs no
+/// `#[target_feature]` on the function around it, so a kernel built on it inlines into the
+/// generic (non-FMA) intersector code: no call per operation, no registers spilled around one.
+/// (A `#[target_feature(enable = "fma")]` kernel cannot be inlined there.) Only
+/// [`with_fma!`] uses it, and only after checking that the CPU has FMA.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+struct Hardware;
+
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+impl Fma for Hardware {
+    #[inline(always)]
+    fn fma(a: f64, b: f64, c: f64) -> f64 {
+        let mut r = a;
+        // SAFETY: the instruction reads and writes registers only; with_fma! reaches this
+        // only when the CPU has FMA. VEX.128 clears the upper lanes, so it mixes freely with the
+        // surrounding SSE2 code (no AVX transition penalty).
+        unsafe {
+            std::arch::asm!(
+                "vfmadd213sd {r}, {b}, {c}",
+                r = inout(xmm_reg) r,
+                b = in(xmm_reg) b,
+                c = in(xmm_reg) c,
+                options(pure, nomem, nostack, preserves_flags),
+            );
+        }
+        r
+    }
+}
+
+/// [`two_prod`] with the FMA `F`.
+#[inline(always)]
+fn two_prod_with<F: Fma>(a: f64, b: f64) -> (f64, f64) {
     let p = a * b;
-    (p, a.mul_add(b, -p))
+    (p, F::fma(a, b, -p))
 }
 
 /// DW + FP (JMP Algorithm 4, relative error ≤ 2u²).
@@ -126,9 +180,9 @@ fn add_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 
 /// DW × FP (JMP Algorithm 9, with FMA, ≤ 2u²).
 #[inline(always)]
-fn mul_fp(xh: f64, xl: f64, y: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, y);
-    fast_two_sum(ch, xl.mul_add(y, cl1))
+fn mul_fp<F: Fma>(xh: f64, xl: f64, y: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, y);
+    fast_two_sum(ch, F::fma(xl, y, cl1))
 }
 
 /// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²) for the operands in the order given: the exact
@@ -136,10 +190,10 @@ fn mul_fp(xh: f64, xl: f64, y: f64) -> (f64, f64) {
 /// `xh·yl` first; `xl·yl` (u²·|x·y|) rounded. Not symmetric: swapping `x` and `y` swaps which
 /// cross term the inner FMA takes, and may change the last bit of `lo`.
 #[inline(always)]
-fn mul_dw_ordered(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, yh);
-    let tl1 = xh.mul_add(yl, xl * yl);
-    let cl2 = xl.mul_add(yh, tl1);
+fn mul_dw_ordered<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, yh);
+    let tl1 = F::fma(xh, yl, xl * yl);
+    let cl2 = F::fma(xl, yh, tl1);
     fast_two_sum(ch, cl1 + cl2)
 }
 
@@ -155,11 +209,11 @@ fn mul_dw_ordered(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 /// `b` differ with the same magnitude (`a = −b`, possibly `±0`) does the order come from a key
 /// of the operands ([`mul_order_key`]), on a cold path.
 #[inline(always)]
-fn mul_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
-    let (ch, cl1) = two_prod(xh, yh);
+fn mul_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (ch, cl1) = two_prod_with::<F>(xh, yh);
     let t = xl * yl;
-    let a = xl.mul_add(yh, xh.mul_add(yl, t));
-    let b = yl.mul_add(xh, yh.mul_add(xl, t));
+    let a = F::fma(xl, yh, F::fma(xh, yl, t));
+    let b = F::fma(yl, xh, F::fma(yh, xl, t));
     let (abits, bbits) = (a.to_bits(), b.to_bits());
     let (ma, mb) = (abits & !(1u64 << 63), bbits & !(1u64 << 63));
     let cl2 = if ma == mb && abits != bbits {
@@ -196,23 +250,23 @@ fn mul_tie(xh: f64, xl: f64, yh: f64, yl: f64, a: f64, b: f64) -> f64 {
 /// DW ÷ DW (JMP Algorithm 18, with FMA, ≤ 9.8u²): the reciprocal of `y` to double-word accuracy
 /// by one Newton step from `1/yh` (the residual `1 − yh·th` is exact by FMA), then a product.
 #[inline(always)]
-fn div_dw(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+fn div_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     let th = 1.0 / yh;
-    let rh = (-yh).mul_add(th, 1.0);
+    let rh = F::fma(-yh, th, 1.0);
     let rl = -(yl * th);
     let (eh, el) = fast_two_sum(rh, rl);
-    let (dh, dl) = mul_fp(eh, el, th);
+    let (dh, dl) = mul_fp::<F>(eh, el, th);
     let (mh, ml) = add_fp(dh, dl, th);
     // In the algorithm's order, x then the reciprocal (a quotient need not commute).
-    mul_dw_ordered(xh, xl, mh, ml)
+    mul_dw_ordered::<F>(xh, xl, mh, ml)
 }
 
 /// √DW for `xh > 0` (SQRTDWtoDW of Lefèvre et al. 2023, ≤ 25/8·u²): `sh = RN(√xh)`, then one
 /// Newton correction from the residual `x − sh²` (its high part exact by FMA).
 #[inline(always)]
-fn sqrt_dw(xh: f64, xl: f64) -> (f64, f64) {
+fn sqrt_dw<F: Fma>(xh: f64, xl: f64) -> (f64, f64) {
     let sh = xh.sqrt();
-    let rho1 = (-sh).mul_add(sh, xh);
+    let rho1 = F::fma(-sh, sh, xh);
     let rho2 = xl + rho1;
     fast_two_sum(sh, rho2 / (2.0 * sh))
 }
@@ -243,32 +297,54 @@ fn add_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 /// Algorithm 9, so the choice, like the order of [`mul_dw`], is symmetric in `x` and `y` and
 /// unchanged by negating either.
 #[inline(always)]
-fn mul_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     if yl == 0.0 {
         if xl == 0.0 {
-            let (ch, cl) = two_prod(xh, yh);
+            let (ch, cl) = two_prod_with::<F>(xh, yh);
             fast_two_sum(ch, cl)
         } else {
-            mul_fp(xh, xl, yh)
+            mul_fp::<F>(xh, xl, yh)
         }
     } else if xl == 0.0 {
-        mul_fp(yh, yl, xh)
+        mul_fp::<F>(yh, yl, xh)
     } else {
-        mul_dw(xh, xl, yh, yl)
+        mul_dw::<F>(xh, xl, yh, yl)
     }
 }
 
 /// DW × DW + DW: the product, then the accurate sum (not fused; see the contract).
 #[inline(always)]
-fn mul_add_dw(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (f64, f64) {
-    let (ph, pl) = mul_any(xh, xl, yh, yl);
+fn mul_add_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (f64, f64) {
+    let (ph, pl) = mul_any::<F>(xh, xl, yh, yl);
     add_any(ph, pl, zh, zl)
 }
 
-/// `$name` runs the kernel `$kernel` with hardware FMA. Without `target-feature=+fma` at build
-/// time (the default x86-64 target), `f64::mul_add` is a call into libm per FMA; so the kernel is
-/// also compiled into a function with FMA enabled and called once per operation when the CPU has
-/// it (checked at run time, cached by std), and libm's correctly rounded `fma` is the fallback.
+/// Whether the CPU has FMA: 0 not yet asked, 1 no, 2 yes. std's `is_x86_feature_detected!`
+/// caches too, but behind a pointer and two tests; this is one byte compared per operation.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+static FMA_STATE: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// True when the CPU has FMA (asked once; a race only asks twice).
+#[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+#[inline(always)]
+fn has_fma() -> bool {
+    use std::sync::atomic::Ordering::Relaxed;
+    match FMA_STATE.load(Relaxed) {
+        2 => true,
+        1 => false,
+        _ => {
+            let has = std::arch::is_x86_feature_detected!("fma");
+            FMA_STATE.store(if has { 2 } else { 1 }, Relaxed);
+            has
+        }
+    }
+}
+
+/// `$name` runs the kernel `$kernel` with a correctly rounded FMA. Without
+/// `target-feature=+fma` at build time (the default x86-64 target), `f64::mul_add` is a call
+/// into libm per FMA; so when the CPU has FMA ([`has_fma`], one predictable branch per
+/// operation) the kernel runs with the instruction inline ([`Hardware`]), and otherwise with
+/// libm's correctly rounded `fma`, out of line (cold: it keeps the common path's code small).
 /// Both give the same bits: an FMA is correctly rounded either way.
 macro_rules! with_fma {
     ($name:ident, $kernel:ident, ($($a:ident),*)) => {
@@ -276,19 +352,19 @@ macro_rules! with_fma {
         fn $name($($a: f64),*) -> (f64, f64) {
             #[cfg(any(target_feature = "fma", not(target_arch = "x86_64")))]
             {
-                $kernel($($a),*)
+                $kernel::<Libm>($($a),*)
             }
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             {
-                #[target_feature(enable = "fma")]
-                unsafe fn hardware($($a: f64),*) -> (f64, f64) {
-                    $kernel($($a),*)
+                #[cold]
+                #[inline(never)]
+                fn software($($a: f64),*) -> (f64, f64) {
+                    $kernel::<Libm>($($a),*)
                 }
-                if std::arch::is_x86_feature_detected!("fma") {
-                    // SAFETY: the CPU has FMA, checked just above.
-                    unsafe { hardware($($a),*) }
+                if has_fma() {
+                    $kernel::<Hardware>($($a),*)
                 } else {
-                    $kernel($($a),*)
+                    software($($a),*)
                 }
             }
         }
@@ -389,6 +465,25 @@ impl DoubleDouble {
         let g = self.grid();
         let (h, l) = fast_two_sum(self.hi, self.lo_floor(g) + g);
         Self::checked((h, l), || f64::INFINITY)
+    }
+
+    /// [`Real::down_one_rounding`] by the operators, for every value (its fast path covers
+    /// the values whose scaling by 2⁻¹⁰¹ is exact).
+    #[cold]
+    #[inline(never)]
+    fn down_one_rounding_general(&self) -> Self {
+        if !self.hi.is_finite() || self.hi == 0.0 {
+            return self.next_down();
+        }
+        // x − |x|·2⁻¹⁰¹: the exact value behind x is within u·|x|(1 + u) = 2⁻¹⁰²·|x|(1 + u) of
+        // it, and the subtraction's own error (3u²·|x|) leaves the result below x(1 − 2⁻¹⁰²).
+        let d = *self - self.abs() * Self::lit(pow2(-101));
+        if self.hi.abs() < pow2(-968) {
+            // lo is subnormal here: each operation may also err by a few units of 2⁻¹⁰⁷⁵.
+            d - Self::lit(pow2(-1071))
+        } else {
+            d
+        }
     }
 
     /// The greatest grid point below a finite positive `self`.
@@ -518,20 +613,35 @@ impl Real for DoubleDouble {
         }
         x
     }
+    #[inline]
     fn down_one_rounding(&self) -> Self {
-        if !self.hi.is_finite() || self.hi == 0.0 {
-            return self.next_down();
-        }
-        // x − |x|·2⁻¹⁰¹: the exact value behind x is within u·|x|(1 + u) = 2⁻¹⁰²·|x|(1 + u) of
-        // it, and the subtraction's own error (3u²·|x|) leaves the result below x(1 − 2⁻¹⁰²).
-        let d = *self - self.abs() * Self::lit(pow2(-101));
-        if self.hi.abs() < pow2(-968) {
-            // lo is subnormal here: each operation may also err by a few units of 2⁻¹⁰⁷⁵.
-            d - Self::lit(pow2(-1071))
+        // The general formula, x − |x|·2⁻¹⁰¹ by the operators (down_one_rounding_general), with
+        // every step that is exact written out: one interval operation rounds both endpoints
+        // outward, so this runs twice per interval operation. When |hi| and |lo| (unless 0)
+        // are at least 2⁻⁹²¹, scaling by 2⁻¹⁰¹ stays normal, hence exact:
+        // - the product |x|·2⁻¹⁰¹ is exactly (p, q) = (|hi|·2⁻¹⁰¹, ±lo·2⁻¹⁰¹), which is what
+        //   the operator's DW × FP (or TwoProd) returns (its FMA residual is 0);
+        // - in the subtraction (Algorithm 6), TwoSum(hi, −p) is exactly (hi, −p) and
+        //   TwoSum(lo, −q) exactly (lo, −q): p and q are below 2⁻¹⁰⁰ of hi and lo, far under
+        //   half an ulp, so neither sum rounds away from hi or lo. Its two Fast2Sums remain;
+        // - with lo = ±0 the operator takes TwoSum(hi, −p) = (hi, −p), and the two Fast2Sums
+        //   below give that same pair (q = ±0 drops out);
+        // - the result is finite and non-zero (about hi), so no special case applies.
+        // Identical bits to the general formula (a unit test compares them), about a third of
+        // its flops and no FMA.
+        const SAFE: f64 = f64::from_bits((1023 - 921) << 52); // 2⁻⁹²¹
+        const SCALE: f64 = f64::from_bits((1023 - 101) << 52); // 2⁻¹⁰¹
+        let a = self.abs();
+        if a.hi >= SAFE && a.hi <= f64::MAX && (a.lo == 0.0 || a.lo.abs() >= SAFE) {
+            let (p, q) = (a.hi * SCALE, a.lo * SCALE);
+            let (vh, vl) = fast_two_sum(self.hi, self.lo - p);
+            let (hi, lo) = fast_two_sum(vh, vl - q);
+            DoubleDouble { hi, lo }
         } else {
-            d
+            self.down_one_rounding_general()
         }
     }
+    #[inline]
     fn up_one_rounding(&self) -> Self {
         -(-*self).down_one_rounding()
     }
@@ -573,6 +683,24 @@ impl Real for DoubleDouble {
     fn unit_roundoff() -> Self {
         Self::lit(pow2(-102))
     }
+    #[inline]
+    fn gamma(n: u32) -> Self {
+        // The bounds call γ(n) for a few small constant n, once per test or more, and in
+        // double-double it is a division that the compiler cannot fold: look the small ones up
+        // in a table of γ(0..32), filled once by the same formula (so the same bits).
+        static TABLE: std::sync::OnceLock<[DoubleDouble; 33]> = std::sync::OnceLock::new();
+        let table = TABLE.get_or_init(|| std::array::from_fn(|n| gamma_formula(n as u32)));
+        match table.get(n as usize) {
+            Some(g) => *g,
+            None => gamma_formula(n),
+        }
+    }
+}
+
+/// Higham's `γ(n) = n·u / (1 − n·u)` by [`Real::gamma`]'s default formula.
+fn gamma_formula(n: u32) -> DoubleDouble {
+    let nu = DoubleDouble::lit(f64::from(n)) * DoubleDouble::unit_roundoff();
+    nu / (DoubleDouble::one() - nu)
 }
 
 impl Neg for DoubleDouble {
@@ -665,6 +793,107 @@ impl fmt::Display for DoubleDouble {
             // At 113 bits (about 34 digits): enough to tell 106-bit neighbours apart.
             Some(q) => fmt::Display::fmt(&Float::with_val(113, q), f),
             None => fmt::Display::fmt(&self.hi, f),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+
+    /// Canonical pairs around every boundary of `down_one_rounding`'s fast path: `hi` of any
+    /// sign from subnormal to `MAX` (powers of two and the 2⁻⁹²¹ and 2⁻⁹⁶⁸ thresholds among
+    /// them), `lo` zero of either sign, as large as canonical allows, or far smaller (down to
+    /// subnormal), and ±0, ±∞, NaN.
+    fn boundary_values() -> Vec<DoubleDouble> {
+        let mut rng = SmallRng::seed_from_u64(0xDD_F457);
+        let mut v = vec![
+            DoubleDouble::lit(0.0),
+            DoubleDouble::lit(-0.0),
+            DoubleDouble::lit(f64::INFINITY),
+            DoubleDouble::lit(f64::NEG_INFINITY),
+            DoubleDouble::lit(f64::NAN),
+            DoubleDouble::lit(f64::MAX),
+            DoubleDouble::lit(f64::MIN_POSITIVE),
+            DoubleDouble::lit(pow2(-1074)),
+        ];
+        for _ in 0..200_000 {
+            let e = match rng.random_range(0..4) {
+                0 => rng.random_range(-1074..=1023),
+                1 => rng.random_range(-925..=-917),
+                2 => rng.random_range(-972..=-964),
+                _ => rng.random_range(-8..=8),
+            };
+            let m = if rng.random_bool(0.2) {
+                1.0
+            } else {
+                rng.random_range(1.0..2.0)
+            };
+            let hi = m * pow2(e.max(-1022)) * if e < -1022 { pow2(e + 1022) } else { 1.0 };
+            let gap = match rng.random_range(0..4) {
+                0 => 0,
+                1 => rng.random_range(53..=56),
+                2 => rng.random_range(53..=120),
+                _ => rng.random_range(53..=1100),
+            };
+            let lo = if gap == 0 {
+                if rng.random_bool(0.5) {
+                    0.0
+                } else {
+                    -0.0
+                }
+            } else {
+                let l = hi * rng.random_range(0.5..1.0) * pow2(-gap.min(1074));
+                if rng.random_bool(0.5) {
+                    l
+                } else {
+                    -l
+                }
+            };
+            let x = DoubleDouble::new(hi, lo);
+            // new() gives +0 for a zero lo; keep −0 as the operations can produce it.
+            let x = if lo == 0.0 {
+                DoubleDouble { hi: x.hi, lo }
+            } else {
+                x
+            };
+            v.push(if rng.random_bool(0.5) { x } else { -x });
+            // lo within 2⁻ᵏ of |hi|·2⁻¹⁰¹, positive: x − |x|·2⁻¹⁰¹ then cancels in lo, and the
+            // last, tiniest term (lo·2⁻¹⁰¹) decides bits.
+            let h = if rng.random_bool(0.5) { hi } else { -hi };
+            let near = hi.abs()
+                * pow2(-101)
+                * (1.0 + rng.random_range(-1.0..1.0) * pow2(-rng.random_range(0..60)));
+            v.push(DoubleDouble::new(h, near));
+        }
+        v
+    }
+
+    fn same(a: DoubleDouble, b: DoubleDouble) -> bool {
+        a.hi.to_bits() == b.hi.to_bits() && a.lo.to_bits() == b.lo.to_bits()
+    }
+
+    /// The table of `gamma` holds the default formula's bits (`Real::gamma`'s, written out).
+    #[test]
+    fn gamma_table_is_the_formula() {
+        for n in 0..40 {
+            let nu = DoubleDouble::lit(f64::from(n)) * DoubleDouble::unit_roundoff();
+            let formula = nu / (DoubleDouble::one() - nu);
+            assert!(same(DoubleDouble::gamma(n), formula), "γ({n})");
+        }
+    }
+
+    /// The fast path of `down_one_rounding` gives the general formula's bits.
+    #[test]
+    fn down_one_rounding_fast_path_is_the_general_formula() {
+        for x in boundary_values() {
+            let (fast, general) = (x.down_one_rounding(), x.down_one_rounding_general());
+            assert!(
+                same(fast, general) || (fast.hi.is_nan() && general.hi.is_nan()),
+                "{x:?}: {fast:?} vs {general:?}"
+            );
         }
     }
 }
