@@ -252,19 +252,25 @@ impl<R: Real> Aabb<R> {
     }
 
     /// The static filter of the certified intersector ([`crate::shapes::certified`]): the slabs
-    /// of [`Self::exact_roots`] computed plainly, `t̂ = fl(fl(b − o)/d)`, with one forward bound
-    /// for all of them instead of interval division: two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so
-    /// `|t̂ − T| ≤ γ(2)·|T| ≤ γ(4)·|t̂|`, plus `η/2` for a quotient that underflows. Every slab
-    /// is within `4u·B + η/2` of its exact value for `B` the largest `|t̂|`, so the exact
-    /// `t_near = maxᵢ` and `t_far = minᵢ` are within it of the computed max and min (both are
-    /// monotone); they are enclosed as `[fl(t − E), fl(t + E)]` with `E = fl(6u·B) + η`, the two
-    /// units of `u·B` beyond `4u` covering the rounding of `E` and of the endpoints (no outward
-    /// step, no per-slab interval). An axis with `d = 0` is decided exactly, as there. `weak`
-    /// drops the bound (test-only variant).
+    /// of [`Self::exact_roots`] computed plainly, `t̂ = fl(fl(b − o)/d)`, each with a forward
+    /// bound instead of interval division: two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so `|t̂ − T|
+    /// ≤ γ(2)·|T| ≤ γ(4)·|t̂|`, plus `η/2` for a quotient that underflows; each slab is enclosed
+    /// as `[fl(t̂ − e), fl(t̂ + e)]` with `e = fl(6u·|t̂|) + η`, the two units of `u·|t̂|` beyond
+    /// `4u` covering the rounding of `e` and of the endpoints (no outward step). The bound is per
+    /// slab, relative to its own `t̂`: a shadow ray leaving a face has a near slab at `t ≈ 0`
+    /// whose sign must be certain, which a bound scaled by the box's far slab would not give.
+    /// The exact `t_near = maxᵢ` and `t_far = minᵢ` are enclosed by the max and min of the ends
+    /// (both are monotone). An axis with `d = 0` is decided exactly, as there. `weak` drops the
+    /// bounds (test-only variant).
     pub(crate) fn static_roots(&self, ray: &Ray<R>, weak: bool) -> ExactRoots<R> {
-        let mut t_near = -R::infinity();
-        let mut t_far = R::infinity();
-        let mut largest = R::zero();
+        let six_u = if weak {
+            R::zero()
+        } else {
+            R::lit(6.0) * R::unit_roundoff()
+        };
+        let eta = if weak { R::zero() } else { R::zero().next_up() };
+        let mut near = Interval::point(-R::infinity());
+        let mut far = Interval::point(R::infinity());
         for axis in 0..3 {
             let (o, d) = (&ray.o[axis], &ray.d[axis]);
             if d.is_zero() {
@@ -280,24 +286,19 @@ impl<R: Real> Aabb<R> {
             };
             let t0 = (near_b.clone() - o) / d;
             let t1 = (far_b.clone() - o) / d;
-            largest = largest.max_of(t0.abs()).max_of(t1.abs());
-            t_near = t_near.max_of(t0);
-            t_far = t_far.min_of(t1);
+            let e0 = six_u.clone() * t0.abs() + &eta;
+            let e1 = six_u.clone() * t1.abs() + &eta;
+            near.lo = near.lo.clone().max_of(t0.clone() - &e0);
+            near.hi = near.hi.clone().max_of(t0 + e0);
+            far.lo = far.lo.clone().min_of(t1.clone() - &e1);
+            far.hi = far.hi.clone().min_of(t1 + e1);
         }
-        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides nothing.
-        if !largest.is_finite() {
+        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides
+        // nothing; an infinite end left from the start is an axis not constraining.
+        let finite = |x: &R| x.is_finite();
+        if near.hi.is_nan() || far.lo.is_nan() || !finite(&near.hi) || !finite(&far.lo) {
             return ExactRoots::NoClaim;
         }
-        let e = if weak {
-            R::zero()
-        } else {
-            R::lit(6.0) * R::unit_roundoff() * largest + R::zero().next_up()
-        };
-        let enclose = |t: &R| Interval {
-            lo: t.clone() - &e,
-            hi: t.clone() + &e,
-        };
-        let (near, far) = (enclose(&t_near), enclose(&t_far));
         // As in `exact_roots`: empty overlap certain, a miss; overlap certain, both exist.
         if near.lo > far.hi {
             return ExactRoots::None;

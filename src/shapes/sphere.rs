@@ -263,16 +263,81 @@ impl<R: Real> Sphere<R> {
         let disc = b.mul(&b, &lam).sub(&a.mul(&c, &lam));
         match disc.sign(weak) {
             -1 => ExactRoots::None,
-            1 => ordered_roots(
-                &a.interval(weak),
-                &b.interval(weak),
-                &c.interval(weak),
-                &disc.interval(weak),
-                Some(true),
-            ),
+            1 => static_ordered_roots(&a, &b, &c, &disc, weak).unwrap_or_else(|| {
+                ordered_roots(
+                    &a.interval(weak),
+                    &b.interval(weak),
+                    &c.interval(weak),
+                    &disc.interval(weak),
+                    Some(true),
+                )
+            }),
             _ => ExactRoots::NoClaim,
         }
     }
+}
+
+/// The roots of [`ordered_roots`] from [`Tracked`] quantities by relative error bounds, with no
+/// interval operation: `None` (the caller takes the interval form) unless every quantity is
+/// known to a relative error `ρ = e/|x̂|` of at most `2⁻¹⁰` — in particular unless the signs of
+/// `b'` and `c'` are certain, which a ray starting on the sphere (`c' ≈ 0`) does not give.
+///
+/// With `ρ` the relative bounds of `a`, `b'`, `c'`, `Δ'` (certainly positive): `√Δ'` has
+/// `ρ ≤ ρ_Δ + u` (to first order; `|√(1 + θ) − 1| ≤ |θ|`); `q = b' + sign(b')·√Δ'` adds two
+/// terms of one sign, `ρ ≤ max(ρ_b, ρ_√) + u`; a quotient `x/y` has `ρ ≤ (ρ_x + ρ_y + u)/(1 −
+/// ρ_y − u)`, taken as `(ρ_x + ρ_y + u)·(1 + 4(ρ_y + u))` (valid for `ρ_y + u ≤ ¼`). Each such
+/// `ρ` is computed from positive terms in a dozen roundings, so it is raised by `1 + 32u`;
+/// a root `r̂` is then enclosed by `[fl(r̂ − E), fl(r̂ + E)]` with `E = fl((ρ + 3u)·|r̂|) + η`,
+/// the `3u` covering the rounding of `E` and of the endpoints (as [`Tracked::interval`]).
+fn static_ordered_roots<R: Real>(
+    a: &Tracked<R>,
+    b: &Tracked<R>,
+    c: &Tracked<R>,
+    disc: &Tracked<R>,
+    weak: bool,
+) -> Option<ExactRoots<R>> {
+    let u = R::unit_roundoff();
+    let limit = R::lit(2f64.powi(-10));
+    let rho = |x: &Tracked<R>| -> Option<R> {
+        let r = x.bound(weak) / x.v.abs();
+        (r.is_finite() && r <= limit).then_some(r)
+    };
+    let (ra, rb, rc, rd) = (rho(a)?, rho(b)?, rho(c)?, rho(disc)?);
+    let quotient =
+        |rx: &R, ry: &R| (rx.clone() + ry + &u) * (R::one() + R::lit(4.0) * (ry.clone() + &u));
+    let sq = disc.v.sqrt();
+    let r_sq = rd.clone() + &u;
+    let r_q = ra.clone().max_of(rb.clone()).max_of(r_sq) + &u;
+    let q = if b.v.is_sign_negative() {
+        b.v.clone() - &sq
+    } else {
+        b.v.clone() + &sq
+    };
+    let raise = R::one() + R::lit(32.0) * u.clone();
+    let enclose = |r: R, rho: R| -> Interval<R> {
+        let e = (rho * &raise + R::lit(3.0) * u.clone()) * r.abs() + R::zero().next_up();
+        let e = if weak { R::zero() } else { e };
+        Interval {
+            lo: r.clone() - &e,
+            hi: r + e,
+        }
+    };
+    let big = enclose(q.clone() / &a.v, quotient(&r_q, &ra));
+    let small = enclose(c.v.clone() / &q, quotient(&rc, &r_q));
+    if !big.lo.is_finite() || !big.hi.is_finite() || !small.lo.is_finite() || !small.hi.is_finite()
+    {
+        return None;
+    }
+    // q > 0: q/a is the larger root, c'/q the smaller; q < 0: the other way round.
+    let (r0, r1) = if q.is_sign_negative() {
+        (big, small)
+    } else {
+        (small, big)
+    };
+    Some(ExactRoots::Some {
+        roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
+        exist: Some(true),
+    })
 }
 
 /// The two roots `(b' ± √Δ')/a` enclosed in increasing exact order from enclosures of `a > 0`,
