@@ -284,7 +284,7 @@ impl<R: Real> Sphere<R> {
 ///
 /// With `ρ` the relative bounds of `a`, `b'`, `c'`, `Δ'` (certainly positive): `√Δ'` has
 /// `ρ ≤ ρ_Δ + u` (to first order; `|√(1 + θ) − 1| ≤ |θ|`); `q = b' + sign(b')·√Δ'` adds two
-/// terms of one sign, `ρ ≤ max(ρ_b, ρ_√) + u`; a quotient `x/y` has `ρ ≤ (ρ_x + ρ_y + u)/(1 −
+/// terms of one sign, `ρ ≤ (ρ_b·|b'| + ρ_√·√Δ')/(|b'| + √Δ') + u`; a quotient `x/y` has `ρ ≤ (ρ_x + ρ_y + u)/(1 −
 /// ρ_y − u)`, taken as `(ρ_x + ρ_y + u)·(1 + 4(ρ_y + u))` (valid for `ρ_y + u ≤ ¼`). Each such
 /// `ρ` is computed from positive terms in a dozen roundings, so it is raised by `1 + 32u`;
 /// a root `r̂` is then enclosed by `[fl(r̂ − E), fl(r̂ + E)]` with `E = fl((ρ + 3u)·|r̂|) + η`,
@@ -307,7 +307,10 @@ fn static_ordered_roots<R: Real>(
         |rx: &R, ry: &R| (rx.clone() + ry + &u) * (R::one() + R::lit(4.0) * (ry.clone() + &u));
     let sq = disc.v.sqrt();
     let r_sq = rd.clone() + &u;
-    let r_q = ra.clone().max_of(rb.clone()).max_of(r_sq) + &u;
+    // The two terms' errors weighted by their sizes: √Δ' is much smaller than |b'| for a
+    // grazing ray, and its larger relative error must not be charged to all of q.
+    let (abs_b, abs_sq) = (b.v.abs(), sq.abs());
+    let r_q = (rb.clone() * &abs_b + r_sq * &abs_sq) / (abs_b + abs_sq) + &u;
     let q = if b.v.is_sign_negative() {
         b.v.clone() - &sq
     } else {
