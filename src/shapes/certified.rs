@@ -422,8 +422,9 @@ fn certified_t<R: Real>(
 }
 
 /// The static filter ([`crate::real::Tracked`] bounds) of spheres, planes, discs and boxes, in
-/// `S = R::Wide` on the widened query; `None` for the other kinds and when the bounds do not
-/// apply to `S` (arithmetic not correctly rounded).
+/// `S` (`R::Wide` on the widened query for a `t`; `R` itself first for a decision alone);
+/// `None` for the other kinds and when the bounds do not apply to `S` (arithmetic not
+/// correctly rounded).
 fn static_verdict<S: Real>(
     weak: Weakness,
     shape: &Shape<S>,
@@ -730,7 +731,8 @@ fn triangle_verdict<S: Real>(
 }
 
 /// The hit record at the certified `t`: `p = o + t·d`, the primitive's normal there, barycentrics
-/// for triangles, and a box that holds the exact hit point as `p_error` ([`hit_point_error`]). `None` only when `p` is not finite (an exact `t` beyond `R`'s range).
+/// for triangles, and a box that holds the exact hit point as `p_error` ([`hit_point_error`]).
+/// `None` only when `p` is not finite (an exact `t` beyond `R`'s range).
 fn make_hit<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
     let p = ray.at(&t);
     if !p.is_finite() {
