@@ -61,15 +61,19 @@ fn families(kind: ShapeKind) -> Vec<(String, Family)> {
     out
 }
 
+/// Query `i` of `family` (seed `seed`), rounded to `R`.
+fn cast_query<R: Real>(family: Family, seed: u64, i: u64) -> (Shape<R>, Ray<R>) {
+    let (shape, ray) = family.query(seed, i);
+    (shape.cast(), ray.cast())
+}
+
 /// Wrong decisions of the certified intersector (or a weakened one) against the oracle on `n`
 /// queries of `family`: a different hit/miss, or a `t` that is not the exact one correctly rounded.
 fn wrong_decisions(weak: Weakness, family: Family, n: u64) -> (u64, Option<String>) {
     let mut wrong = 0;
     let mut first = None;
     for i in 0..n {
-        let (shape, ray) = family.query(0xADA9, i);
-        let shape: Shape<Adaptive> = shape.cast();
-        let ray: Ray<Adaptive> = ray.cast();
+        let (shape, ray) = cast_query::<Adaptive>(family, 0xADA9, i);
         let (t_min, t_max) = (Adaptive::zero(), Adaptive::infinity());
         let got = certified::intersect_with(weak, &shape, &ray, &t_min, &t_max);
         let exact = shape.exact_hit(&ray, &t_min, &t_max);
@@ -135,9 +139,7 @@ fn every_occlusion_decision_is_the_oracles() {
             let mut wrong = 0;
             let mut first = None;
             for i in 0..n {
-                let (shape, ray) = family.query(0x0CC1, i);
-                let shape: Shape<Adaptive> = shape.cast();
-                let ray: Ray<Adaptive> = ray.cast();
+                let (shape, ray) = cast_query::<Adaptive>(family, 0x0CC1, i);
                 let t_min = Adaptive::zero();
                 let mut ranges = vec![Adaptive::infinity()];
                 if let Some(e) = shape.exact_hit(&ray, &t_min, &Adaptive::infinity()) {
@@ -215,9 +217,7 @@ fn the_static_filters_are_sound_in_f32_and_need_their_bounds() {
         let mut decided = 0;
         for (name, family) in families(kind) {
             for i in 0..n {
-                let (shape, ray) = family.query(0x57A7, i);
-                let shape: Shape<f32> = shape.cast();
-                let ray: Ray<f32> = ray.cast();
+                let (shape, ray) = cast_query::<f32>(family, 0x57A7, i);
                 if !ray.is_valid() {
                     continue;
                 }

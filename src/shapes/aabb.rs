@@ -214,40 +214,9 @@ impl<R: Real> Aabb<R> {
     /// which certainly exist (the closed slabs certainly overlap) when `t_near < t_far` certainly.
     pub(crate) fn exact_roots(&self, ray: &Ray<R>) -> ExactRoots<R> {
         let pt = |x: &R| Interval::point(x.clone());
-        let mut near = pt(&-R::infinity());
-        let mut far = pt(&R::infinity());
-        for axis in 0..3 {
-            let (o, d) = (&ray.o[axis], &ray.d[axis]);
-            if d.is_zero() {
-                if *o < self.min[axis] || *o > self.max[axis] {
-                    return ExactRoots::None;
-                }
-                continue;
-            }
-            let (near_b, far_b) = if d.is_sign_negative() {
-                (&self.max[axis], &self.min[axis])
-            } else {
-                (&self.min[axis], &self.max[axis])
-            };
-            let t0 = &(&pt(near_b) - &pt(o)) / &pt(d);
-            let t1 = &(&pt(far_b) - &pt(o)) / &pt(d);
-            near = Interval {
-                lo: near.lo.max_of(t0.lo),
-                hi: near.hi.max_of(t0.hi),
-            };
-            far = Interval {
-                lo: far.lo.min_of(t1.lo),
-                hi: far.hi.min_of(t1.hi),
-            };
-        }
-        // Empty overlap (exact `t_near > t_far`): no exact hit; overlap certain: both exist.
-        if near.lo > far.hi {
-            return ExactRoots::None;
-        }
-        let exist = (near.hi <= far.lo).then_some(true);
-        ExactRoots::Some {
-            roots: [Some((near, Some(true))), Some((far, Some(true)))],
-            exist,
+        match self.slab_hulls(ray, |b, o, d| &(&pt(b) - &pt(o)) / &pt(d)) {
+            Some((near, far)) => slab_roots(near, far),
+            None => ExactRoots::None,
         }
     }
 
@@ -269,13 +238,43 @@ impl<R: Real> Aabb<R> {
             R::lit(6.0) * R::unit_roundoff()
         };
         let eta = if weak { R::zero() } else { R::zero().next_up() };
+        let slab = |b: &R, o: &R, d: &R| {
+            let t = (b.clone() - o) / d;
+            let e = six_u.clone() * t.abs() + &eta;
+            Interval {
+                lo: t.clone() - &e,
+                hi: t + e,
+            }
+        };
+        let Some((near, far)) = self.slab_hulls(ray, slab) else {
+            return ExactRoots::None;
+        };
+        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides
+        // nothing; an infinite end left from the start is an axis not constraining.
+        let finite = |x: &R| x.is_finite();
+        if near.hi.is_nan() || far.lo.is_nan() || !finite(&near.hi) || !finite(&far.lo) {
+            return ExactRoots::NoClaim;
+        }
+        slab_roots(near, far)
+    }
+
+    /// The slab loop of [`Self::exact_roots`] and [`Self::static_roots`]: with `slab(b, o, d)`
+    /// an enclosure of the exact `(b − o)/d`, the enclosures of the exact `t_near = maxᵢ` of the
+    /// near slabs and `t_far = minᵢ` of the far ones (both monotone, so the max and min of the
+    /// ends); an axis with `d = 0` constrains nothing when `o` lies in the closed slab and rules
+    /// every hit out otherwise (`None`), as the oracle decides.
+    fn slab_hulls(
+        &self,
+        ray: &Ray<R>,
+        slab: impl Fn(&R, &R, &R) -> Interval<R>,
+    ) -> Option<(Interval<R>, Interval<R>)> {
         let mut near = Interval::point(-R::infinity());
         let mut far = Interval::point(R::infinity());
         for axis in 0..3 {
             let (o, d) = (&ray.o[axis], &ray.d[axis]);
             if d.is_zero() {
                 if *o < self.min[axis] || *o > self.max[axis] {
-                    return ExactRoots::None;
+                    return None;
                 }
                 continue;
             }
@@ -284,29 +283,30 @@ impl<R: Real> Aabb<R> {
             } else {
                 (&self.min[axis], &self.max[axis])
             };
-            let t0 = (near_b.clone() - o) / d;
-            let t1 = (far_b.clone() - o) / d;
-            let e0 = six_u.clone() * t0.abs() + &eta;
-            let e1 = six_u.clone() * t1.abs() + &eta;
-            near.lo = near.lo.clone().max_of(t0.clone() - &e0);
-            near.hi = near.hi.clone().max_of(t0 + e0);
-            far.lo = far.lo.clone().min_of(t1.clone() - &e1);
-            far.hi = far.hi.clone().min_of(t1 + e1);
+            let t0 = slab(near_b, o, d);
+            let t1 = slab(far_b, o, d);
+            near = Interval {
+                lo: near.lo.max_of(t0.lo),
+                hi: near.hi.max_of(t0.hi),
+            };
+            far = Interval {
+                lo: far.lo.min_of(t1.lo),
+                hi: far.hi.min_of(t1.hi),
+            };
         }
-        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides
-        // nothing; an infinite end left from the start is an axis not constraining.
-        let finite = |x: &R| x.is_finite();
-        if near.hi.is_nan() || far.lo.is_nan() || !finite(&near.hi) || !finite(&far.lo) {
-            return ExactRoots::NoClaim;
-        }
-        // As in `exact_roots`: empty overlap certain, a miss; overlap certain, both exist.
-        if near.lo > far.hi {
-            return ExactRoots::None;
-        }
-        let exist = (near.hi <= far.lo).then_some(true);
-        ExactRoots::Some {
-            roots: [Some((near, Some(true))), Some((far, Some(true)))],
-            exist,
-        }
+        Some((near, far))
+    }
+}
+
+/// The entry and exit of a box from the enclosures of its exact `t_near` and `t_far`: an empty
+/// overlap certain (exact `t_near > t_far`) is no exact hit; an overlap certain, both exist.
+fn slab_roots<R: Real>(near: Interval<R>, far: Interval<R>) -> ExactRoots<R> {
+    if near.lo > far.hi {
+        return ExactRoots::None;
+    }
+    let exist = (near.hi <= far.lo).then_some(true);
+    ExactRoots::Some {
+        roots: [Some((near, Some(true))), Some((far, Some(true)))],
+        exist,
     }
 }

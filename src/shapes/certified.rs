@@ -314,35 +314,47 @@ fn certified_decision<R: Real>(
     // is enough — the static one (sound in any correctly rounded R; in f32 it decides every
     // query whose margin exceeds a few f32 roundoffs, nearly all occlusion tests), else the
     // filter in R of triangles and quadrics.
-    if Tracked::<R>::applies() {
-        match static_verdict(weak, shape, ray, t_min, t_max) {
-            Some(Verdict::Miss) => return (false, Stage::Filter),
-            Some(Verdict::Hit(_)) => return (true, Stage::Filter),
-            _ => {}
+    if let Some(hit) = static_verdict(weak, shape, ray, t_min, t_max).and_then(|v| v.decision()) {
+        return (hit, Stage::Filter);
+    }
+    let static_wide = has_static_filter::<R::Wide>(shape);
+    if !static_wide {
+        if let Some(hit) = verdict(weak, shape, ray, t_min, t_max).decision() {
+            return (hit, Stage::Filter);
         }
     }
-    if matches!(shape, Shape::Triangle(_) | Shape::Quadric(_)) || !Tracked::<R::Wide>::applies() {
-        match verdict(weak, shape, ray, t_min, t_max) {
-            Verdict::Miss => return (false, Stage::Filter),
-            Verdict::Hit(_) => return (true, Stage::Filter),
-            Verdict::Undecided => {}
+    let w = Widened::of(shape, ray, t_min, t_max);
+    if static_wide {
+        if let Some(hit) =
+            static_verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max).and_then(|v| v.decision())
+        {
+            return (hit, Stage::Filter);
         }
     }
-    let w = |p: &Vec3<R>| p.map(R::to_wide);
-    let wray = Ray::new(w(&ray.o), w(&ray.d));
-    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
-    let wshape = widen_shape(shape);
-    if let Some(v) = static_verdict::<R::Wide>(weak, &wshape, &wray, &wt_min, &wt_max) {
-        match v {
-            Verdict::Miss => return (false, Stage::Filter),
-            Verdict::Hit(_) => return (true, Stage::Filter),
-            Verdict::Undecided => {}
-        }
+    match verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max).decision() {
+        Some(hit) => (hit, Stage::Wide),
+        None => (shape.exact_hit(ray, t_min, t_max).is_some(), Stage::Exact),
     }
-    match verdict(weak, &wshape, &wray, &wt_min, &wt_max) {
-        Verdict::Miss => (false, Stage::Wide),
-        Verdict::Hit(_) => (true, Stage::Wide),
-        Verdict::Undecided => (shape.exact_hit(ray, t_min, t_max).is_some(), Stage::Exact),
+}
+
+/// A query exactly widened to `R::Wide` ([`widen_shape`], [`Real::to_wide`]): what stages 1 (for
+/// the kinds whose static filter runs there) and 2 evaluate.
+struct Widened<R: Real> {
+    shape: Shape<R::Wide>,
+    ray: Ray<R::Wide>,
+    t_min: R::Wide,
+    t_max: R::Wide,
+}
+
+impl<R: Real> Widened<R> {
+    fn of(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Self {
+        let w = |p: &Vec3<R>| p.map(R::to_wide);
+        Widened {
+            shape: widen_shape(shape),
+            ray: Ray::new(w(&ray.o), w(&ray.d)),
+            t_min: t_min.to_wide(),
+            t_max: t_max.to_wide(),
+        }
     }
 }
 
@@ -366,32 +378,13 @@ fn certified_t<R: Real>(
         let (lo, hi) = (R::from_wide(&t.lo), R::from_wide(&t.hi));
         (lo == hi).then_some(lo)
     };
-    let w = |p: &Vec3<R>| p.map(R::to_wide);
-    let wray = Ray::new(w(&ray.o), w(&ray.d));
-    let (wt_min, wt_max) = (t_min.to_wide(), t_max.to_wide());
-    let wshape = widen_shape(shape);
     // Stage 1, the filter: for spheres, planes, discs and boxes the static filter in R::Wide on
     // the exactly widened query (its bounds are a few units of R::Wide's roundoff, so it
     // decides nearly every query and settles t at once); for triangles (and quadrics) the
     // filter in R, which decides the many misses of a BVH candidate list without widening.
     let mut decided = None;
-    if let Some(v) = static_verdict::<R::Wide>(weak, &wshape, &wray, &wt_min, &wt_max) {
-        match v {
-            Verdict::Miss => return (None, Stage::Filter),
-            Verdict::Hit(t) => match settle(&t) {
-                Some(t) => return (Some((t, Stage::Filter)), Stage::Filter),
-                // The static bound is coarser than the interval one (it counts a rounding
-                // for every operation, even the exact ones): the interval filter may still
-                // settle t without the exact stage.
-                None => decided = Some(Stage::Filter),
-            },
-            Verdict::Undecided if weak == Weakness::NoFallback => {
-                let t = plain_t(shape, ray, t_min, t_max);
-                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
-            }
-            Verdict::Undecided => {}
-        }
-    } else {
+    let static_wide = has_static_filter::<R::Wide>(shape);
+    if !static_wide {
         match verdict(weak, shape, ray, t_min, t_max) {
             Verdict::Miss => return (None, Stage::Filter),
             // An enclosure that is a single value is the exact t itself.
@@ -404,9 +397,27 @@ fn certified_t<R: Real>(
             Verdict::Undecided => {}
         }
     }
+    let w = Widened::of(shape, ray, t_min, t_max);
+    if static_wide {
+        match static_verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max) {
+            Some(Verdict::Miss) => return (None, Stage::Filter),
+            Some(Verdict::Hit(t)) => match settle(&t) {
+                Some(t) => return (Some((t, Stage::Filter)), Stage::Filter),
+                // The static bound is coarser than the interval one (it counts a rounding
+                // for every operation, even the exact ones): the interval filter may still
+                // settle t without the exact stage.
+                None => decided = Some(Stage::Filter),
+            },
+            Some(Verdict::Undecided) if weak == Weakness::NoFallback => {
+                let t = plain_t(shape, ray, t_min, t_max);
+                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
+            }
+            _ => {}
+        }
+    }
     // Stage 2: the interval filter in R::Wide (the triangle's static one), for the decision if
     // stage 1 had none, for the hit's t either way.
-    match verdict(weak, &wshape, &wray, &wt_min, &wt_max) {
+    match verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max) {
         Verdict::Miss if decided.is_none() => return (None, Stage::Wide),
         Verdict::Hit(t) => {
             let decided = decided.unwrap_or(Stage::Wide);
@@ -421,6 +432,16 @@ fn certified_t<R: Real>(
     (exact_t(), decided.unwrap_or(Stage::Exact))
 }
 
+/// Whether [`static_verdict`] answers for `shape` in `S`: spheres, planes, discs and boxes, when
+/// `S` rounds correctly (the one place that says which kinds have a static filter).
+fn has_static_filter<S: Real>(shape: &Shape<impl Real>) -> bool {
+    Tracked::<S>::applies()
+        && matches!(
+            shape,
+            Shape::Sphere(_) | Shape::Plane(_) | Shape::Disc(_) | Shape::Box(_)
+        )
+}
+
 /// The static filter ([`crate::real::Tracked`] bounds) of spheres, planes, discs and boxes, in
 /// `S` (`R::Wide` on the widened query for a `t`; `R` itself first for a decision alone);
 /// `None` for the other kinds and when the bounds do not apply to `S` (arithmetic not
@@ -432,22 +453,19 @@ fn static_verdict<S: Real>(
     t_min: &S,
     t_max: &S,
 ) -> Option<Verdict<S>> {
-    if !Tracked::<S>::applies() {
+    if !has_static_filter::<S>(shape) {
         return None;
     }
     let weak = weak == Weakness::NoBound;
     Some(match shape {
         Shape::Sphere(s) => s.static_roots(ray, weak).verdict(t_min, t_max),
         Shape::Box(b) => b.static_roots(ray, weak).verdict(t_min, t_max),
-        Shape::Plane(p) => {
-            let lam = crate::real::tracked::underflow_term();
-            let h = super::plane::static_plane_hit(&p.normal, &p.point, ray, &lam, weak);
-            plane_verdict(h.t, None, t_min, t_max)
-        }
+        Shape::Plane(p) => plane_verdict(p.static_t(ray, weak), None, t_min, t_max),
         Shape::Disc(d) => {
             let (t, rim) = d.static_hit(ray, weak);
             plane_verdict(t, Some(rim), t_min, t_max)
         }
+        // Excluded by `has_static_filter` above.
         Shape::Triangle(_) | Shape::Quadric(_) => return None,
     })
 }

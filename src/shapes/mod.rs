@@ -202,6 +202,17 @@ pub(crate) enum Verdict<R: Real> {
     Undecided,
 }
 
+impl<R: Real> Verdict<R> {
+    /// Hit (`true`) or miss (`false`) when decided.
+    pub(crate) fn decision(&self) -> Option<bool> {
+        match self {
+            Verdict::Miss => Some(false),
+            Verdict::Hit(_) => Some(true),
+            Verdict::Undecided => None,
+        }
+    }
+}
+
 /// The certain decision among candidate roots (as for [`nearest_exact_root`]): the first
 /// candidate not certainly failing decides — a hit if it certainly passes (range and test), no
 /// decision if it may fail; a miss when every candidate certainly fails. Only valid when the exact

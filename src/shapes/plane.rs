@@ -15,6 +15,7 @@
 //! Both report the same a-posteriori bound on the hit point, against the represented plane.
 
 use crate::geometry::{Ray, Vec3};
+use crate::real::tracked::underflow_term;
 use crate::real::{Real, Tracked};
 
 use crate::real::Interval;
@@ -102,6 +103,14 @@ impl<R: Real> Plane<R> {
             (t_min, t_max),
             |_| false,
         )
+    }
+
+    /// The static filter of the certified intersector ([`crate::shapes::certified`]): the
+    /// enclosure of the exact `t` from [`static_plane_hit`] (entire when the ray may be
+    /// parallel); `weak` drops the bounds (test-only variant).
+    pub(crate) fn static_t(&self, ray: &Ray<R>, weak: bool) -> Interval<R> {
+        let lam = underflow_term::<R>();
+        static_plane_hit(&self.normal, &self.point, ray, &lam, weak).t
     }
 
     /// An enclosure of the exact parameter at which `ray` meets the represented plane
