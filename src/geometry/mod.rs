@@ -94,6 +94,7 @@ impl<R: Real> Vec3<R> {
     /// # Panics
     /// When `i > 2`.
     #[must_use]
+    #[inline]
     pub fn get(&self, i: usize) -> &R {
         match i {
             0 => &self.x,
@@ -234,6 +235,7 @@ impl<R: Real> Vec3<R> {
 
 impl<R: Real> Index<usize> for Vec3<R> {
     type Output = R;
+    #[inline]
     fn index(&self, i: usize) -> &R {
         self.get(i)
     }

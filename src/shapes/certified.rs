@@ -10,7 +10,7 @@
 //!    bound on the three edge functions (below), which settles the many misses of a BVH
 //!    candidate list without widening anything; for spheres, planes, discs and boxes in
 //!    `R::Wide` on the exactly widened query (`f32 → f64`), with the forward bounds of
-//!    [`Tracked`] (each shape's `static_roots` / `static_hit`): the bounds are a few units of
+//!    [`Tracked`] (each shape's `static_roots` / `static_t` / `static_plane` + `static_rim`): the bounds are a few units of
 //!    `f64`'s roundoff, so this one evaluation decides nearly every query *and* encloses `t`
 //!    narrowly enough that both ends round to the same value of `R` — which is then the
 //!    correctly rounded exact `t` (rounding is monotone). A sign, a comparison with
@@ -462,8 +462,17 @@ fn static_verdict<S: Real>(
         Shape::Box(b) => b.static_roots(ray, weak).verdict(t_min, t_max),
         Shape::Plane(p) => plane_verdict(p.static_t(ray, weak), None, t_min, t_max),
         Shape::Disc(d) => {
-            let (t, rim) = d.static_hit(ray, weak);
-            plane_verdict(t, Some(rim), t_min, t_max)
+            let h = d.static_plane(ray, weak);
+            // The rim is tested only for a plane hit that may lie in range: one certainly out
+            // of it is a miss whatever the rim says (a shadow ray towards a disc light ends
+            // just before the disc, so this is most of a light's occlusion tests).
+            match plane_verdict(h.t.clone(), None, t_min, t_max) {
+                Verdict::Miss => Verdict::Miss,
+                _ => {
+                    let rim = d.static_rim(&h, ray, weak);
+                    plane_verdict(h.t, Some(rim), t_min, t_max)
+                }
+            }
         }
         // Excluded by `has_static_filter` above.
         Shape::Triangle(_) | Shape::Quadric(_) => return None,

@@ -11,8 +11,8 @@ use crate::real::{Real, Tracked};
 
 use crate::real::Interval;
 
-use super::plane::{exact_plane_t, intersect_plane, static_plane_hit, PlaneMethod};
-use super::{Hit, ShapeError};
+use super::plane::{exact_plane_t, intersect_plane, static_plane_hit, PlaneMethod, StaticPlaneHit};
+use super::{Decided, Hit, ShapeError};
 
 // The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
 super::method_enum! {
@@ -107,19 +107,30 @@ impl<R: Real> Disc<R> {
         exact_plane_t(&self.normal, &self.center, ray)
     }
 
-    /// The static filter of the certified intersector ([`crate::shapes::certified`]): the
-    /// supporting plane's hit ([`super::plane::static_plane_hit`]: `t = N/D`, `N = n·w`, `w = c −
-    /// o`, `D = n·d`) and the closed rim test on the exact hit point without dividing by `D`:
-    /// `o + t·d − c = (N·d − D·w)/D`, so the point lies in the closed disc iff `|N·d − D·w|² ≤
-    /// r²·D²`, a polynomial of the exact inputs whose sign [`Tracked`] bounds decide. Returns the
-    /// enclosure of `t` and the rim test's decision (`None` when in doubt: the exact point within
-    /// the bound of the rim).
-    pub(crate) fn static_hit(&self, ray: &Ray<R>, weak: bool) -> (Interval<R>, Option<bool>) {
-        let lam = underflow_term::<R>();
-        let h = static_plane_hit(&self.normal, &self.center, ray, &lam, weak);
+    /// The static filter of the certified intersector ([`crate::shapes::certified`]), first
+    /// step: the supporting plane's hit ([`super::plane::static_plane_hit`]: `t = N/D`, `N =
+    /// n·w`, `w = c − o`, `D = n·d`), whose enclosure of `t` may already rule a hit out of range
+    /// before the rim is tested ([`Self::static_rim`]).
+    pub(crate) fn static_plane(&self, ray: &Ray<R>, weak: bool) -> StaticPlaneHit<R> {
+        static_plane_hit(
+            &self.normal,
+            &self.center,
+            ray,
+            &underflow_term::<R>(),
+            weak,
+        )
+    }
+
+    /// The static filter's second step: the closed rim test on the exact hit point of the plane
+    /// hit `h` ([`Self::static_plane`]) without dividing by `D`: `o + t·d − c = (N·d − D·w)/D`,
+    /// so the point lies in the closed disc iff `|N·d − D·w|² ≤ r²·D²`, a polynomial of the
+    /// exact inputs whose sign [`Tracked`] bounds decide. `None` when in doubt (the exact point
+    /// within the bound of the rim, or `D` possibly zero).
+    pub(crate) fn static_rim(&self, h: &StaticPlaneHit<R>, ray: &Ray<R>, weak: bool) -> Decided {
         if h.den.sign(weak) == 0 {
-            return (h.t, None);
+            return None;
         }
+        let lam = underflow_term::<R>();
         let g: [Tracked<R>; 3] = std::array::from_fn(|i| {
             h.num
                 .mul(&Tracked::exact(&ray.d[i]), &lam)
@@ -128,11 +139,10 @@ impl<R: Real> Disc<R> {
         let r = Tracked::exact(&self.radius);
         let rim =
             Tracked::dot(&g, &g, &lam).sub(&r.mul(&r, &lam).mul(&h.den.mul(&h.den, &lam), &lam));
-        let inside = match rim.sign(weak) {
+        match rim.sign(weak) {
             -1 => Some(true),
             1 => Some(false),
             _ => None,
-        };
-        (h.t, inside)
+        }
     }
 }
