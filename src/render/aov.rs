@@ -105,13 +105,35 @@ pub fn trace_chain_with<R: Real>(
     refract_fn: RefractFn<R>,
     counters: Option<&Counters>,
 ) -> Chain<R> {
+    let mut hits = Vec::new();
+    let (end, last) = walk_chain(scene, ray, bounces, offset, refract_fn, counters, |h| {
+        hits.push(h);
+    });
+    hits.extend(last);
+    Chain { hits, end }
+}
+
+/// The loop of [`trace_chain_with`]: how the chain ended and its last hit (with the ray that
+/// found it); every earlier hit is handed to `earlier`, in order, once the next one is found.
+/// (The AOV integrator keeps only the last, so a pixel allocates nothing.)
+fn walk_chain<R: Real>(
+    scene: &Scene<R>,
+    ray: Ray<R>,
+    bounces: u32,
+    offset: OffsetStrategy,
+    refract_fn: RefractFn<R>,
+    counters: Option<&Counters>,
+    mut earlier: impl FnMut((Ray<R>, SceneHit<R>)),
+) -> (ChainEnd, Option<(Ray<R>, SceneHit<R>)>) {
     let mut sp = Spawn {
         ray,
         t_min: R::zero(),
         t_max: R::infinity(),
         skip: None,
     };
-    let mut hits = Vec::new();
+    let mut last: Option<(Ray<R>, SceneHit<R>)> = None;
+    // The number of hits so far (specular interactions before the current segment).
+    let mut count = 0usize;
     // The primitive the current segment must not hit first (None for the camera ray).
     let mut origin: Option<crate::scene::PrimId> = None;
     loop {
@@ -120,34 +142,29 @@ pub fn trace_chain_with<R: Real>(
             c.secondary_first_hit(origin, first.as_ref().map(|h| h.prim));
         }
         let Some(sh) = first else {
-            return Chain {
-                hits,
-                end: ChainEnd::Escaped,
-            };
+            return (ChainEnd::Escaped, last);
         };
-        let done = hits.len() == bounces as usize;
+        let done = count == bounces as usize;
         let material = scene.material(sh.prim);
         let next = (!done)
             .then(|| specular_direction(material, &sp.ray.d, &sh.hit.n, refract_fn))
             .flatten();
         let spawn = next.map(|w| offset.spawn(&sh.hit, sh.prim, &w));
-        hits.push((sp.ray, sh));
+        if let Some(prev) = last.replace((sp.ray, sh)) {
+            earlier(prev);
+        }
+        count += 1;
         if done {
-            return Chain {
-                hits,
-                end: ChainEnd::Reached,
-            };
+            return (ChainEnd::Reached, last);
         }
         let Some(next) = spawn else {
-            return Chain {
-                hits,
-                end: ChainEnd::NonSpecular,
-            };
+            return (ChainEnd::NonSpecular, last);
         };
         if let Some(c) = counters {
             c.secondary();
         }
-        origin = secondary_origin(scene, &hits[hits.len() - 1].1, &next);
+        let (_, here) = last.as_ref().expect("a hit was just recorded");
+        origin = secondary_origin(scene, here, &next);
         sp = next;
     }
 }
@@ -181,22 +198,24 @@ impl<R: Real> Integrator<R> for Aov {
         ]
     }
 
-    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters) -> Vec<f64> {
+    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters, out: &mut [f64]) {
         let ray = scene.camera.pixel_center_ray(x, y);
         counters.primary();
-        let chain = trace_chain_with(
+        // Only the chain's last hit is an AOV: no list of its hits is kept.
+        let (end, last) = walk_chain(
             scene,
             ray,
             self.bounces,
             self.offset,
             refract::<R>,
             Some(counters),
+            |_| {},
         );
-        match (chain.end, chain.hits.last()) {
+        let values = match (end, last) {
             (ChainEnd::Reached, Some((_, sh))) => {
                 let (shape, prim) = scene.origin_of(sh.prim);
                 let h = &sh.hit;
-                vec![
+                [
                     1.0,
                     h.t.to_f64(),
                     h.p.x.to_f64(),
@@ -209,8 +228,9 @@ impl<R: Real> Integrator<R> for Aov {
                     f64::from(prim),
                 ]
             }
-            _ => vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0],
-        }
+            _ => [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0],
+        };
+        out.copy_from_slice(&values);
     }
 }
 

@@ -52,8 +52,9 @@ pub struct RenderOutput {
 
 const TILE: u32 = 16;
 
-/// A rendered tile: its corner and its pixels' channel values, row by row.
-type TileResult = ((u32, u32), Vec<Vec<f64>>);
+/// A rendered tile: its corner and its pixels' channel values, row by row, each pixel's channels
+/// contiguous (one buffer per tile).
+type TileResult = ((u32, u32), Vec<f64>);
 
 /// Renders `scene` with `options`, in parallel over 16×16 tiles (on the current rayon pool).
 #[must_use]
@@ -100,10 +101,13 @@ fn run<R: Real, I: Integrator<R>>(
     let results: Vec<TileResult> = tiles
         .par_iter()
         .map(|&(x0, y0)| {
-            let mut px = Vec::new();
-            for y in y0..(y0 + TILE).min(h) {
-                for x in x0..(x0 + TILE).min(w) {
-                    px.push(integ.pixel(scene, x, y, &counters));
+            let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+            let mut px = vec![0f64; ((x1 - x0) * (y1 - y0)) as usize * names.len()];
+            let mut cells = px.chunks_exact_mut(names.len());
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let out = cells.next().expect("one cell per pixel of the tile");
+                    integ.pixel(scene, x, y, &counters, out);
                 }
             }
             bar.inc(1);
@@ -115,14 +119,14 @@ fn run<R: Real, I: Integrator<R>>(
     let n = (w * h) as usize;
     let mut planes = vec![vec![0f64; n]; names.len()];
     for ((x0, y0), px) in results {
-        let mut k = 0;
+        let mut cells = px.chunks_exact(names.len());
         for y in y0..(y0 + TILE).min(h) {
             for x in x0..(x0 + TILE).min(w) {
                 let i = (y * w + x) as usize;
-                for (c, v) in px[k].iter().enumerate() {
+                let cell = cells.next().expect("one cell per pixel of the tile");
+                for (c, v) in cell.iter().enumerate() {
                     planes[c][i] = *v;
                 }
-                k += 1;
             }
         }
     }

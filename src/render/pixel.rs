@@ -19,8 +19,10 @@ use crate::options::RenderOptions;
 pub(crate) trait Integrator<R: Real>: Sync {
     /// Output channel names.
     fn channels(&self) -> Vec<&'static str>;
-    /// The values of pixel `(x, y)`.
-    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters) -> Vec<f64>;
+    /// Writes the values of pixel `(x, y)` into `out`, one per channel (`out.len()` is the
+    /// number of [`Self::channels`]; the tile loop passes a slice of one buffer per tile, so no
+    /// pixel allocates).
+    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters, out: &mut [f64]);
 }
 
 /// A radiance estimator: one camera ray in, one estimate of the radiance along it out.
@@ -59,7 +61,7 @@ impl<R: Real, E: Radiance<R>> Integrator<R> for Pixels<E> {
         }
     }
 
-    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters) -> Vec<f64> {
+    fn pixel(&self, scene: &Scene<R>, x: u32, y: u32, counters: &Counters, out: &mut [f64]) {
         let mut sum = DVec3::ZERO;
         let mut sum2 = DVec3::ZERO;
         for s in 0..self.spp {
@@ -80,8 +82,9 @@ impl<R: Real, E: Radiance<R>> Integrator<R> for Pixels<E> {
         }
         let n = f64::from(self.spp);
         let mean = sum / n;
+        out[..3].copy_from_slice(&[mean.x, mean.y, mean.z]);
         if !self.variance {
-            return vec![mean.x, mean.y, mean.z];
+            return;
         }
         // Variance of the mean: the unbiased sample variance divided by n (0 for one sample).
         let var = if self.spp > 1 {
@@ -89,6 +92,6 @@ impl<R: Real, E: Radiance<R>> Integrator<R> for Pixels<E> {
         } else {
             DVec3::ZERO
         };
-        vec![mean.x, mean.y, mean.z, var.x, var.y, var.z]
+        out[3..6].copy_from_slice(&[var.x, var.y, var.z]);
     }
 }

@@ -51,6 +51,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
+use super::plane::static_plane_t;
 use super::{
     interval_vec, unit_normal, Aabb, Decided, ExactRoots, Hit, Shape, ShapeKind, Triangle, Verdict,
 };
@@ -323,38 +324,51 @@ fn certified_decision<R: Real>(
             return (hit, Stage::Filter);
         }
     }
-    let w = Widened::of(shape, ray, t_min, t_max);
+    let w = Widened::of(ray, t_min, t_max);
     if static_wide {
-        if let Some(hit) =
-            static_verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max).and_then(|v| v.decision())
-        {
+        if let Some(hit) = w.static_verdict(weak, shape).and_then(|v| v.decision()) {
             return (hit, Stage::Filter);
         }
     }
-    match verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max).decision() {
+    match w.verdict(weak, shape).decision() {
         Some(hit) => (hit, Stage::Wide),
         None => (shape.exact_hit(ray, t_min, t_max).is_some(), Stage::Exact),
     }
 }
 
-/// A query exactly widened to `R::Wide` ([`widen_shape`], [`Real::to_wide`]): what stages 1 (for
-/// the kinds whose static filter runs there) and 2 evaluate.
+/// A ray and range exactly widened to `R::Wide` ([`Real::to_wide`]): what stage 1 (for the kinds
+/// whose static filter runs there, on the primitive's widened parts) and stage 2 (on the
+/// widened shape, [`widen_shape`], built only when it runs) evaluate.
 struct Widened<R: Real> {
-    shape: Shape<R::Wide>,
     ray: Ray<R::Wide>,
     t_min: R::Wide,
     t_max: R::Wide,
 }
 
 impl<R: Real> Widened<R> {
-    fn of(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Self {
+    fn of(ray: &Ray<R>, t_min: &R, t_max: &R) -> Self {
         let w = |p: &Vec3<R>| p.map(R::to_wide);
         Widened {
-            shape: widen_shape(shape),
             ray: Ray::new(w(&ray.o), w(&ray.d)),
             t_min: t_min.to_wide(),
             t_max: t_max.to_wide(),
         }
+    }
+
+    /// The static filter in `R::Wide` ([`static_verdict_as`]).
+    fn static_verdict(&self, weak: Weakness, shape: &Shape<R>) -> Option<Verdict<R::Wide>> {
+        static_verdict_as(weak, shape, R::to_wide, &self.ray, &self.t_min, &self.t_max)
+    }
+
+    /// Stage 2's interval filter in `R::Wide` on the widened shape ([`verdict`]).
+    fn verdict(&self, weak: Weakness, shape: &Shape<R>) -> Verdict<R::Wide> {
+        verdict(
+            weak,
+            &widen_shape(shape),
+            &self.ray,
+            &self.t_min,
+            &self.t_max,
+        )
     }
 }
 
@@ -397,9 +411,9 @@ fn certified_t<R: Real>(
             Verdict::Undecided => {}
         }
     }
-    let w = Widened::of(shape, ray, t_min, t_max);
+    let w = Widened::of(ray, t_min, t_max);
     if static_wide {
-        match static_verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max) {
+        match w.static_verdict(weak, shape) {
             Some(Verdict::Miss) => return (None, Stage::Filter),
             Some(Verdict::Hit(t)) => match settle(&t) {
                 Some(t) => return (Some((t, Stage::Filter)), Stage::Filter),
@@ -417,7 +431,7 @@ fn certified_t<R: Real>(
     }
     // Stage 2: the interval filter in R::Wide (the triangle's static one), for the decision if
     // stage 1 had none, for the hit's t either way.
-    match verdict(weak, &w.shape, &w.ray, &w.t_min, &w.t_max) {
+    match w.verdict(weak, shape) {
         Verdict::Miss if decided.is_none() => return (None, Stage::Wide),
         Verdict::Hit(t) => {
             let decided = decided.unwrap_or(Stage::Wide);
@@ -453,15 +467,50 @@ fn static_verdict<S: Real>(
     t_min: &S,
     t_max: &S,
 ) -> Option<Verdict<S>> {
+    static_verdict_as(weak, shape, S::clone, ray, t_min, t_max)
+}
+
+/// [`static_verdict`] in `S` for a shape in `R` whose parts `conv` converts exactly to `S`
+/// ([`Real::to_wide`] for the widened query): only the primitive's own parts are converted,
+/// no [`Shape`] in `S` is built (this is on the path of every query).
+fn static_verdict_as<R: Real, S: Real>(
+    weak: Weakness,
+    shape: &Shape<R>,
+    conv: impl Fn(&R) -> S,
+    ray: &Ray<S>,
+    t_min: &S,
+    t_max: &S,
+) -> Option<Verdict<S>> {
     if !has_static_filter::<S>(shape) {
         return None;
     }
     let weak = weak == Weakness::NoBound;
+    let v = |p: &Vec3<R>| p.map(&conv);
     Some(match shape {
-        Shape::Sphere(s) => s.static_roots(ray, weak).verdict(t_min, t_max),
-        Shape::Box(b) => b.static_roots(ray, weak).verdict(t_min, t_max),
-        Shape::Plane(p) => plane_verdict(p.static_t(ray, weak), None, t_min, t_max),
+        Shape::Sphere(s) => super::Sphere {
+            center: v(&s.center),
+            radius: conv(&s.radius),
+        }
+        .static_roots(ray, weak)
+        .verdict(t_min, t_max),
+        Shape::Box(b) => Aabb {
+            min: v(&b.min),
+            max: v(&b.max),
+        }
+        .static_roots(ray, weak)
+        .verdict(t_min, t_max),
+        Shape::Plane(p) => plane_verdict(
+            static_plane_t(&v(&p.normal), &v(&p.point), ray, weak),
+            None,
+            t_min,
+            t_max,
+        ),
         Shape::Disc(d) => {
+            let d = super::Disc {
+                center: v(&d.center),
+                normal: v(&d.normal),
+                radius: conv(&d.radius),
+            };
             let h = d.static_plane(ray, weak);
             // The rim is tested only for a plane hit that may lie in range: one certainly out
             // of it is a miss whatever the rim says (a shadow ray towards a disc light ends

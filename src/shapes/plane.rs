@@ -105,14 +105,6 @@ impl<R: Real> Plane<R> {
         )
     }
 
-    /// The static filter of the certified intersector ([`crate::shapes::certified`]): the
-    /// enclosure of the exact `t` from [`static_plane_hit`] (entire when the ray may be
-    /// parallel); `weak` drops the bounds (test-only variant).
-    pub(crate) fn static_t(&self, ray: &Ray<R>, weak: bool) -> Interval<R> {
-        let lam = underflow_term::<R>();
-        static_plane_hit(&self.normal, &self.point, ray, &lam, weak).t
-    }
-
     /// An enclosure of the exact parameter at which `ray` meets the represented plane
     /// `n·(x − p₀) = 0`: `n·(p₀ − o) / n·d` in interval arithmetic from the exact `n`, `p₀`, `o`,
     /// `d` ([`super::plane_t_enclosure`]). The same for both formulations: it encloses the exact
@@ -217,4 +209,18 @@ pub(crate) fn static_plane_hit<R: Real>(
         &num.interval(weak) / &den.interval(weak)
     };
     StaticPlaneHit { w, num, den, t }
+}
+
+/// The static filter of the certified intersector ([`crate::shapes::certified`]) for the plane
+/// through `point` with normal `normal`: the enclosure of the exact `t` from
+/// [`static_plane_hit`] (entire when the ray may be parallel); `weak` drops the bounds
+/// (test-only variant). A free function of the plane's two exact parts, so that the certified
+/// intersector can evaluate it on widened parts without building a plane.
+pub(crate) fn static_plane_t<R: Real>(
+    normal: &Vec3<R>,
+    point: &Vec3<R>,
+    ray: &Ray<R>,
+    weak: bool,
+) -> Interval<R> {
+    static_plane_hit(normal, point, ray, &underflow_term::<R>(), weak).t
 }
