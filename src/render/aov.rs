@@ -37,12 +37,15 @@ pub enum ChainEnd {
     NonSpecular,
 }
 
+/// A hit of a chain with the ray that found it.
+pub type ChainHit<R> = (Ray<R>, SceneHit<R>);
+
 /// One traced specular chain.
 #[derive(Clone, Debug)]
 pub struct Chain<R> {
     /// `hits[i]` is the hit after `i` specular interactions (`hits[0]` the camera ray's), with
     /// the ray that found it (its `t` is in units of that ray's unit direction).
-    pub hits: Vec<(Ray<R>, SceneHit<R>)>,
+    pub hits: Vec<ChainHit<R>>,
     /// Why the chain stopped.
     pub end: ChainEnd,
 }
@@ -123,15 +126,15 @@ fn walk_chain<R: Real>(
     offset: OffsetStrategy,
     refract_fn: RefractFn<R>,
     counters: Option<&Counters>,
-    mut earlier: impl FnMut((Ray<R>, SceneHit<R>)),
-) -> (ChainEnd, Option<(Ray<R>, SceneHit<R>)>) {
+    mut earlier: impl FnMut(ChainHit<R>),
+) -> (ChainEnd, Option<ChainHit<R>>) {
     let mut sp = Spawn {
         ray,
         t_min: R::zero(),
         t_max: R::infinity(),
         skip: None,
     };
-    let mut last: Option<(Ray<R>, SceneHit<R>)> = None;
+    let mut last: Option<ChainHit<R>> = None;
     // The number of hits so far (specular interactions before the current segment).
     let mut count = 0usize;
     // The primitive the current segment must not hit first (None for the camera ray).
