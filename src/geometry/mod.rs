@@ -24,6 +24,7 @@ pub struct Vec3<R> {
 }
 
 impl<R: fmt::Debug> fmt::Debug for Vec3<R> {
+    #[inline]
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "({:?}, {:?}, {:?})", self.x, self.y, self.z)
     }
@@ -32,46 +33,55 @@ impl<R: fmt::Debug> fmt::Debug for Vec3<R> {
 impl<R: Real> Vec3<R> {
     /// `(x, y, z)`.
     #[must_use]
+    #[inline(always)]
     pub fn new(x: R, y: R, z: R) -> Self {
         Vec3 { x, y, z }
     }
     /// Each `f64` component rounded to nearest in `R`.
     #[must_use]
+    #[inline]
     pub fn from_f64(v: [f64; 3]) -> Self {
         Vec3::new(R::lit(v[0]), R::lit(v[1]), R::lit(v[2]))
     }
     /// The zero vector.
     #[must_use]
+    #[inline]
     pub fn zero() -> Self {
         Vec3::new(R::zero(), R::zero(), R::zero())
     }
     /// From a glam `DVec3`, rounding each component to `R`.
     #[must_use]
+    #[inline]
     pub fn from_dvec3(v: glam::DVec3) -> Self {
         Self::from_f64(v.to_array())
     }
     /// From a glam `Vec3` (exact for every `R` with at least 24 bits).
     #[must_use]
+    #[inline]
     pub fn from_glam(v: glam::Vec3) -> Self {
         Self::from_f64(v.as_dvec3().to_array())
     }
     /// To a glam `DVec3` (rounded to nearest for types wider than `f64`).
     #[must_use]
+    #[inline]
     pub fn to_dvec3(&self) -> glam::DVec3 {
         glam::DVec3::new(self.x.to_f64(), self.y.to_f64(), self.z.to_f64())
     }
     /// To a glam `Vec3` (rounded to nearest).
     #[must_use]
+    #[inline]
     pub fn to_glam(&self) -> glam::Vec3 {
         glam::Vec3::new(self.x.to_f32(), self.y.to_f32(), self.z.to_f32())
     }
     /// `[x, y, z]` as `f64`.
     #[must_use]
+    #[inline]
     pub fn to_f64(&self) -> [f64; 3] {
         [self.x.to_f64(), self.y.to_f64(), self.z.to_f64()]
     }
     /// Exact rational components, `None` if any is NaN or infinite.
     #[must_use]
+    #[inline]
     pub fn to_rational(&self) -> Option<[Rational; 3]> {
         Some([
             self.x.to_rational()?,
@@ -82,6 +92,7 @@ impl<R: Real> Vec3<R> {
     /// Converts to another `Real` type, through the exact rational (correctly rounded).
     /// Non-finite components go through `f64`.
     #[must_use]
+    #[inline]
     pub fn cast<S: Real>(&self) -> Vec3<S> {
         let c = |v: &R| match v.to_rational() {
             Some(q) => S::from_rational(&q),
@@ -94,6 +105,7 @@ impl<R: Real> Vec3<R> {
     /// # Panics
     /// When `i > 2`.
     #[must_use]
+    #[inline(always)]
     pub fn get(&self, i: usize) -> &R {
         match i {
             0 => &self.x,
@@ -104,6 +116,7 @@ impl<R: Real> Vec3<R> {
     }
     /// The vector with its components taken in the order `(i, j, k)`.
     #[must_use]
+    #[inline]
     pub fn permute(&self, i: usize, j: usize, k: usize) -> Self {
         Vec3::new(
             self.get(i).clone(),
@@ -113,12 +126,14 @@ impl<R: Real> Vec3<R> {
     }
     /// The dot product, evaluated as `(x·x' + y·y') + z·z'`, the plain left-to-right sum.
     #[must_use]
+    #[inline]
     pub fn dot(&self, o: &Self) -> R {
         self.x.clone() * &o.x + self.y.clone() * &o.y + self.z.clone() * &o.z
     }
     /// The cross product, each component a [`difference_of_products`] (FMA-accurate, so a
     /// nearly-parallel pair does not lose its sign to cancellation).
     #[must_use]
+    #[inline]
     pub fn cross(&self, o: &Self) -> Self {
         Vec3::new(
             difference_of_products(&self.y, &o.z, &self.z, &o.y),
@@ -129,6 +144,7 @@ impl<R: Real> Vec3<R> {
     /// The cross product evaluated naively, `y·z' − z·y'` with three roundings per component (as
     /// the lecture's formulas and most textbook code do).
     #[must_use]
+    #[inline]
     pub fn cross_naive(&self, o: &Self) -> Self {
         Vec3::new(
             self.y.clone() * &o.z - self.z.clone() * &o.y,
@@ -138,32 +154,38 @@ impl<R: Real> Vec3<R> {
     }
     /// `|v|²`.
     #[must_use]
+    #[inline]
     pub fn length_squared(&self) -> R {
         self.dot(self)
     }
     /// `|v|`.
     #[must_use]
+    #[inline]
     pub fn length(&self) -> R {
         self.length_squared().sqrt()
     }
     /// `v / |v|` (NaN components for the zero vector).
     #[must_use]
+    #[inline]
     pub fn normalize(&self) -> Self {
         let l = self.length();
         self.div_scalar(&l)
     }
     /// Each component divided by `s`.
     #[must_use]
+    #[inline(always)]
     pub fn div_scalar(&self, s: &R) -> Self {
         Vec3::new(self.x.clone() / s, self.y.clone() / s, self.z.clone() / s)
     }
     /// Componentwise absolute value.
     #[must_use]
+    #[inline(always)]
     pub fn abs(&self) -> Self {
         Vec3::new(self.x.abs(), self.y.abs(), self.z.abs())
     }
     /// Componentwise minimum.
     #[must_use]
+    #[inline]
     pub fn min(&self, o: &Self) -> Self {
         Vec3::new(
             self.x.clone().min_of(o.x.clone()),
@@ -173,6 +195,7 @@ impl<R: Real> Vec3<R> {
     }
     /// Componentwise maximum.
     #[must_use]
+    #[inline]
     pub fn max(&self, o: &Self) -> Self {
         Vec3::new(
             self.x.clone().max_of(o.x.clone()),
@@ -182,11 +205,13 @@ impl<R: Real> Vec3<R> {
     }
     /// The largest component.
     #[must_use]
+    #[inline(always)]
     pub fn max_component(&self) -> R {
         self.x.clone().max_of(self.y.clone()).max_of(self.z.clone())
     }
     /// Index of the component of largest absolute value (the first on ties).
     #[must_use]
+    #[inline(always)]
     pub fn max_abs_axis(&self) -> usize {
         let a = self.abs();
         if a.x >= a.y && a.x >= a.z {
@@ -199,21 +224,25 @@ impl<R: Real> Vec3<R> {
     }
     /// True when every component is finite.
     #[must_use]
+    #[inline(always)]
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
     /// True when every component is exactly zero.
     #[must_use]
+    #[inline(always)]
     pub fn is_zero(&self) -> bool {
         self.x.is_zero() && self.y.is_zero() && self.z.is_zero()
     }
     /// `self · s` componentwise.
     #[must_use]
+    #[inline(always)]
     pub fn scale(&self, s: &R) -> Self {
         Vec3::new(self.x.clone() * s, self.y.clone() * s, self.z.clone() * s)
     }
     /// `self + d·t`, each component one multiply and one add (two roundings).
     #[must_use]
+    #[inline(always)]
     pub fn add_scaled(&self, d: &Self, t: &R) -> Self {
         Vec3::new(
             self.x.clone() + d.x.clone() * t,
@@ -223,6 +252,7 @@ impl<R: Real> Vec3<R> {
     }
     /// Applies `f` to each component.
     #[must_use]
+    #[inline]
     pub fn map<S>(&self, f: impl Fn(&R) -> S) -> Vec3<S> {
         Vec3 {
             x: f(&self.x),
@@ -234,6 +264,7 @@ impl<R: Real> Vec3<R> {
 
 impl<R: Real> Index<usize> for Vec3<R> {
     type Output = R;
+    #[inline(always)]
     fn index(&self, i: usize) -> &R {
         self.get(i)
     }
@@ -241,6 +272,7 @@ impl<R: Real> Index<usize> for Vec3<R> {
 
 impl<R: Real> Add for &Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn add(self, o: Self) -> Vec3<R> {
         Vec3::new(
             self.x.clone() + &o.x,
@@ -251,6 +283,7 @@ impl<R: Real> Add for &Vec3<R> {
 }
 impl<R: Real> Sub for &Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn sub(self, o: Self) -> Vec3<R> {
         Vec3::new(
             self.x.clone() - &o.x,
@@ -261,30 +294,35 @@ impl<R: Real> Sub for &Vec3<R> {
 }
 impl<R: Real> Add for Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn add(self, o: Self) -> Vec3<R> {
         &self + &o
     }
 }
 impl<R: Real> Sub for Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn sub(self, o: Self) -> Vec3<R> {
         &self - &o
     }
 }
 impl<R: Real> Mul<&R> for &Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn mul(self, s: &R) -> Vec3<R> {
         self.scale(s)
     }
 }
 impl<R: Real> Neg for Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn neg(self) -> Vec3<R> {
         Vec3::new(-self.x, -self.y, -self.z)
     }
 }
 impl<R: Real> Neg for &Vec3<R> {
     type Output = Vec3<R>;
+    #[inline(always)]
     fn neg(self) -> Vec3<R> {
         Vec3::new(-self.x.clone(), -self.y.clone(), -self.z.clone())
     }
@@ -303,27 +341,32 @@ pub struct Ray<R> {
 impl<R: Real> Ray<R> {
     /// The ray from `o` along `d`.
     #[must_use]
+    #[inline(always)]
     pub fn new(o: Vec3<R>, d: Vec3<R>) -> Self {
         Ray { o, d }
     }
     /// From `f64` arrays, each component rounded to `R`.
     #[must_use]
+    #[inline]
     pub fn from_f64(o: [f64; 3], d: [f64; 3]) -> Self {
         Ray::new(Vec3::from_f64(o), Vec3::from_f64(d))
     }
     /// The point `o + t·d`, rounded componentwise.
     #[must_use]
+    #[inline(always)]
     pub fn at(&self, t: &R) -> Vec3<R> {
         self.o.add_scaled(&self.d, t)
     }
     /// True when origin and direction are finite and the direction is not zero: the rays every
     /// intersector promises a meaningful answer for.
     #[must_use]
+    #[inline]
     pub fn is_valid(&self) -> bool {
         self.o.is_finite() && self.d.is_finite() && !self.d.is_zero()
     }
     /// Converts to another `Real` type (correctly rounded).
     #[must_use]
+    #[inline]
     pub fn cast<S: Real>(&self) -> Ray<S> {
         Ray::new(self.o.cast(), self.d.cast())
     }

@@ -35,6 +35,7 @@ impl<R: Real> fmt::Debug for Interval<R> {
 /// no widening; products are handled in `Mul`, where underflow to zero is possible. Keeping exact
 /// zeros exact also keeps `Interval<f32>` and `Interval<Mp<24>>` identical: their next values
 /// after 0 differ (the exponent ranges differ).
+#[inline(always)]
 fn down<R: Real>(x: R) -> R {
     if x.is_zero() {
         x
@@ -43,6 +44,7 @@ fn down<R: Real>(x: R) -> R {
     }
 }
 /// Above the error of one operation, except for an exact zero (see [`down`]).
+#[inline(always)]
 fn up<R: Real>(x: R) -> R {
     if x.is_zero() {
         x
@@ -63,6 +65,7 @@ impl<R: Real> Interval<R> {
     }
     /// The degenerate interval `[x, x]` of an exactly known value.
     #[must_use]
+    #[inline(always)]
     pub fn point(x: R) -> Self {
         Interval {
             lo: x.clone(),
@@ -122,11 +125,13 @@ impl<R: Real> Interval<R> {
     }
     /// True when 0 lies in `[lo, hi]`: the sign of the exact value is not decided.
     #[must_use]
+    #[inline]
     pub fn contains_zero(&self) -> bool {
         self.lo <= R::zero() && R::zero() <= self.hi
     }
     /// The square, tighter than `self * self` when the interval straddles 0.
     #[must_use]
+    #[inline(always)]
     pub fn sqr(&self) -> Self {
         let alo = self.lo.abs();
         let ahi = self.hi.abs();
@@ -173,6 +178,7 @@ impl<R: Real> Interval<R> {
     }
     /// The larger absolute value of the endpoints: a bound on `|x|` for every `x` inside.
     #[must_use]
+    #[inline]
     pub fn max_abs(&self) -> R {
         self.lo.abs().max_of(self.hi.abs())
     }
@@ -190,6 +196,7 @@ impl<R: Real> Neg for Interval<R> {
 
 impl<R: Real> Add for &Interval<R> {
     type Output = Interval<R>;
+    #[inline(always)]
     fn add(self, o: Self) -> Interval<R> {
         Interval {
             lo: down(self.lo.clone() + &o.lo),
@@ -200,6 +207,7 @@ impl<R: Real> Add for &Interval<R> {
 
 impl<R: Real> Sub for &Interval<R> {
     type Output = Interval<R>;
+    #[inline(always)]
     fn sub(self, o: Self) -> Interval<R> {
         Interval {
             lo: down(self.lo.clone() - &o.hi),

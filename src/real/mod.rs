@@ -230,6 +230,7 @@ pub trait Real:
     }
     /// The smaller of two values; `other` when `self` is NaN (as `f32::min`).
     #[must_use]
+    #[inline]
     fn min_of(self, other: Self) -> Self {
         if self < other || other.is_nan() {
             self
@@ -239,6 +240,7 @@ pub trait Real:
     }
     /// The larger of two values; `other` when `self` is NaN (as `f32::max`).
     #[must_use]
+    #[inline]
     fn max_of(self, other: Self) -> Self {
         if self > other || other.is_nan() {
             self
@@ -248,11 +250,13 @@ pub trait Real:
     }
     /// `self²`.
     #[must_use]
+    #[inline(always)]
     fn sqr(&self) -> Self {
         self.clone() * self
     }
     /// True for `±0`.
     #[must_use]
+    #[inline]
     fn is_zero(&self) -> bool {
         *self == Self::zero()
     }
@@ -302,6 +306,7 @@ impl OpBounds {
 /// nearly cancel (pbrt-v4's `DifferenceOfProducts`). Used where a cross product or a 2D edge
 /// function decides a sign.
 #[must_use]
+#[inline(always)]
 pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
     // cd is the rounded product; the FMA recovers its rounding error exactly.
     let cd = c.clone() * d;
@@ -314,6 +319,7 @@ pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
 /// no branch, any order of magnitudes). Exact when nothing overflows, for a correctly rounded
 /// type; for a [`Rounding::Bounded`] one (double-double) `e` is only approximate.
 #[must_use]
+#[inline]
 pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
     let s = a.clone() + b;
     // bb is the part of b that made it into s; the two differences recover what each lost.
@@ -327,6 +333,7 @@ pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
 /// double-double's `mul_add` is not fused, so there `e` is 0 and the compensation it feeds
 /// (`Triangle::supporting_plane_t`) is plain double-double arithmetic.
 #[must_use]
+#[inline]
 pub fn two_product<R: Real>(a: &R, b: &R) -> (R, R) {
     let p = a.clone() * b;
     let e = a.mul_add(b, &-p.clone());

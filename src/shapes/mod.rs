@@ -289,6 +289,7 @@ pub enum ShapeError {
 
 /// Picks the nearer of two ordered roots `t0 ≤ t1` that lies in the open interval `(t_min, t_max)`.
 #[must_use]
+#[inline]
 pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_min: &R, t_max: &R) -> Option<R> {
     if t0 > *t_min && t0 < *t_max {
         Some(t0)
@@ -301,12 +302,14 @@ pub(crate) fn nearest_root<R: Real>(t0: R, t1: R, t_min: &R, t_max: &R) -> Optio
 
 /// `t` if it lies in the open interval `(t_min, t_max)` (false for NaN).
 #[must_use]
+#[inline]
 pub(crate) fn in_range<R: Real>(t: &R, t_min: &R, t_max: &R) -> bool {
     *t > *t_min && *t < *t_max
 }
 
 /// The point `p` as an interval vector (each component exact).
 #[must_use]
+#[inline]
 pub(crate) fn interval_vec<R: Real>(p: &Vec3<R>) -> [Interval<R>; 3] {
     [
         Interval::point(p.x.clone()),
@@ -317,6 +320,7 @@ pub(crate) fn interval_vec<R: Real>(p: &Vec3<R>) -> [Interval<R>; 3] {
 
 /// `a·b` for interval vectors.
 #[must_use]
+#[inline]
 pub(crate) fn interval_dot<R: Real>(a: &[Interval<R>; 3], b: &[Interval<R>; 3]) -> Interval<R> {
     &(&(&a[0] * &b[0]) + &(&a[1] * &b[1])) + &(&a[2] * &b[2])
 }
@@ -344,6 +348,7 @@ pub(crate) fn plane_residual_bound<R: Real>(
 /// by its largest component; in-range normals take the plain path, so their results do not
 /// change.
 #[must_use]
+#[inline]
 pub(crate) fn unit_normal<R: Real>(n: &Vec3<R>) -> Vec3<R> {
     let nn = n.length_squared();
     let tiny = R::lit(2f64.powi(-100));

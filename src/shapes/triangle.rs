@@ -98,10 +98,12 @@ impl<R: Real> Triangle<R> {
     /// The hit record from `t` and barycentrics: interpolated point, its bound, unit normal.
     fn make_hit(&self, t: R, b: [R; 3]) -> Hit<R> {
         let [v0, v1, v2] = &self.v;
-        let p = &(&v0.scale(&b[0]) + &v1.scale(&b[1])) + &v2.scale(&b[2]);
+        // The products bᵢ·vᵢ once, for both the point and its bound (the same values).
+        let [s0, s1, s2] = [v0.scale(&b[0]), v1.scale(&b[1]), v2.scale(&b[2])];
+        let p = &(&s0 + &s1) + &s2;
         // pbrt-v4: each component of Σ bᵢ·vᵢ is three products and two sums, γ(7) with slack.
         let g7 = R::gamma(7);
-        let mag = &(&v0.scale(&b[0]).abs() + &v1.scale(&b[1]).abs()) + &v2.scale(&b[2]).abs();
+        let mag = &(&s0.abs() + &s1.abs()) + &s2.abs();
         let p_error = mag.scale(&g7);
         let n = super::unit_normal(&self.unnormalised_normal());
         Hit {
