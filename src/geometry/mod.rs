@@ -30,6 +30,12 @@ impl<R: fmt::Debug> fmt::Debug for Vec3<R> {
     }
 }
 
+// Why the inline attributes: these are generic, so without them each instance is compiled once,
+// out of line, and never inlined across codegen units; for double-double, where one `+` or `×`
+// is about 30 instructions, each call then moves its operands through memory. `inline(always)`
+// on the small componentwise ones (measured faster for `dd`); a hint only on `dot` and the
+// cross products, which forced inline made the triangle tests slower (register spills in the
+// one large intersector body).
 impl<R: Real> Vec3<R> {
     /// `(x, y, z)`.
     #[must_use]

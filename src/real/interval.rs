@@ -35,6 +35,9 @@ impl<R: Real> fmt::Debug for Interval<R> {
 /// no widening; products are handled in `Mul`, where underflow to zero is possible. Keeping exact
 /// zeros exact also keeps `Interval<f32>` and `Interval<Mp<24>>` identical: their next values
 /// after 0 differ (the exponent ranges differ).
+// inline(always) here and on `point`, `sqr`, `+`, `−`: the a-posteriori bounds of the hit path
+// run a few of these per hit, and out of line each moves its endpoints through memory (measured
+// for double-double).
 #[inline(always)]
 fn down<R: Real>(x: R) -> R {
     if x.is_zero() {
