@@ -48,8 +48,9 @@
 //! Two edge functions certainly of opposite signs: a miss; all three certainly of one sign: a
 //! hit candidate, whose `t` is enclosed by interval division of the bounded `det` and `S`.
 
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use super::plane::static_plane_t;
 use super::{
@@ -189,31 +190,40 @@ impl FallbackCounts {
 /// snapshot can sum them all while each thread increments only its own, uncontended).
 type Cells = [[[AtomicU64; STAGES]; KINDS]; 2];
 
-static REGISTRY: Mutex<Vec<Arc<Cells>>> = Mutex::new(Vec::new());
+static REGISTRY: Mutex<Vec<&'static Cells>> = Mutex::new(Vec::new());
 
 thread_local! {
-    static LOCAL: Arc<Cells> = {
-        let cells: Arc<Cells> = Arc::new(Default::default());
-        REGISTRY
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .push(Arc::clone(&cells));
-        cells
-    };
+    // A plain constant-initialised cell (no lazy initialisation to check, no destructor to
+    // register): read on every query. Its cells are allocated on the thread's first query and
+    // live for the process, as the registry keeps them for the snapshots anyway.
+    static LOCAL: Cell<Option<&'static Cells>> = const { Cell::new(None) };
 }
 
-/// Counts one query of `kind`: the stage that decided it and, for a hit, the stage of its `t`.
+/// This thread's cells, allocated and registered on its first query.
+fn local_cells() -> &'static Cells {
+    if let Some(cells) = LOCAL.with(Cell::get) {
+        return cells;
+    }
+    let cells: &'static Cells = Box::leak(Box::default());
+    REGISTRY
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .push(cells);
+    LOCAL.with(|c| c.set(Some(cells)));
+    cells
+}
+
+#[inline]
 fn count(kind: ShapeKind, decided: Stage, t: Option<Stage>) {
     // Only the owning thread writes its cells, so a plain load and store increments them: no
     // locked read-modify-write (which costs more than a whole filter) on every query; readers
     // see some recent value either way.
     let bump = |a: &AtomicU64| a.store(a.load(Ordering::Relaxed) + 1, Ordering::Relaxed);
-    LOCAL.with(|c| {
-        bump(&c[0][kind as usize][decided as usize]);
-        if let Some(t) = t {
-            bump(&c[1][kind as usize][t as usize]);
-        }
-    });
+    let c = local_cells();
+    bump(&c[0][kind as usize][decided as usize]);
+    if let Some(t) = t {
+        bump(&c[1][kind as usize][t as usize]);
+    }
 }
 
 /// The queries decided so far by every thread, per kind and stage (take one before and one after
