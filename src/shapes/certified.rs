@@ -43,8 +43,12 @@
 //! elementary term `dᵢ·Bⱼ·Cₖ` carries at most seven roundings (two in the differences, five in
 //! the cross and dot products), so with `M = Σ|dᵢ|(|bⱼ||cₖ| + |bₖ||cⱼ|)` from the computed
 //! differences, `|e − E| ≤ γ(7)·M/((1 − u)²(1 − γ(5))) ≤ γ(15)·M`, raised to `γ(16)·M` for the
-//! rounding of the bound itself, plus `32·η` (η the smallest positive value: the absolute error
-//! of the products that may underflow) — Higham's standard model, as pbrt-v4's `gamma` bounds.
+//! rounding of the bound itself, plus `(2·Σ|dᵢ| + 32)·η` for underflow (η the smallest positive
+//! value): a product that underflows errs by up to `η/2` absolutely, so a cross-product component
+//! by up to `η`, which its factor `dᵢ` scales to `|dᵢ|·η`, and the outer products add `η/2`
+//! each — `(Σ|dᵢ| + 3/2)·η` before the later roundings, which the factor 2 and the floor `32·η`
+//! cover (a constant alone would not: `dᵢ` is a vertex coordinate in `det`, up to any size) —
+//! Higham's standard model, as pbrt-v4's `gamma` bounds.
 //! Two edge functions certainly of opposite signs: a miss; all three certainly of one sign: a
 //! hit candidate, whose `t` is enclosed by interval division of the bounded `det` and `S`.
 
@@ -746,10 +750,16 @@ fn triangle_verdict<S: Real>(
     } else {
         S::gamma(16)
     };
-    let eta = S::lit(32.0) * S::zero().next_up();
+    // The underflow term (2·Σ|dᵢ| + 32)·η of the bound for the outer factor `d` (module
+    // documentation); a product by η is exact unless it is subnormal, hence the step up.
+    let eta = S::zero().next_up();
+    let underflow = |ad: &Vec3<S>| {
+        let l1 = ad.x.clone() + &ad.y + &ad.z;
+        ((S::lit(2.0) * l1 + S::lit(32.0)) * &eta).up_one_rounding()
+    };
     // The triple product d·(x × y) (plain products and differences, as the bound assumes) and
-    // its certified error bound γ(16)·Σ|dᵢ|(|xⱼ||yₖ| + |xₖ||yⱼ|) + 32η.
-    let triple = |d: &Vec3<S>, x: &Vec3<S>, y: &Vec3<S>| -> (S, S) {
+    // its certified error bound γ(16)·Σ|dᵢ|(|xⱼ||yₖ| + |xₖ||yⱼ|) plus the underflow term `u_d`.
+    let triple = |d: &Vec3<S>, u_d: &S, x: &Vec3<S>, y: &Vec3<S>| -> (S, S) {
         let e = d.dot(&x.cross_naive(y));
         let (ax, ay, ad) = (x.abs(), y.abs(), d.abs());
         let m = ad.x.clone() * (ax.y.clone() * &ay.z + ax.z.clone() * &ay.y)
@@ -758,7 +768,7 @@ fn triangle_verdict<S: Real>(
         let bound = if weak == Weakness::NoBound {
             S::zero()
         } else {
-            (slack.clone() * m).up_one_rounding() + &eta
+            (slack.clone() * m).up_one_rounding() + u_d
         };
         (e, bound)
     };
@@ -774,15 +784,16 @@ fn triangle_verdict<S: Real>(
             0
         }
     };
-    let e0 = triple(d, &b, &c);
+    let u_d = underflow(&d.abs());
+    let e0 = triple(d, &u_d, &b, &c);
     let s0 = sign(&e0);
-    let e1 = triple(d, &c, &a);
+    let e1 = triple(d, &u_d, &c, &a);
     let s1 = sign(&e1);
     // Two barycentrics certainly of opposite signs: no exact hit.
     if s0 * s1 < 0 {
         return Verdict::Miss;
     }
-    let e2 = triple(d, &a, &b);
+    let e2 = triple(d, &u_d, &a, &b);
     let s2 = sign(&e2);
     if s0 * s2 < 0 || s1 * s2 < 0 {
         return Verdict::Miss;
@@ -792,7 +803,7 @@ fn triangle_verdict<S: Real>(
     }
     // All three certainly of one sign: the exact ray crosses the triangle's interior. Its t =
     // det(A, B, C)/S with both enclosed from their bounds (outward), then divided as intervals.
-    let det = triple(&a, &b, &c);
+    let det = triple(&a, &underflow(&a.abs()), &b, &c);
     let enclose = |(e, bound): &(S, S)| {
         Interval::new(
             (e.clone() - bound).down_one_rounding(),
