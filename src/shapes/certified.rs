@@ -43,12 +43,12 @@
 //! elementary term `dᵢ·Bⱼ·Cₖ` carries at most seven roundings (two in the differences, five in
 //! the cross and dot products), so with `M = Σ|dᵢ|(|bⱼ||cₖ| + |bₖ||cⱼ|)` from the computed
 //! differences, `|e − E| ≤ γ(7)·M/((1 − u)²(1 − γ(5))) ≤ γ(15)·M`, raised to `γ(16)·M` for the
-//! rounding of the bound itself, plus `(2·Σ|dᵢ| + 32)·η` for underflow (η the smallest positive
-//! value): a product that underflows errs by up to `η/2` absolutely, so a cross-product component
-//! by up to `η`, which its factor `dᵢ` scales to `|dᵢ|·η`, and the outer products add `η/2`
-//! each — `(Σ|dᵢ| + 3/2)·η` before the later roundings, which the factor 2 and the floor `32·η`
-//! cover (a constant alone would not: `dᵢ` is a vertex coordinate in `det`, up to any size) —
-//! Higham's standard model, as pbrt-v4's `gamma` bounds.
+//! rounding of the bound itself, plus a term for underflow (η the smallest positive value): a
+//! product that underflows errs by up to `η/2` absolutely, so a cross-product component by up
+//! to `η`, which its factor `dᵢ` scales to `|dᵢ|·η`, and the outer products add `η/2` each —
+//! `(Σ|dᵢ| + 3/2)·η` before the later roundings, covered by `32η` while `Σ|dᵢ| ≤ 30` and by
+//! `Σ|dᵢ|·2⁻¹²⁶` beyond (a constant alone would not do: `dᵢ` is a vertex coordinate in `det`,
+//! of any size) — Higham's standard model, as pbrt-v4's `gamma` bounds.
 //! Two edge functions certainly of opposite signs: a miss; all three certainly of one sign: a
 //! hit candidate, whose `t` is enclosed by interval division of the bounded `det` and `S`.
 
@@ -750,12 +750,19 @@ fn triangle_verdict<S: Real>(
     } else {
         S::gamma(16)
     };
-    // The underflow term (2·Σ|dᵢ| + 32)·η of the bound for the outer factor `d` (module
-    // documentation); a product by η is exact unless it is subnormal, hence the step up.
-    let eta = S::zero().next_up();
+    // The underflow term of the bound for the outer factor `d` (module documentation), at least
+    // the `(Σ|dᵢ| + 3/2)·η` it must cover after the later roundings: `32η` while `Σ|dᵢ| ≤ 30`
+    // (every unit direction), else `Σ|dᵢ|·2⁻¹²⁶` (f32's least normal value, normal in every
+    // rung, so at least 2²³·η). Neither is a product with a subnormal result, which the CPU
+    // computes in microcode a hundred times slower (a product by 32η on every test cost 40 %).
+    let eta32 = S::lit(32.0) * S::zero().next_up();
     let underflow = |ad: &Vec3<S>| {
         let l1 = ad.x.clone() + &ad.y + &ad.z;
-        ((S::lit(2.0) * l1 + S::lit(32.0)) * &eta).up_one_rounding()
+        if l1 <= S::lit(30.0) {
+            eta32.clone()
+        } else {
+            l1 * S::lit(2f64.powi(-126))
+        }
     };
     // The triple product d·(x × y) (plain products and differences, as the bound assumes) and
     // its certified error bound γ(16)·Σ|dᵢ|(|xⱼ||yₖ| + |xₖ||yⱼ|) plus the underflow term `u_d`.
