@@ -10,9 +10,10 @@
 //!    bound on the three edge functions (below), which settles the many misses of a BVH
 //!    candidate list without widening anything; for spheres, planes, discs and boxes in
 //!    `R::Wide` on the exactly widened query (`f32 → f64`), with the forward bounds of
-//!    [`Tracked`] (each shape's `static_roots` / `static_t` / `static_plane` + `static_rim`): the bounds are a few units of
-//!    `f64`'s roundoff, so this one evaluation decides nearly every query *and* encloses `t`
-//!    narrowly enough that both ends round to the same value of `R` — which is then the
+//!    [`Tracked`] (the sphere's and box's `static_roots`, the plane's `static_plane_t`, the
+//!    disc's `static_plane` then `static_rim`): the bounds are a few units of `f64`'s roundoff,
+//!    so this one evaluation decides nearly every query *and* encloses `t` narrowly enough
+//!    that both ends round to the same value of `R` — which is then the
 //!    correctly rounded exact `t` (rounding is monotone). A sign, a comparison with
 //!    `t_min`/`t_max` or a clip test is taken only when the bound puts it beyond doubt;
 //!    otherwise the query is *undecided*. (Quadrics, whose polynomial is larger, have the
@@ -217,6 +218,7 @@ fn local_cells() -> &'static Cells {
     cells
 }
 
+/// Counts one query of `kind`: the stage that decided it and, for a hit, the stage of its `t`.
 #[inline]
 fn count(kind: ShapeKind, decided: Stage, t: Option<Stage>) {
     // Only the owning thread writes its cells, so a plain load and store increments them: no
