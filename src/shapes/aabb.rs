@@ -305,8 +305,5 @@ fn slab_roots<R: Real>(near: Interval<R>, far: Interval<R>) -> ExactRoots<R> {
         return ExactRoots::None;
     }
     let exist = (near.hi <= far.lo).then_some(true);
-    ExactRoots::Some {
-        roots: [Some((near, Some(true))), Some((far, Some(true)))],
-        exist,
-    }
+    ExactRoots::ascending(near, far, exist)
 }

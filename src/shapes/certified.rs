@@ -695,9 +695,9 @@ fn verdict<S: Real>(
     }
 }
 
-/// A plane's (or a disc's supporting plane's) verdict from the enclosure of its exact `t`: a
-/// finite enclosure means `n·d` is certainly non-zero, so the exact `t` exists; `test` is the
-/// disc's rim test (`None` for a plane: `Some(true)`).
+/// A plane's verdict from the enclosure of its exact `t` (also a disc's or a triangle's
+/// supporting plane's): a finite enclosure means `n·d` is certainly non-zero, so the exact `t`
+/// exists; `test` is the disc's rim test (`None` where there is none: `Some(true)`).
 fn plane_verdict<S: Real>(
     t: Interval<S>,
     test: Option<Decided>,
@@ -826,14 +826,7 @@ fn triangle_verdict<S: Real>(
     } else {
         &enclose(&det) / &sum
     };
-    if t.is_nan() || !t.lo.is_finite() || !t.hi.is_finite() {
-        return Verdict::Undecided;
-    }
-    ExactRoots::Some {
-        roots: [Some((t, Some(true))), None],
-        exist: Some(true),
-    }
-    .verdict(t_min, t_max)
+    plane_verdict(t, None, t_min, t_max)
 }
 
 /// The hit record at the certified `t`: `p = o + t·d`, the primitive's normal there, barycentrics

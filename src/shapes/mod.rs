@@ -161,6 +161,16 @@ pub(crate) enum ExactRoots<R: Real> {
 }
 
 impl<R: Real> ExactRoots<R> {
+    /// Two candidates `r0 ≤ r1` (in exact order), each a hit wherever it lies in range (no
+    /// further test): a sphere's roots, a box's entry and exit.
+    #[must_use]
+    pub(crate) fn ascending(r0: Interval<R>, r1: Interval<R>, exist: Decided) -> Self {
+        ExactRoots::Some {
+            roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
+            exist,
+        }
+    }
+
     /// The enclosure of the exact nearest hit ([`nearest_exact_root`]); `None` for no hit or
     /// no claim.
     #[must_use]

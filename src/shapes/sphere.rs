@@ -337,10 +337,7 @@ fn static_ordered_roots<R: Real>(
     } else {
         (small, big)
     };
-    Some(ExactRoots::Some {
-        roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
-        exist: Some(true),
-    })
+    Some(ExactRoots::ascending(r0, r1, Some(true)))
 }
 
 /// The two roots `(b' ± √Δ')/a` enclosed in increasing exact order from enclosures of `a > 0`,
@@ -366,8 +363,5 @@ fn ordered_roots<R: Real>(
     } else {
         (&(b - &sq) / a, &(b + &sq) / a)
     };
-    ExactRoots::Some {
-        roots: [Some((r0, Some(true))), Some((r1, Some(true)))],
-        exist,
-    }
+    ExactRoots::ascending(r0, r1, exist)
 }
