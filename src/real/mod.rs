@@ -304,10 +304,15 @@ impl OpBounds {
 
 /// `a·b − c·d` with Kahan's FMA trick, accurate to within 1.5 ulp even when the two products
 /// nearly cancel (pbrt-v4's `DifferenceOfProducts`). Used where a cross product or a 2D edge
-/// function decides a sign.
+/// function decides a sign. For a [`Rounding::Bounded`] type (double-double), whose `mul_add`
+/// is not fused, the trick's error term is exactly zero: the plain `a·b − c·d`, the same value
+/// without two operations on a zero (see [`error_free`]).
 #[must_use]
 #[inline(always)]
 pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
+    if !error_free::<R>() {
+        return a.clone() * b - c.clone() * d;
+    }
     // cd is the rounded product; the FMA recovers its rounding error exactly.
     let cd = c.clone() * d;
     let err = (-c.clone()).mul_add(d, &cd);
@@ -315,13 +320,30 @@ pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
     dop + err
 }
 
+/// Whether TwoSum and TwoProduct are error-free in `R`: true for a correctly rounded type
+/// ([`Rounding::Correct`]: `f32`, `f64`, MPFR), false for a [`Rounding::Bounded`] one
+/// (double-double). Why it matters: TwoSum's six operations recover `a + b − fl(a + b)` only
+/// when `fl` rounds correctly, and TwoProduct needs a fused `mul_add`. In double-double the
+/// residual they compute is itself off by about `u²·(|a| + |b|)`, as large as the error it is
+/// meant to recover, so [`two_sum`] and [`two_product`] return a zero residual there instead,
+/// and the compensated kernels built on them reduce to plain double-double arithmetic (the
+/// 106-bit operations are the compensation).
+#[must_use]
+#[inline(always)]
+pub const fn error_free<R: Real>() -> bool {
+    matches!(R::ROUNDING, Rounding::Correct)
+}
+
 /// `(s, e)` with `s = fl(a + b)` and `e = (a + b) − s` exactly (Knuth's TwoSum: six operations,
 /// no branch, any order of magnitudes). Exact when nothing overflows, for a correctly rounded
-/// type; for a [`Rounding::Bounded`] one (double-double) `e` is only approximate.
+/// type; for a [`Rounding::Bounded`] one (double-double) `e` is 0 (see [`error_free`]).
 #[must_use]
 #[inline]
 pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
     let s = a.clone() + b;
+    if !error_free::<R>() {
+        return (s, R::zero());
+    }
     // bb is the part of b that made it into s; the two differences recover what each lost.
     let bb = s.clone() - a;
     let e = (a.clone() - (s.clone() - &bb)) + (b.clone() - &bb);
@@ -330,12 +352,15 @@ pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
 
 /// `(p, e)` with `p = fl(a·b)` and `e = a·b − p` exactly (the FMA recovers the product's
 /// rounding error). Exact when nothing overflows or underflows, for a correctly rounded type;
-/// double-double's `mul_add` is not fused, so there `e` is 0 and the compensation it feeds
-/// (`Triangle::supporting_plane_t`) is plain double-double arithmetic.
+/// double-double's `mul_add` is not fused, so there `e` is 0 (returned without computing
+/// `a·b − p = 0`; see [`error_free`]).
 #[must_use]
 #[inline]
 pub fn two_product<R: Real>(a: &R, b: &R) -> (R, R) {
     let p = a.clone() * b;
+    if !error_free::<R>() {
+        return (p, R::zero());
+    }
     let e = a.mul_add(b, &-p.clone());
     (p, e)
 }

@@ -12,7 +12,7 @@ use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 
 use super::{in_range, Hit, ShapeError};
-use crate::real::{two_product, two_sum};
+use crate::real::{error_free, two_product, two_sum};
 
 /// A triangle with vertices `v[0], v[1], v[2]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -322,6 +322,17 @@ impl<R: Real> Triangle<R> {
         // order error (u²), and only the final sum and quotient round: the error is about
         // three ulps plus u²·(|vₖ − o|/height + 1/cos θ) ulps.
         let [v0, v1, v2] = &self.v;
+        if !error_free::<R>() {
+            // Double-double: every residual below would be zero (`error_free`), and the
+            // compensated form the same plain formula with zeros added to it.
+            let n = (v1 - v0).cross_naive(&(v2 - v0));
+            let den = n.dot(&ray.d);
+            if den.is_zero() {
+                return None;
+            }
+            let t = n.dot(&(&self.v[vertex.min(2)] - &ray.o)) / den;
+            return t.is_finite().then_some(t);
+        }
         // Edges as exact sums s + f (TwoSum per component).
         let (s1, f1) = sub_exact(v1, v0);
         let (s2, f2) = sub_exact(v2, v0);
