@@ -6,9 +6,11 @@
 //! "certified adaptive intersection"):
 //!
 //! 1. **Filter.** The exact hit equation evaluated in plain floats with a certified *static*
-//!    error bound, a few operations more than the plain test: for triangles in `R`, a forward
-//!    bound on the three edge functions (below), which settles the many misses of a BVH
-//!    candidate list without widening anything; for spheres, planes, discs and boxes in
+//!    error bound, a few operations more than the plain test: for triangles a forward bound on
+//!    the three edge functions (below), in `R::Wide` on the exactly widened query when a `t` is
+//!    wanted (there its enclosure of a hit's `t` settles the rounding) and in `R` for a
+//!    decision alone ([`hits`]: most shadow rays are settled without widening anything); for
+//!    spheres, planes, discs and boxes in
 //!    `R::Wide` on the exactly widened query (`f32 → f64`), with the forward bounds of
 //!    [`Tracked`] (the sphere's and box's `static_roots`, the plane's `static_plane_t`, the
 //!    disc's `static_plane` then `static_rim`): the bounds are a few units of `f64`'s roundoff,
@@ -20,9 +22,9 @@
 //!    interval filter of stage 2, evaluated in `R`, as their stage 1.)
 //! 2. **Intervals in `R::Wide`**: the outward-rounded [`Interval`] enclosures the hit-point
 //!    certificates use (`exact_roots` / `exact_t_enclosure`; Haines' discriminant for
-//!    spheres, which does not cancel for a small sphere far away), or the triangle's filter
-//!    again in `R::Wide`: decides most of what stage 1 could not, and gives `t` for a hit whose
-//!    stage-1 enclosure did not settle it.
+//!    spheres, which does not cancel for a small sphere far away), or, after the triangle's
+//!    filter in `R` of an occlusion test, the same filter in `R::Wide`: decides most of what
+//!    stage 1 could not, and gives `t` for a hit whose stage-1 enclosure did not settle it.
 //! 3. **Exact**, in rationals ([`Shape::exact_hit`], the oracle's own solvers): decides every
 //!    remaining query — exact ties (a ray through an edge or a vertex, a tangent ray, a hit exactly
 //!    at `t_min`) land here and are decided by the oracle's conventions (closed triangles, discs,
@@ -410,11 +412,12 @@ fn certified_t<R: Real>(
     };
     // Stage 1, the filter: for spheres, planes, discs and boxes the static filter in R::Wide on
     // the exactly widened query (its bounds are a few units of R::Wide's roundoff, so it
-    // decides nearly every query and settles t at once); for triangles (and quadrics) the
-    // filter in R, which decides the many misses of a BVH candidate list without widening.
+    // decides nearly every query and settles t at once); for triangles the edge-function filter
+    // in R::Wide (below); for quadrics the interval filter in R.
     let mut decided = None;
     let static_wide = has_static_filter::<R::Wide>(shape);
-    if !static_wide {
+    let triangle = matches!(shape, Shape::Triangle(_));
+    if !static_wide && !triangle {
         match verdict(weak, shape, ray, t_min, t_max) {
             Verdict::Miss => return (None, Stage::Filter),
             // An enclosure that is a single value is the exact t itself.
@@ -428,6 +431,25 @@ fn certified_t<R: Real>(
         }
     }
     let w = Widened::of(ray, t_min, t_max);
+    if triangle {
+        // The triangle's filter in R::Wide on the exactly widened query, its only stage before
+        // the exact one. Why not first in R, as for a decision alone: a t is wanted here, and
+        // R's enclosure of it never settles the rounding, so every hit would run the filter a
+        // second time in R::Wide; in R::Wide the same operations (scalar, as fast as in R)
+        // decide the misses as well and settle a hit's t at once.
+        return match w.verdict(weak, shape) {
+            Verdict::Miss => (None, Stage::Filter),
+            Verdict::Hit(t) => {
+                let t = settle(&t).map(|t| (t, Stage::Filter)).or_else(exact_t);
+                (t, Stage::Filter)
+            }
+            Verdict::Undecided if weak == Weakness::NoFallback => {
+                let t = plain_t(shape, ray, t_min, t_max);
+                (t.map(|t| (t, Stage::Filter)), Stage::Filter)
+            }
+            Verdict::Undecided => (exact_t(), Stage::Exact),
+        };
+    }
     if static_wide {
         match w.static_verdict(weak, shape) {
             Some(Verdict::Miss) => return (None, Stage::Filter),
