@@ -68,16 +68,18 @@ impl<R: Real> MeshScene<R> {
     /// triangle decided exactly, ties to the lower index, as `Scene::closest` does
     /// ([`crate::shapes::certified::closer`]). Traversal counters are not kept on this path.
     fn closest_certified(&self, ray: &Ray<R>, t_min: &R) -> Option<(u32, Hit<R>)> {
-        use crate::shapes::certified::{closer, hit_at, nearest_t, reach};
+        use crate::shapes::certified::{closer, hit_at, reach, Query};
         use crate::shapes::Shape;
         let t_max = R::infinity();
         // The best so far as (triangle, certified t); its hit record is built once, at the end.
         let mut best: Option<(u32, R)> = None;
+        // The ray checked and widened once for all candidates.
+        let query = Query::new(ray, t_min);
         let shape = |i: u32| Shape::Triangle(self.triangles[i as usize].clone());
         let exact = |i: u32| shape(i).exact_hit(ray, t_min, &t_max).map(|h| h.t);
         self.bvh.visit_candidates(ray, t_min, &t_max, |p, _| {
             let range = reach(best.as_ref().map(|b| &b.1), &t_max);
-            let t = nearest_t(&shape(p), ray, t_min, &range)?;
+            let t = query.nearest_t(&shape(p), &range)?;
             let is_closer = match &best {
                 None => true,
                 Some((q, tb)) => closer((p, &t), (*q, tb), exact),

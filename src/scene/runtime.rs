@@ -396,10 +396,12 @@ impl<R: Real> Scene<R> {
         t_max: &R,
         skip: Option<PrimId>,
     ) -> Option<SceneHit<R>> {
-        use crate::shapes::certified::{closer, hit_at, nearest_t, reach};
+        use crate::shapes::certified::{closer, hit_at, reach, Query};
         // The best so far as (primitive, certified t): the hit record is built once, for the
         // primitive kept, not for every candidate that was closer for a while.
         let mut best: Option<(PrimId, R)> = None;
+        // The ray checked and widened once for all candidates.
+        let query = Query::new(ray, t_min);
         let exact = |i: PrimId| {
             self.prims[i as usize]
                 .shape
@@ -411,7 +413,7 @@ impl<R: Real> Scene<R> {
                 return false;
             }
             let range = reach(best.as_ref().map(|b| &b.1), t_max);
-            let Some(t) = nearest_t(&self.prims[p as usize].shape, ray, t_min, &range) else {
+            let Some(t) = query.nearest_t(&self.prims[p as usize].shape, &range) else {
                 return false;
             };
             let is_closer = match best {

@@ -282,7 +282,7 @@ pub fn intersect_with<R: Real>(
 /// (an occlusion test): the record ([`hit_at`]) is then built once, for the one kept.
 #[must_use]
 pub fn nearest_t<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<R> {
-    nearest_t_with(Weakness::None, shape, ray, t_min, t_max)
+    Query::new(ray, t_min).nearest_t(shape, t_max)
 }
 
 fn nearest_t_with<R: Real>(
@@ -292,13 +292,60 @@ fn nearest_t_with<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> Option<R> {
-    if !ray.is_valid() {
-        return None;
+    Query::new(ray, t_min).nearest_t_with(weak, shape, t_max)
+}
+
+/// A ray and the lower end of its range, prepared once for the many candidates of a search
+/// ([`Query::nearest_t`] is [`nearest_t`]): the ray's validity checked and the ray and `t_min`
+/// exactly widened to `R::Wide` once per ray, not once per candidate (for a small primitive
+/// these conversions and checks cost as much as its filter's arithmetic).
+pub struct Query<'a, R: Real> {
+    ray: &'a Ray<R>,
+    t_min: &'a R,
+    /// [`Ray::is_valid`]: an invalid ray hits nothing.
+    valid: bool,
+    wide_ray: Ray<R::Wide>,
+    wide_t_min: R::Wide,
+}
+
+impl<'a, R: Real> Query<'a, R> {
+    /// The query of `ray` from `t_min`.
+    #[must_use]
+    pub fn new(ray: &'a Ray<R>, t_min: &'a R) -> Self {
+        let w = |p: &Vec3<R>| p.map(R::to_wide);
+        Query {
+            ray,
+            t_min,
+            valid: ray.is_valid(),
+            wide_ray: Ray::new(w(&ray.o), w(&ray.d)),
+            wide_t_min: t_min.to_wide(),
+        }
     }
-    let (t, decided) = certified_t(weak, shape, ray, t_min, t_max);
-    count(shape.kind(), decided, t.as_ref().map(|(_, s)| *s));
-    // An exact t beyond R's range for the hit point (`make_hit` would give no record).
-    t.map(|(t, _)| t).filter(|t| ray.at(t).is_finite())
+
+    /// [`nearest_t`] of `shape` for this ray in `(t_min, t_max)`.
+    #[must_use]
+    pub fn nearest_t(&self, shape: &Shape<R>, t_max: &R) -> Option<R> {
+        self.nearest_t_with(Weakness::None, shape, t_max)
+    }
+
+    fn nearest_t_with(&self, weak: Weakness, shape: &Shape<R>, t_max: &R) -> Option<R> {
+        if !self.valid {
+            return None;
+        }
+        let (t, decided) = certified_t(weak, shape, self, t_max);
+        count(shape.kind(), decided, t.as_ref().map(|(_, s)| *s));
+        // An exact t beyond R's range for the hit point (`make_hit` would give no record).
+        t.map(|(t, _)| t).filter(|t| self.ray.at(t).is_finite())
+    }
+
+    /// The query with its range's upper end `t_max`, widened.
+    fn widened(&self, t_max: &R) -> Widened<'_, R> {
+        Widened {
+            ray: &self.wide_ray,
+            t_min: &self.wide_t_min,
+            t_max: t_max.to_wide(),
+        }
+    }
 }
 
 /// The hit record of [`intersect`] at a certified `t` of this shape and ray ([`nearest_t`]).
@@ -342,7 +389,8 @@ fn certified_decision<R: Real>(
             return (hit, Stage::Filter);
         }
     }
-    let w = Widened::of(ray, t_min, t_max);
+    let q = Query::new(ray, t_min);
+    let w = q.widened(t_max);
     if static_wide {
         if let Some(hit) = w.static_verdict(weak, shape).and_then(|v| v.decision()) {
             return (hit, Stage::Filter);
@@ -357,36 +405,21 @@ fn certified_decision<R: Real>(
 /// A ray and range exactly widened to `R::Wide` ([`Real::to_wide`]): what stage 1 (for the kinds
 /// whose static filter runs there, on the primitive's widened parts) and stage 2 (on the
 /// widened shape, [`widen_shape`], built only when it runs) evaluate.
-struct Widened<R: Real> {
-    ray: Ray<R::Wide>,
-    t_min: R::Wide,
+struct Widened<'q, R: Real> {
+    ray: &'q Ray<R::Wide>,
+    t_min: &'q R::Wide,
     t_max: R::Wide,
 }
 
-impl<R: Real> Widened<R> {
-    fn of(ray: &Ray<R>, t_min: &R, t_max: &R) -> Self {
-        let w = |p: &Vec3<R>| p.map(R::to_wide);
-        Widened {
-            ray: Ray::new(w(&ray.o), w(&ray.d)),
-            t_min: t_min.to_wide(),
-            t_max: t_max.to_wide(),
-        }
-    }
-
+impl<R: Real> Widened<'_, R> {
     /// The static filter in `R::Wide` ([`static_verdict_as`]).
     fn static_verdict(&self, weak: Weakness, shape: &Shape<R>) -> Option<Verdict<R::Wide>> {
-        static_verdict_as(weak, shape, R::to_wide, &self.ray, &self.t_min, &self.t_max)
+        static_verdict_as(weak, shape, R::to_wide, self.ray, self.t_min, &self.t_max)
     }
 
     /// Stage 2's interval filter in `R::Wide` on the widened shape ([`verdict`]).
     fn verdict(&self, weak: Weakness, shape: &Shape<R>) -> Verdict<R::Wide> {
-        verdict(
-            weak,
-            &widen_shape(shape),
-            &self.ray,
-            &self.t_min,
-            &self.t_max,
-        )
+        verdict(weak, &widen_shape(shape), self.ray, self.t_min, &self.t_max)
     }
 }
 
@@ -395,10 +428,10 @@ impl<R: Real> Widened<R> {
 fn certified_t<R: Real>(
     weak: Weakness,
     shape: &Shape<R>,
-    ray: &Ray<R>,
-    t_min: &R,
+    q: &Query<'_, R>,
     t_max: &R,
 ) -> (Option<(R, Stage)>, Stage) {
+    let (ray, t_min) = (q.ray, q.t_min);
     let exact_t = || {
         shape
             .exact_hit(ray, t_min, t_max)
@@ -430,7 +463,7 @@ fn certified_t<R: Real>(
             Verdict::Undecided => {}
         }
     }
-    let w = Widened::of(ray, t_min, t_max);
+    let w = q.widened(t_max);
     if triangle {
         // The triangle's filter in R::Wide on the exactly widened query, its only stage before
         // the exact one. Why not first in R, as for a decision alone: a t is wanted here, and
