@@ -13,16 +13,18 @@
 //! operations are not correctly rounded. What it claims instead, [`Real::ROUNDING`] =
 //! [`Rounding::Bounded`] with the bounds of [`DD_BOUNDS`] (in units of `u² = 2⁻¹⁰⁶`, `u = 2⁻⁵³`),
 //! away from overflow and from `|x| < 2⁻⁹⁶⁹` (where `lo` goes subnormal and bits are lost):
-//! - `+`, `−`: relative error ≤ 3u² (JMP Algorithm 6, `3u² + 13u³`); `×`: ≤ 5u² (Algorithm 12,
-//!   with FMA); `÷`: ≤ 9.8u² (Algorithm 18, with FMA); `√`: ≤ 25/8·u² (Lefèvre et al.);
+//! - `+`, `−`: relative error ≤ 3u² (JMP Algorithm 6, `3u² + 13u³`); `×`: ≤ 7u²/(1 − u)²
+//!   (Algorithm 10, the cross terms summed in `f64`; proved at `mul_dw`); `÷`: ≤ 9.8u²
+//!   (Algorithm 18, with FMA, whose product is Algorithm 12's); `√`: ≤ 25/8·u² (Lefèvre et al.);
 //! - an operand that is a plain `f64` (`lo = 0`: a literal, a coordinate read from a scene) takes
 //!   a cheaper path: for `+`/`−` the algorithm that gives exactly Algorithm 6's bits (Algorithm 4,
 //!   DW + FP; TwoSum for two of them), for `×` DW × FP (Algorithm 9, with FMA, ≤ 2u²) or TwoProd
 //!   (exact) — each within the bounds above;
 //! - `+` and `×` commute bit for bit and are odd (`(−x)·y = −(x·y)`), as in IEEE arithmetic (the
-//!   watertight triangle's shared edges need it; `mul_dw` says how `×` gets it);
+//!   watertight triangle's shared edges need it; `mul_dw` says why `×` has it);
 //! - [`mul_add`](Real::mul_add)`(a, b, c)` is **not** fused: the product then the sum, so its error
-//!   is bounded by `5u²·|a·b| + 3u²·|a·b + c|` (plus `O(u⁴)`), not relative to `|a·b + c|`;
+//!   is bounded by `7.01u²·|a·b| + 3.01u²·|a·b + c|` (the product's `7u²/(1 − u)²` plus the
+//!   sum's error on it, `21u⁴`), not relative to `|a·b + c|`;
 //! - [`unit_roundoff`](Real::unit_roundoff) is `2⁻¹⁰² = 16u²`, at least every relative bound
 //!   above, so a pbrt-style `γ(n)` built on it bounds `n` chained operations soundly;
 //! - the **106-bit grid**: [`MANTISSA_BITS`](Real::MANTISSA_BITS) is 106, [`ulp`](Real::ulp)`(x)`
@@ -63,10 +65,10 @@ use super::{OpBounds, Real, Rounding, Wider};
 pub const DD_BOUNDS: OpBounds = OpBounds {
     unit_exp: -106,
     add: 3.01,
-    mul: 5.0,
+    mul: 7.01,
     div: 9.8,
     sqrt: 3.125,
-    mul_add_product: 5.01,
+    mul_add_product: 7.01,
     mul_add_sum: 3.01,
 };
 
@@ -185,7 +187,8 @@ fn mul_fp<F: Fma>(xh: f64, xl: f64, y: f64) -> (f64, f64) {
     fast_two_sum(ch, F::fma(xl, y, cl1))
 }
 
-/// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²) for the operands in the order given: the exact
+/// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²; division's product, which its 9.8u² bound
+/// assumes) for the operands in the order given: the exact
 /// product of the high parts plus the cross terms (each about u·|x·y|) accumulated by two FMAs,
 /// `xh·yl` first; `xl·yl` (u²·|x·y|) rounded. Not symmetric: swapping `x` and `y` swaps which
 /// cross term the inner FMA takes, and may change the last bit of `lo`.
@@ -197,54 +200,42 @@ fn mul_dw_ordered<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     fast_two_sum(ch, cl1 + cl2)
 }
 
-/// DW × DW, Algorithm 12 made symmetric: `x·y` and `y·x` give the same bits, and
-/// `(−x)·y = −(x·y)`, as in IEEE arithmetic. The watertight triangle needs both: a shared edge's
-/// function, computed from the two triangles with its vertices swapped, must come out exactly
-/// negated. Algorithm 12's cross-term sum `cl2` is computed in both operand orders (`a` for
-/// `(x, y)`, `b` for `(y, x)`: two more FMAs, `xl·yl` shared) and the one of larger magnitude
-/// kept — a choice symmetric in the pair and unchanged by a negation, made without a branch (a
-/// data-dependent branch here mispredicts about every other product). The rest of Algorithm 12
-/// does not depend on the order, so the result is exactly Algorithm 12's for one of the two
-/// orders, and its bound (a theorem for any operands in either order) holds. Only when `a` and
-/// `b` differ with the same magnitude (`a = −b`, possibly `±0`) does the order come from a key
-/// of the operands ([`mul_order_key`]), on a cold path.
+/// DW × DW, symmetric (JMP Algorithm 10, "DWTimesDW1"): the exact product of the high parts
+/// (TwoProd), the two cross terms each rounded and summed in `f64`, `t = RN(RN(xh·yl) +
+/// RN(xl·yh))`, added to TwoProd's error, then Fast2Sum. 9 operations (one FMA), against about
+/// 18 for Algorithm 12 computed in both operand orders.
+///
+/// **Symmetric and odd by construction**: IEEE `×` and `+` commute, so swapping `x` and `y` gives
+/// `RN(RN(yh·xl) + RN(yl·xh))`, the same `t`, and every step is a correctly rounded operation
+/// or TwoProd, which a negation of either operand negates. So `x·y` and `y·x` have the same bits
+/// and `(−x)·y = −(x·y)` (as values: an exactly cancelling `t` is `+0` either way), as in IEEE
+/// arithmetic — what the watertight triangle's shared edges need.
+///
+/// **Error bound: `|z − x·y| ≤ 7u²/(1 − u)²·|x·y|`** (`u = 2⁻⁵³`; JMP's Theorem 5 states
+/// `7u²/(1 + u)²` for it; the proof here is self-contained). Write `xh = Mx·2^ex`, `yh = My·2^ey`
+/// with `1 ≤ Mx, My < 2`, `m = Mx·My ∈ [1, 4)`, and count in units of `2^(ex+ey)`, so that
+/// `xh·yh = m`. Canonical operands have `|xl| ≤ ulp(xh)/2 = u·2^ex`, likewise `yl`, so
+/// `|xh·yl| ≤ u·Mx < 2u`, `|xl·yh| ≤ u·My < 2u`, `|xl·yl| ≤ u²`, and
+/// `|x·y| ≥ |xh·yh|·(1 − u)² = m(1 − u)²` (`|xl| ≤ u·|xh|`). The error is the sum of
+/// - the two rounded cross terms `a = RN(xh·yl)`, `b = RN(xl·yh)`: each below `2u`, so in a
+///   binade at most `[u, 2u)`, half an ulp `≤ u²` each: `2u²`;
+/// - `t = RN(a + b)`: `|a + b| ≤ 4u`, half an ulp `≤ 2u²` (`4u` itself is exact);
+/// - the dropped `xl·yl`: `≤ u²`;
+/// - `cl3 = RN(cl1 + t)`, `cl1` TwoProd's error, `|cl1| ≤ ulp(ch)/2`:
+///   - if `m ≥ 9/7`: `|cl1| ≤ 2u` (`ch ≤ 4`), `|cl1 + t| ≤ 6u`, half an ulp `≤ 4u²`; the total
+///     is `≤ 9u² ≤ 7u²·m`;
+///   - if `m < 9/7`: `ch = RN(m) < 2`, so `|cl1| ≤ u`; and `Mx + My ≤ 1 + m` (as
+///     `(Mx − 1)(My − 1) ≥ 0`), so `|a + b| ≤ u(1 + m)(1 + u) < 3u` and
+///     `|cl1 + t| < u + 3u(1 + u) < 4u`: half an ulp `≤ 2u²`; the total is `≤ 7u² ≤ 7u²·m`;
+/// - the final Fast2Sum is exact: `|ch| ≥ 1` and `|cl3| ≤ 6u`, so its precondition holds.
+///
+/// Dividing by `|x·y| ≥ m(1 − u)²` gives the bound (away from underflow, where the cross terms'
+/// roundings are no longer relative). The contract claims [`DD_BOUNDS`]`.mul = 7.01`.
 #[inline(always)]
 fn mul_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     let (ch, cl1) = two_prod_with::<F>(xh, yh);
-    let t = xl * yl;
-    let a = F::fma(xl, yh, F::fma(xh, yl, t));
-    let b = F::fma(yl, xh, F::fma(yh, xl, t));
-    let (abits, bbits) = (a.to_bits(), b.to_bits());
-    let (ma, mb) = (abits & !(1u64 << 63), bbits & !(1u64 << 63));
-    let cl2 = if ma == mb && abits != bbits {
-        mul_tie(xh, xl, yh, yl, a, b)
-    } else {
-        // b when it is the larger (all ones in the mask), a otherwise: a select, not a jump.
-        let mask = 0u64.wrapping_sub(u64::from(ma < mb));
-        f64::from_bits(abits ^ ((abits ^ bbits) & mask))
-    };
-    fast_two_sum(ch, cl1 + cl2)
-}
-
-/// A total order on the operands of a product that a negation leaves alone: by magnitude, then
-/// by the sign of `lo` relative to `hi`.
-#[inline]
-fn mul_order_key(h: f64, l: f64) -> u128 {
-    let flag = u128::from((l < 0.0) != (h < 0.0));
-    (u128::from(h.abs().to_bits()) << 64) | (u128::from(l.abs().to_bits()) << 1) | flag
-}
-
-/// [`mul_dw`]'s cross-term sum when its two candidates tie in magnitude but differ: `a`, the
-/// `(x, y)` order's, when `x` comes first in [`mul_order_key`]'s order, else `b`. (Equal keys
-/// mean `x = ±y`, where `a = b`.)
-#[cold]
-#[inline(never)]
-fn mul_tie(xh: f64, xl: f64, yh: f64, yl: f64, a: f64, b: f64) -> f64 {
-    if mul_order_key(xh, xl) >= mul_order_key(yh, yl) {
-        a
-    } else {
-        b
-    }
+    let t = xh * yl + xl * yh;
+    fast_two_sum(ch, cl1 + t)
 }
 
 /// DW ÷ DW (JMP Algorithm 18, with FMA, ≤ 9.8u²): the reciprocal of `y` to double-word accuracy
@@ -292,9 +283,9 @@ fn add_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 }
 
 /// `x · y`: an operand whose `lo` is zero takes DW × FP (Algorithm 9, ≤ 2u², 6 flops instead of
-/// Algorithm 12's 9 and its operand order), two of them TwoProd (exact; the Fast2Sum keeps the
+/// [`mul_dw`]'s 9), two of them TwoProd (exact; the Fast2Sum keeps the
 /// pair canonical where the product's error underflows). The `f64` is always the `y` of
-/// Algorithm 9, so the choice, like the order of [`mul_dw`], is symmetric in `x` and `y` and
+/// Algorithm 9, so the choice, like [`mul_dw`] itself, is symmetric in `x` and `y` and
 /// unchanged by negating either.
 #[inline(always)]
 fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
