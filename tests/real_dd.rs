@@ -21,14 +21,21 @@ fn measured_errors_within_the_claimed_bounds() {
         .unwrap_or(30_000);
     let m = measure_bounded::<Dd>(n, 2017, DD_BOUNDS.unit_exp).unwrap();
     println!(
-        "dd over {n} operand sets, max error in u² = 2⁻¹⁰⁶: + {:.3} (bound {}), × {:.3} ({}), ÷ {:.3} ({}), √ {:.3} ({}); mul_add {:.3} of its bound",
-        m.add, DD_BOUNDS.add, m.mul, DD_BOUNDS.mul, m.div, DD_BOUNDS.div, m.sqrt, DD_BOUNDS.sqrt, m.mul_add
+        "dd over {n} operand sets, max error in u² = 2⁻¹⁰⁶: + {:.3} (bound {}), × {:.3} ({}), ÷ {:.3} ({}), √ {:.3} ({}); mul_add {:.3} of its bound; dot3 {:.3} ({}), a·b − c·d {:.3} ({}) per unit of Σ|aᵢbᵢ|",
+        m.add, DD_BOUNDS.add, m.mul, DD_BOUNDS.mul, m.div, DD_BOUNDS.div, m.sqrt, DD_BOUNDS.sqrt, m.mul_add,
+        m.dot3, DD_BOUNDS.dot3, m.mul_sub_mul, DD_BOUNDS.mul_sub_mul
     );
     assert!(m.add <= DD_BOUNDS.add && m.mul <= DD_BOUNDS.mul && m.div <= DD_BOUNDS.div);
     assert!(m.sqrt <= DD_BOUNDS.sqrt && m.mul_add <= 1.0);
+    assert!(m.dot3 <= DD_BOUNDS.dot3 && m.mul_sub_mul <= DD_BOUNDS.mul_sub_mul);
     // The operands are adversarial enough to come near the bounds (a vacuous sample would not).
     assert!(
-        m.add > 1.0 && m.mul > 1.0 && m.div > 1.0 && m.sqrt > 0.5,
+        m.add > 1.0
+            && m.mul > 1.0
+            && m.div > 1.0
+            && m.sqrt > 0.5
+            && m.dot3 > 1.0
+            && m.mul_sub_mul > 1.0,
         "{m:?}"
     );
 }
@@ -92,6 +99,18 @@ const FAST_TWO_SUM_FIRST: u8 = 0;
 const DROPS_LO: u8 = 1;
 /// `K = 2`: JMP's division with `1 − yh·th` rounded instead of fused (`twofloat`'s).
 const DIV_WITHOUT_FMA: u8 = 2;
+/// `K = 3`: fused `dot3` and `a·b − c·d` that sum the leading products in plain `f64`, dropping
+/// the residuals the TwoSums keep (every error term of the products still there): about
+/// `u·|s|` off where the products do not cancel, far beyond `22u²`/`16u²` of their magnitude.
+const FUSED_DROPS_RESIDUAL: u8 = 3;
+/// `K = 4`: nothing broken (the wrapper, with `Real`'s default `dot3` and `mul_sub_mul`).
+const UNBROKEN: u8 = 4;
+
+/// One product's `(RN(xh·yh), its error terms)`, as the fused kernels take it.
+fn terms(x: Dd, y: Dd) -> (f64, f64) {
+    let (p, e) = two_prod(x.hi(), y.hi());
+    (p, e + (x.hi() * y.lo() + x.lo() * y.hi()))
+}
 
 impl<const K: u8> Broken<K> {
     fn sum(x: Dd, y: Dd) -> Dd {
@@ -235,23 +254,46 @@ impl<const K: u8> Real for Broken<K> {
     fn unit_roundoff() -> Self {
         Broken(Dd::unit_roundoff())
     }
+    fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
+        if K != FUSED_DROPS_RESIDUAL {
+            return a0.clone() * b0 + a1.clone() * b1 + a2.clone() * b2;
+        }
+        let ((p0, g0), (p1, g1), (p2, g2)) =
+            (terms(a0.0, b0.0), terms(a1.0, b1.0), terms(a2.0, b2.0));
+        Broken(Dd::new((p0 + p1) + p2, (g0 + g1) + g2))
+    }
+    fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        if K != FUSED_DROPS_RESIDUAL {
+            return a.clone() * b - c.clone() * d;
+        }
+        let ((p0, g0), (p1, g1)) = (terms(a.0, b.0), terms(c.0, d.0));
+        Broken(Dd::new(p0 - p1, g0 - g1))
+    }
 }
 
 /// The contract check is not vacuous: each broken variant fails it, naming the operation.
 #[test]
 fn contract_check_catches_broken_double_double() {
-    // The wrapper itself, unbroken, passes (K = 3 breaks nothing).
-    check_contract::<Broken<3>>().unwrap();
+    // The wrapper itself, unbroken, passes; so do Real's default dot3 and mul_sub_mul (the
+    // plain expressions) against the fused kernels' bounds.
+    check_contract::<Broken<UNBROKEN>>().unwrap();
     for (err, what) in [
         (check_contract::<Broken<FAST_TWO_SUM_FIRST>>(), "+/−"),
         // Caught already by the grid clause, whose `next_up(1) − 1` is a broken subtraction.
         (check_contract::<Broken<DROPS_LO>>(), "next_up(1) − 1"),
         (check_contract::<Broken<DIV_WITHOUT_FMA>>(), "÷"),
+        // dot3 is reported first; the difference is broken too (below).
+        (check_contract::<Broken<FUSED_DROPS_RESIDUAL>>(), "dot3"),
     ] {
         let err = err.unwrap_err();
         println!("caught: {err}");
         assert!(err.contains(what), "{err}");
     }
+    let m = measure_bounded::<Broken<FUSED_DROPS_RESIDUAL>>(4000, 1, DD_BOUNDS.unit_exp).unwrap();
+    assert!(
+        m.dot3 > DD_BOUNDS.dot3 && m.mul_sub_mul > DD_BOUNDS.mul_sub_mul,
+        "{m:?}"
+    );
 }
 
 /// `x·y` and `y·x` give the same bits, and `(−x)·y = −(x·y)`, as in IEEE arithmetic (the
@@ -279,5 +321,41 @@ fn products_and_sums_commute_bitwise() {
         assert_eq!(bits(x * y), bits(y * x), "{x:?} · {y:?}");
         assert_eq!(bits(-x * y), bits(-(x * y)), "−{x:?} · {y:?}");
         assert_eq!(bits(x + y), bits(y + x), "{x:?} + {y:?}");
+        // The fused kernels: a·b − c·d is exactly −(c·d − a·b), and neither kernel sees the
+        // order of a product's factors (the watertight edge functions use the difference).
+        // The bits of hi, the value of lo (an exactly cancelled lo is +0 either way).
+        let val = |z: Dd| (z.hi().to_bits(), z.lo());
+        let (z, w) = (next(), next());
+        let d = Dd::mul_sub_mul(&x, &y, &z, &w);
+        assert_eq!(
+            val(d),
+            val(-Dd::mul_sub_mul(&z, &w, &x, &y)),
+            "{x:?}·{y:?} − {z:?}·{w:?}"
+        );
+        assert_eq!(
+            val(d),
+            val(Dd::mul_sub_mul(&y, &x, &w, &z)),
+            "{x:?}·{y:?} − {z:?}·{w:?}"
+        );
+        // Nearly cancelling: z·w close to x·y.
+        let x2 = x + x * Dd::lit(2f64.powi(-60 - (x.lo().to_bits() % 40) as i32));
+        let d = Dd::mul_sub_mul(&x, &y, &x2, &y);
+        assert_ne!(d, Dd::zero());
+        assert_eq!(
+            val(d),
+            val(-Dd::mul_sub_mul(&x2, &y, &x, &y)),
+            "{x:?}, {x2:?}, {y:?}"
+        );
+        let (u, v) = (next(), next());
+        assert_eq!(
+            val(Dd::dot3(&x, &y, &z, &w, &u, &v)),
+            val(Dd::dot3(&y, &x, &w, &z, &v, &u)),
+            "dot3"
+        );
+        assert_eq!(
+            val(Dd::dot3(&-x, &y, &-z, &w, &u, &-v)),
+            val(-Dd::dot3(&x, &y, &z, &w, &u, &v)),
+            "dot3 odd"
+        );
     }
 }

@@ -130,11 +130,12 @@ impl<R: Real> Vec3<R> {
             self.get(k).clone(),
         )
     }
-    /// The dot product, evaluated as `(x·x' + y·y') + z·z'`, the plain left-to-right sum.
+    /// The dot product, [`Real::dot3`]: the plain left-to-right sum `(x·x' + y·y') + z·z'`, or a
+    /// type's fused kernel of the same bound (double-double's).
     #[must_use]
     #[inline]
     pub fn dot(&self, o: &Self) -> R {
-        self.x.clone() * &o.x + self.y.clone() * &o.y + self.z.clone() * &o.z
+        R::dot3(&self.x, &o.x, &self.y, &o.y, &self.z, &o.z)
     }
     /// The cross product, each component a [`difference_of_products`] (FMA-accurate, so a
     /// nearly-parallel pair does not lose its sign to cancellation).
@@ -148,14 +149,15 @@ impl<R: Real> Vec3<R> {
         )
     }
     /// The cross product evaluated naively, `y·z' − z·y'` with three roundings per component (as
-    /// the lecture's formulas and most textbook code do).
+    /// the lecture's formulas and most textbook code do): [`Real::mul_sub_mul`], the plain
+    /// expression, or a type's fused kernel of the same bound (double-double's).
     #[must_use]
     #[inline]
     pub fn cross_naive(&self, o: &Self) -> Self {
         Vec3::new(
-            self.y.clone() * &o.z - self.z.clone() * &o.y,
-            self.z.clone() * &o.x - self.x.clone() * &o.z,
-            self.x.clone() * &o.y - self.y.clone() * &o.x,
+            R::mul_sub_mul(&self.y, &o.z, &self.z, &o.y),
+            R::mul_sub_mul(&self.z, &o.x, &self.x, &o.z),
+            R::mul_sub_mul(&self.x, &o.y, &self.y, &o.x),
         )
     }
     /// `|v|²`.

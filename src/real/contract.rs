@@ -152,7 +152,7 @@ fn check_correct<R: Real>(bits: u32) -> Result<(), String> {
 /// The largest errors measured over adversarial operands ([`measure_bounded`]), in units of
 /// `2^unit_exp`: relative errors for `+ − × ÷ √`, and for `mul_add` the error over
 /// `|a·b|·mul_add_product + |a·b + c|·mul_add_sum` (at most 1 when its bound holds).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Measured {
     /// `+` and `−`.
     pub add: f64,
@@ -164,6 +164,13 @@ pub struct Measured {
     pub sqrt: f64,
     /// `mul_add`, as a fraction of its bound.
     pub mul_add: f64,
+    /// [`Real::dot3`]: absolute error per unit of `Σ|aᵢ·bᵢ|`.
+    pub dot3: f64,
+    /// [`Real::mul_sub_mul`]: absolute error per unit of `|a·b| + |c·d|`.
+    pub mul_sub_mul: f64,
+    /// The first operand set where a fused kernel broke a symmetry (its factors swapped, or
+    /// the difference's products), with the operands; reported after the error bounds.
+    pub asymmetry: Option<String>,
 }
 
 /// A random operand: a 53-bit leading part `±m·2^e` (a power of two one time in four) and a
@@ -275,14 +282,100 @@ pub fn measure_bounded<R: Real>(n: usize, seed: u64, unit_exp: i32) -> Result<Me
         let scale = ab.clone().abs() * Rational::from_f64(pb).unwrap_or_default()
             + exact.clone().abs() * Rational::from_f64(sb).unwrap_or_default();
         m.mul_add = m.mul_add.max(in_units(&fma, &exact, &scale, unit_exp));
+        fused(&mut rng, &mut m, unit_exp, &canonical)?;
     }
     Ok(m)
+}
+
+/// `R`'s value nearest `q·(1 + δ)`, `δ` of either sign between `2⁻¹²⁰` and `2⁻¹`, or exactly
+/// `q` one time in four: a factor whose product nearly cancels another.
+fn near<R: Real>(rng: &mut SmallRng, q: &Rational) -> R {
+    if rng.random_range(0..4) == 0 {
+        return R::from_rational(q);
+    }
+    let k = rng.random_range(1..120);
+    let d = pow2(-k) * Rational::from(rng.random_range(-1000..=1000i32)) / 1000u32;
+    R::from_rational(&(q.clone() * (Rational::from(1) + d)))
+}
+
+/// One adversarial operand set for the fused kernels, measured into `m`: `a·b − c·d` with
+/// `c·d` close to `a·b` (or not), and `a₀b₀ + a₁b₁ + a₂b₂` with the last product close to
+/// minus the first two; each also with its factors swapped (the same bits) and, for the
+/// difference, its products swapped (exactly the negation).
+fn fused<R: Real>(
+    rng: &mut SmallRng,
+    m: &mut Measured,
+    unit_exp: i32,
+    canonical: &impl Fn(&R, &str) -> Result<Rational, String>,
+) -> Result<(), String> {
+    let pick = |rng: &mut SmallRng| R::from_rational(&operand(rng));
+    let (a, b) = (pick(rng), pick(rng));
+    let (qa, qb) = (q(&a), q(&b));
+    // c·d ≈ a·b: c near a and d near b, or c independent and d near a·b/c.
+    let (c, d) = if rng.random::<bool>() {
+        (near::<R>(rng, &qa), near::<R>(rng, &qb))
+    } else {
+        let c = pick(rng);
+        let qc = q(&c);
+        if qc == 0 {
+            return Ok(());
+        }
+        let d = if rng.random_range(0..4) == 0 {
+            pick(rng)
+        } else {
+            near::<R>(rng, &(qa.clone() * &qb / &qc))
+        };
+        (c, d)
+    };
+    let (qc, qd) = (q(&c), q(&d));
+    let ops = format!("a = {a:?}, b = {b:?}, c = {c:?}, d = {d:?}");
+    let z = R::mul_sub_mul(&a, &b, &c, &d);
+    let got = canonical(&z, &format!("a·b − c·d ({ops})"))?;
+    let (ab, cd) = (Rational::from(&qa * &qb), Rational::from(&qc * &qd));
+    let scale = Rational::from(ab.clone().abs() + cd.clone().abs());
+    m.mul_sub_mul = m
+        .mul_sub_mul
+        .max(in_units(&got, &Rational::from(&ab - &cd), &scale, unit_exp));
+    let asymmetric = if R::mul_sub_mul(&b, &a, &d, &c) != z {
+        Some(format!(
+            "a·b − c·d changes with its factors swapped ({ops})"
+        ))
+    } else if R::mul_sub_mul(&c, &d, &a, &b) != -z {
+        Some(format!("c·d − a·b is not −(a·b − c·d) ({ops})"))
+    } else {
+        None
+    };
+    if m.asymmetry.is_none() {
+        m.asymmetry = asymmetric;
+    }
+    // The dot product: a·b + c·d + e·f with e·f ≈ −(a·b + c·d).
+    let e = pick(rng);
+    let qe = q(&e);
+    if qe == 0 {
+        return Ok(());
+    }
+    let f = near::<R>(rng, &(-(Rational::from(&ab + &cd)) / &qe));
+    let qf = q(&f);
+    let z = R::dot3(&a, &b, &c, &d, &e, &f);
+    let got = canonical(&z, &format!("dot3 ({ops}, e = {e:?}, f = {f:?})"))?;
+    let ef = Rational::from(&qe * &qf);
+    let exact = Rational::from(&ab + &cd) + &ef;
+    let scale = scale + ef.abs();
+    m.dot3 = m.dot3.max(in_units(&got, &exact, &scale, unit_exp));
+    if R::dot3(&b, &a, &d, &c, &f, &e) != z && m.asymmetry.is_none() {
+        m.asymmetry = Some(format!(
+            "dot3 changes with its factors swapped ({ops}, e = {e:?}, f = {f:?})"
+        ));
+    }
+    Ok(())
 }
 
 /// The contract of a [`Rounding::Bounded`] type with the bounds `b` and a grid of `bits` bits:
 /// the grid clauses of [`check_grid`]; `unit_roundoff` at least every relative bound; each
 /// operation within its bound and every result canonical ([`measure_bounded`], 4000 operand
-/// sets); `from_rational` within `2^unit_exp` relative and no grid neighbour of its result
+/// sets), the fused [`Real::dot3`] and [`Real::mul_sub_mul`] within theirs (at most `γ(3)`
+/// and `γ(2)`), symmetric in each product's factors, `mul_sub_mul` odd under swapping its
+/// products; `from_rational` within `2^unit_exp` relative and no grid neighbour of its result
 /// closer; IEEE special values and signed zeros as `f64`; `down/up_one_rounding` beyond
 /// `unit_roundoff`; and the Wide rule.
 ///
@@ -297,6 +390,12 @@ pub fn check_bounded<R: Real>(bits: u32, b: &OpBounds) -> Result<(), String> {
     if u < Rational::from_f64(b.max_relative()).unwrap_or_default() * &unit {
         return fail("unit_roundoff is below an operation's relative bound");
     }
+    // The fused kernels within γ(3) and γ(2), which the callers' error analyses assume.
+    let within =
+        |bound: f64, n: u32| Rational::from_f64(bound).unwrap_or_default() * &unit <= u.clone() * n;
+    if !within(b.dot3, 3) || !within(b.mul_sub_mul, 2) {
+        return fail("dot3 or mul_sub_mul bound beyond γ(3) or γ(2)");
+    }
     // Every operation within its stated bound (a hair of slack for the f64 rounding of the ratio).
     let m = measure_bounded::<R>(4000, 0x0dd, b.unit_exp)
         .map_err(|e| format!("{name} (bounded, {bits}-bit grid): {e}"))?;
@@ -307,12 +406,17 @@ pub fn check_bounded<R: Real>(bits: u32, b: &OpBounds) -> Result<(), String> {
         ("÷", m.div, b.div),
         ("√", m.sqrt, b.sqrt),
         ("mul_add (fraction of its bound)", m.mul_add, 1.0),
+        ("dot3", m.dot3, b.dot3),
+        ("a·b − c·d (mul_sub_mul)", m.mul_sub_mul, b.mul_sub_mul),
     ] {
         if got.is_nan() || got > bound * slack {
             return fail(&format!(
                 "{what}: measured error {got} units, bound {bound}"
             ));
         }
+    }
+    if let Some(what) = &m.asymmetry {
+        return fail(what);
     }
     // from_rational: nearest, within one unit.
     for x in [

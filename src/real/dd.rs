@@ -25,6 +25,16 @@
 //! - [`mul_add`](Real::mul_add)`(a, b, c)` is **not** fused: the product then the sum, so its error
 //!   is bounded by `7.01u²·|a·b| + 3.01u²·|a·b + c|` (the product's `7u²/(1 − u)²` plus the
 //!   sum's error on it, `21u⁴`), not relative to `|a·b + c|`;
+//! - [`dot3`](Real::dot3)`(a₀, b₀, a₁, b₁, a₂, b₂)` and [`mul_sub_mul`](Real::mul_sub_mul)`(a,
+//!   b, c, d)` are **fused** kernels (the leading parts' products summed error-free, every error
+//!   term in `f64`, one final TwoSum; `dot3_dw`, `mul_sub_mul_dw`), with absolute errors
+//!   `≤ 22u²·Σ|aᵢ·bᵢ|` and `≤ 16u²·(|a·b| + |c·d|)`: within `γ(3)` and `γ(2)` of the
+//!   `unit_roundoff` below, as the plain expressions' analyses assume, but not relative to the
+//!   result when the products cancel. Both commute within each product, `mul_sub_mul` is odd
+//!   under swapping its two products (`a·b − c·d = −(c·d − a·b)` exactly, as in IEEE
+//!   arithmetic; the watertight triangle's edge functions need it), and NaN, ±∞ and overflow
+//!   come out as the `f64` expression on the leading parts gives them (an exact zero as `+0`
+//!   unless that expression is a zero);
 //! - [`unit_roundoff`](Real::unit_roundoff) is `2⁻¹⁰² = 16u²`, at least every relative bound
 //!   above, so a pbrt-style `γ(n)` built on it bounds `n` chained operations soundly;
 //! - the **106-bit grid**: [`MANTISSA_BITS`](Real::MANTISSA_BITS) is 106, [`ulp`](Real::ulp)`(x)`
@@ -70,6 +80,8 @@ pub const DD_BOUNDS: OpBounds = OpBounds {
     sqrt: 3.125,
     mul_add_product: 7.01,
     mul_add_sum: 3.01,
+    dot3: 22.0,
+    mul_sub_mul: 16.0,
 };
 
 /// A double-double number `hi + lo`, canonical (`hi = RN(hi + lo)`); see the [module docs](self).
@@ -303,6 +315,97 @@ fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     }
 }
 
+/// One product `x·y` of a fused kernel as `(p, g)`: `p = RN(xh·yh)` and `g` its error terms,
+/// TwoProd's (exact) plus the cross terms rounded as in [`mul_dw`], `g = RN(e + RN(RN(xh·yl) +
+/// RN(xl·yh)))`; `xl·yl` is dropped. Swapping `x` and `y` gives the same bits, negating either
+/// negates both (IEEE `+` and `×` commute and are odd). With `Q = |xh·yh|`: `|e| ≤ uQ`, the
+/// cross terms' sum is below `2uQ(1 + u)²` and errs by at most `u²Q(4 + 2u)` (two products
+/// within `u²Q` each, their sum within `u·2uQ(1 + u)`), `xl·yl` by `u²Q`, and `g`'s rounding by
+/// `u·|e + t| ≤ 3u²Q(1 + u)²`.
+#[inline(always)]
+fn product_terms<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (p, e) = two_prod_with::<F>(xh, yh);
+    (p, e + (xh * yl + xl * yh))
+}
+
+/// The fused dot product `x₀·y₀ + x₁·y₁ + x₂·y₂` of double-words ([`Real::dot3`]): the high
+/// parts' products summed error-free (TwoProd, then two TwoSums, so cancellation among them
+/// loses nothing), every error term ([`product_terms`]' `gᵢ`, the TwoSums' residuals `r₁, r₂`)
+/// summed in `f64` as `((g₀ + g₁) + g₂) + (r₁ + r₂)`, then one TwoSum (the result canonical).
+/// About 40 flops, against about 67 for three [`mul_dw`] and two [`add_dw`].
+///
+/// **Error bound: `|z − Σxᵢyᵢ| ≤ 22u²·Σ|xᵢ·yᵢ|`** (first order `21u²`). With `Qᵢ = |xhᵢ·yhᵢ|`,
+/// `Q = ΣQᵢ ≤ Σ|xᵢ·yᵢ|/(1 − u)²` and `s + r₁ + r₂ = Σ RN(xhᵢ·yhᵢ)` exactly, the error is
+/// - per product ([`product_terms`]), the cross terms and the dropped `xl·yl`: `5u²Q`, and
+///   `gᵢ`'s rounding: `3u²Q`;
+/// - `g₀ + g₁`, then `+ g₂` (sums below `3uQ`): `3u²Q` each;
+/// - `r₁ + r₂` (`|r₁| ≤ u(Q₀ + Q₁)(1 + u)²`, `|r₂| ≤ u·|s| ≤ uQ(1 + u)³`, so the sum is below
+///   `2uQ(1 + u)³`): `2u²Q`;
+/// - the last sum (below `5uQ`): `5u²Q`; the final TwoSum is exact.
+///
+/// So `21u²Q` times factors `(1 + u)^k`, `k ≤ 6`, and with `1/(1 − u)²` still below
+/// `21u²(1 + 10u) < 22u²` per unit of `Σ|xᵢ·yᵢ|` (away from underflow) — within `γ(3)` of
+/// [`unit_roundoff`](Real::unit_roundoff) `= 16u²`, i.e. `48u²`. Symmetric in the two factors of
+/// each product and odd (one factor of every product negated negates it). Not symmetric under
+/// reordering the products (nor is the plain `f64` sum): [`Vec3::dot`](crate::geometry::Vec3::dot)
+/// always takes them `x, y, z`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dot3_dw<F: Fma>(
+    x0h: f64,
+    x0l: f64,
+    y0h: f64,
+    y0l: f64,
+    x1h: f64,
+    x1l: f64,
+    y1h: f64,
+    y1l: f64,
+    x2h: f64,
+    x2l: f64,
+    y2h: f64,
+    y2l: f64,
+) -> (f64, f64) {
+    let (p0, g0) = product_terms::<F>(x0h, x0l, y0h, y0l);
+    let (p1, g1) = product_terms::<F>(x1h, x1l, y1h, y1l);
+    let (p2, g2) = product_terms::<F>(x2h, x2l, y2h, y2l);
+    let (s1, r1) = two_sum(p0, p1);
+    let (s, r2) = two_sum(s1, p2);
+    two_sum(s, ((g0 + g1) + g2) + (r1 + r2))
+}
+
+/// The fused difference of products `x·y − z·w` of double-words ([`Real::mul_sub_mul`]): the
+/// high parts' products subtracted error-free (TwoProd twice, one TwoSum), the error terms
+/// summed in `f64` as `(g₀ − g₁) + r`, then one TwoSum. About 25 flops, against about 38 for two
+/// [`mul_dw`] and an [`add_dw`].
+///
+/// **Error bound: `|z − (x·y − z·w)| ≤ 16u²·(|x·y| + |z·w|)`** (first order `15u²`): with
+/// `Q = Q₀ + Q₁` as in [`dot3_dw`], the cross terms and dropped `xl·yl` `5u²Q`, the `gᵢ`
+/// `3u²Q`, `g₀ − g₁` (below `3uQ`) `3u²Q`, the last sum (below `4uQ`, as `|r| ≤ uQ(1 + u)²`)
+/// `4u²Q`; the TwoSums are exact. Within `γ(2) = 32u²`.
+///
+/// **Odd under swapping the products**: `z·w − x·y` takes `TwoSum(p₁, −p₀)`, which is exactly
+/// `−TwoSum(p₀, −p₁)` (its sum is a correctly rounded `p₀ − p₁` negated, its residual the exact
+/// rest), then `(g₁ − g₀) + (−r) = −((g₀ − g₁) + r)` and the final TwoSum of negated operands:
+/// the result is exactly `−(x·y − z·w)`, as `fl(a·b − c·d) = −fl(c·d − a·b)` in IEEE
+/// arithmetic. Swapping the factors of either product changes no bit ([`product_terms`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn mul_sub_mul_dw<F: Fma>(
+    xh: f64,
+    xl: f64,
+    yh: f64,
+    yl: f64,
+    zh: f64,
+    zl: f64,
+    wh: f64,
+    wl: f64,
+) -> (f64, f64) {
+    let (p0, g0) = product_terms::<F>(xh, xl, yh, yl);
+    let (p1, g1) = product_terms::<F>(zh, zl, wh, wl);
+    let (s, r) = two_sum(p0, -p1);
+    two_sum(s, (g0 - g1) + r)
+}
+
 /// DW × DW + DW: the product, then the accurate sum (not fused; see the contract).
 #[inline(always)]
 fn mul_add_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64, zh: f64, zl: f64) -> (f64, f64) {
@@ -366,6 +469,16 @@ with_fma!(mul_fast, mul_any, (xh, xl, yh, yl));
 with_fma!(div_fast, div_dw, (xh, xl, yh, yl));
 with_fma!(sqrt_fast, sqrt_dw, (xh, xl));
 with_fma!(mul_add_fast, mul_add_dw, (xh, xl, yh, yl, zh, zl));
+with_fma!(
+    dot3_fast,
+    dot3_dw,
+    (x0h, x0l, y0h, y0l, x1h, x1l, y1h, y1l, x2h, x2l, y2h, y2l)
+);
+with_fma!(
+    mul_sub_mul_fast,
+    mul_sub_mul_dw,
+    (xh, xl, yh, yl, zh, zl, wh, wl)
+);
 
 /// `2^k` as an `f64` for `−1074 ≤ k ≤ 1023` (subnormal below −1022).
 #[inline]
@@ -427,6 +540,23 @@ impl DoubleDouble {
                 lo: 0.0,
             }
         }
+    }
+
+    /// [`checked`](Self::checked) for a fused kernel, `ieee` the plain expression on the
+    /// leading parts: ∞, NaN and overflow as that expression gives them. A zero result is the
+    /// expression's zero when it is one (its sign as in `f64`), else `+0`: the low parts
+    /// cancelled what the leading parts left, an exact zero of a sum of non-zero terms (as
+    /// `x − x = +0`).
+    #[inline(always)]
+    fn checked_fused((hi, lo): (f64, f64), ieee: impl FnOnce() -> f64) -> Self {
+        Self::checked((hi, lo), || {
+            let f = ieee();
+            if hi == 0.0 && f.is_finite() && f != 0.0 {
+                0.0
+            } else {
+                f
+            }
+        })
     }
 
     /// The spacing of the 106-bit grid at the finite non-zero value `self`: `2^(e−105)` for
@@ -570,6 +700,21 @@ impl Real for DoubleDouble {
                 x.mul_add(y, z)
             }
         })
+    }
+    #[inline]
+    fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
+        // The fused kernel (dot3_dw: within 22u²·Σ|aᵢ·bᵢ|), not five double-word operations.
+        let r = dot3_fast(
+            a0.hi, a0.lo, b0.hi, b0.lo, a1.hi, a1.lo, b1.hi, b1.lo, a2.hi, a2.lo, b2.hi, b2.lo,
+        );
+        Self::checked_fused(r, || a0.hi * b0.hi + a1.hi * b1.hi + a2.hi * b2.hi)
+    }
+    #[inline]
+    fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        // The fused kernel (mul_sub_mul_dw: within 16u²·(|a·b| + |c·d|), odd under swapping
+        // the products), not three double-word operations.
+        let r = mul_sub_mul_fast(a.hi, a.lo, b.hi, b.lo, c.hi, c.lo, d.hi, d.lo);
+        Self::checked_fused(r, || a.hi * b.hi - c.hi * d.hi)
     }
     fn next_up(&self) -> Self {
         if self.hi.is_nan() || self.hi == f64::INFINITY {

@@ -248,6 +248,36 @@ pub trait Real:
             other
         }
     }
+    /// The dot product of length 3, `a₀·b₀ + a₁·b₁ + a₂·b₂` ([`Vec3::dot`](crate::geometry::Vec3::dot)).
+    ///
+    /// The default is exactly the plain expression, `(a₀·b₀ + a₁·b₁) + a₂·b₂` left to right (five
+    /// correctly rounded operations), so every type that keeps it computes what it always did
+    /// (`Mp<53>` ≡ `f64` still holds bit for bit). A type may override it with a fused kernel
+    /// whose absolute error is at most `γ(3)·Σ|aᵢ·bᵢ|` in its own
+    /// [`unit_roundoff`](Real::unit_roundoff) (what the plain expression's error analysis, and
+    /// so the pbrt-style bounds built on it, assume), that gives the same bits when the two
+    /// factors of a product are swapped, negates exactly when one factor of every product is
+    /// negated, and treats NaN, ±∞ and overflow as the plain expression does. Double-double does
+    /// ([`dd`]'s contract).
+    #[must_use]
+    #[inline(always)]
+    fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
+        a0.clone() * b0 + a1.clone() * b1 + a2.clone() * b2
+    }
+    /// The difference of two products `a·b − c·d` (a component of
+    /// [`Vec3::cross_naive`](crate::geometry::Vec3::cross_naive), a 2D edge function).
+    ///
+    /// The default is exactly the plain expression (three correctly rounded operations), which
+    /// is odd under swapping its two products: `fl(a·b − c·d) = −fl(c·d − a·b)`. An override
+    /// (double-double's fused kernel) must keep that, give the same bits when the factors of a
+    /// product are swapped, err by at most `γ(2)·(|a·b| + |c·d|)` in its own
+    /// [`unit_roundoff`](Real::unit_roundoff), and treat NaN, ±∞ and overflow as the plain
+    /// expression does. Not Kahan's FMA-compensated [`difference_of_products`].
+    #[must_use]
+    #[inline(always)]
+    fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        a.clone() * b - c.clone() * d
+    }
     /// `self²`.
     #[must_use]
     #[inline(always)]
@@ -275,7 +305,9 @@ pub enum Rounding {
 
 /// Proven error bounds of a [`Rounding::Bounded`] type, as multiples of `2^unit_exp`: the
 /// relative error of `+`/`−`, `×`, `÷` and `√`, and `mul_add(a, b, c)`'s absolute error bound
-/// `mul_add_product·|a·b| + mul_add_sum·|a·b + c|` (units `2^unit_exp` again).
+/// `mul_add_product·|a·b| + mul_add_sum·|a·b + c|` (units `2^unit_exp` again), and the
+/// absolute error bounds of the fused [`Real::dot3`] and [`Real::mul_sub_mul`] per unit of their
+/// products' magnitudes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpBounds {
     /// The exponent of the unit the bounds are counted in (−106 for double-double: `u²`).
@@ -292,6 +324,12 @@ pub struct OpBounds {
     pub mul_add_product: f64,
     /// `mul_add`'s error per unit of `|a·b + c|`.
     pub mul_add_sum: f64,
+    /// [`Real::dot3`]'s absolute error per unit of `Σ|aᵢ·bᵢ|` (at most `3·unit_roundoff`, so
+    /// within `γ(3)`).
+    pub dot3: f64,
+    /// [`Real::mul_sub_mul`]'s absolute error per unit of `|a·b| + |c·d|` (at most
+    /// `2·unit_roundoff`, so within `γ(2)`).
+    pub mul_sub_mul: f64,
 }
 
 impl OpBounds {
@@ -305,13 +343,13 @@ impl OpBounds {
 /// `a·b − c·d` with Kahan's FMA trick, accurate to within 1.5 ulp even when the two products
 /// nearly cancel (pbrt-v4's `DifferenceOfProducts`). Used where a cross product or a 2D edge
 /// function decides a sign. For a [`Rounding::Bounded`] type (double-double), whose `mul_add`
-/// is not fused, the trick's error term is exactly zero: the plain `a·b − c·d`, the same value
-/// without two operations on a zero (see [`error_free`]).
+/// is not fused, the trick's error term is exactly zero, so it is [`Real::mul_sub_mul`] there:
+/// the type's own `a·b − c·d` (double-double's fused kernel; see [`error_free`]).
 #[must_use]
 #[inline(always)]
 pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
     if !error_free::<R>() {
-        return a.clone() * b - c.clone() * d;
+        return R::mul_sub_mul(a, b, c, d);
     }
     // cd is the rounded product; the FMA recovers its rounding error exactly.
     let cd = c.clone() * d;

@@ -515,12 +515,16 @@ impl<R: Real> Sheared<R> {
         let (ax, ay) = shear(&a);
         let (bx, by) = shear(&b);
         let (cx, cy) = shear(&c);
-        // 2D edge functions. Written as plain products, as in the paper: fl(x·y − z·w) is exactly
-        // −fl(z·w − x·y), so the two triangles sharing an edge see exactly opposite values. (An
-        // FMA-based difference of products rounds asymmetrically and would lose that property.)
-        let mut u = cx.clone() * &by - cy.clone() * &bx;
-        let mut v = ax.clone() * &cy - ay.clone() * &cx;
-        let mut w = bx.clone() * &ay - by.clone() * &ax;
+        // 2D edge functions, Real::mul_sub_mul: plain products, as in the paper, where
+        // fl(x·y − z·w) is exactly −fl(z·w − x·y); double-double's fused kernel is odd under
+        // swapping its two products too (mul_sub_mul_dw: an error-free TwoSum of the leading
+        // products, their error terms subtracted in f64, all of it negated exactly), and both
+        // commute within a product. So the two triangles sharing an edge see exactly opposite
+        // values. (Kahan's FMA-based difference_of_products rounds asymmetrically, c·d exactly
+        // and a·b not, and would lose that property.)
+        let mut u = R::mul_sub_mul(&cx, &by, &cy, &bx);
+        let mut v = R::mul_sub_mul(&ax, &cy, &ay, &cx);
+        let mut w = R::mul_sub_mul(&bx, &ay, &by, &ax);
         // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
         // three in the wide type, where each product of two R values is exact and the difference
         // rounds once: the sign is then exact. Rounding back to R keeps the sign.
