@@ -256,7 +256,7 @@ impl<const K: u8> Real for Broken<K> {
     }
     fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
         if K != FUSED_DROPS_RESIDUAL {
-            return a0.clone() * b0 + a1.clone() * b1 + a2.clone() * b2;
+            return *a0 * b0 + *a1 * b1 + *a2 * b2;
         }
         let ((p0, g0), (p1, g1), (p2, g2)) =
             (terms(a0.0, b0.0), terms(a1.0, b1.0), terms(a2.0, b2.0));
@@ -264,7 +264,7 @@ impl<const K: u8> Real for Broken<K> {
     }
     fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
         if K != FUSED_DROPS_RESIDUAL {
-            return a.clone() * b - c.clone() * d;
+            return *a * b - *c * d;
         }
         let ((p0, g0), (p1, g1)) = (terms(a.0, b.0), terms(c.0, d.0));
         Broken(Dd::new(p0 - p1, g0 - g1))

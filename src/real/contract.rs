@@ -332,7 +332,7 @@ fn fused<R: Real>(
     let z = R::mul_sub_mul(&a, &b, &c, &d);
     let got = canonical(&z, &format!("a·b − c·d ({ops})"))?;
     let (ab, cd) = (Rational::from(&qa * &qb), Rational::from(&qc * &qd));
-    let scale = Rational::from(ab.clone().abs() + cd.clone().abs());
+    let scale = ab.clone().abs() + cd.clone().abs();
     m.mul_sub_mul = m
         .mul_sub_mul
         .max(in_units(&got, &Rational::from(&ab - &cd), &scale, unit_exp));

@@ -442,6 +442,8 @@ fn has_fma() -> bool {
 /// Both give the same bits: an FMA is correctly rounded either way.
 macro_rules! with_fma {
     ($name:ident, $kernel:ident, ($($a:ident),*)) => {
+        // The fused kernels take every part of every operand (12 for dot3).
+        #[allow(clippy::too_many_arguments)]
         #[inline(always)]
         fn $name($($a: f64),*) -> (f64, f64) {
             #[cfg(any(target_feature = "fma", not(target_arch = "x86_64")))]
@@ -450,6 +452,7 @@ macro_rules! with_fma {
             }
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             {
+                #[allow(clippy::too_many_arguments)]
                 #[cold]
                 #[inline(never)]
                 fn software($($a: f64),*) -> (f64, f64) {
