@@ -13,16 +13,28 @@
 //! operations are not correctly rounded. What it claims instead, [`Real::ROUNDING`] =
 //! [`Rounding::Bounded`] with the bounds of [`DD_BOUNDS`] (in units of `u² = 2⁻¹⁰⁶`, `u = 2⁻⁵³`),
 //! away from overflow and from `|x| < 2⁻⁹⁶⁹` (where `lo` goes subnormal and bits are lost):
-//! - `+`, `−`: relative error ≤ 3u² (JMP Algorithm 6, `3u² + 13u³`); `×`: ≤ 5u² (Algorithm 12,
-//!   with FMA); `÷`: ≤ 9.8u² (Algorithm 18, with FMA); `√`: ≤ 25/8·u² (Lefèvre et al.);
+//! - `+`, `−`: relative error ≤ 3u² (JMP Algorithm 6, `3u² + 13u³`); `×`: ≤ 7u²/(1 − u)²
+//!   (Algorithm 10, the cross terms summed in `f64`; proved at `mul_dw`); `÷`: ≤ 9.8u²
+//!   (Algorithm 18, with FMA, whose product is Algorithm 12's); `√`: ≤ 25/8·u² (Lefèvre et al.);
 //! - an operand that is a plain `f64` (`lo = 0`: a literal, a coordinate read from a scene) takes
 //!   a cheaper path: for `+`/`−` the algorithm that gives exactly Algorithm 6's bits (Algorithm 4,
 //!   DW + FP; TwoSum for two of them), for `×` DW × FP (Algorithm 9, with FMA, ≤ 2u²) or TwoProd
 //!   (exact) — each within the bounds above;
 //! - `+` and `×` commute bit for bit and are odd (`(−x)·y = −(x·y)`), as in IEEE arithmetic (the
-//!   watertight triangle's shared edges need it; `mul_dw` says how `×` gets it);
+//!   watertight triangle's shared edges need it; `mul_dw` says why `×` has it);
 //! - [`mul_add`](Real::mul_add)`(a, b, c)` is **not** fused: the product then the sum, so its error
-//!   is bounded by `5u²·|a·b| + 3u²·|a·b + c|` (plus `O(u⁴)`), not relative to `|a·b + c|`;
+//!   is bounded by `7.01u²·|a·b| + 3.01u²·|a·b + c|` (the product's `7u²/(1 − u)²` plus the
+//!   sum's error on it, `21u⁴`), not relative to `|a·b + c|`;
+//! - [`dot3`](Real::dot3)`(a₀, b₀, a₁, b₁, a₂, b₂)` and [`mul_sub_mul`](Real::mul_sub_mul)`(a,
+//!   b, c, d)` are **fused** kernels (the leading parts' products summed error-free, every error
+//!   term in `f64`, one final TwoSum; `dot3_dw`, `mul_sub_mul_dw`), with absolute errors
+//!   `≤ 22u²·Σ|aᵢ·bᵢ|` and `≤ 16u²·(|a·b| + |c·d|)`: within `γ(3)` and `γ(2)` of the
+//!   `unit_roundoff` below, as the plain expressions' analyses assume, but not relative to the
+//!   result when the products cancel. Both commute within each product, `mul_sub_mul` is odd
+//!   under swapping its two products (`a·b − c·d = −(c·d − a·b)` exactly, as in IEEE
+//!   arithmetic; the watertight triangle's edge functions need it), and NaN, ±∞ and overflow
+//!   come out as the `f64` expression on the leading parts gives them (an exact zero as `+0`
+//!   unless that expression is a zero);
 //! - [`unit_roundoff`](Real::unit_roundoff) is `2⁻¹⁰² = 16u²`, at least every relative bound
 //!   above, so a pbrt-style `γ(n)` built on it bounds `n` chained operations soundly;
 //! - the **106-bit grid**: [`MANTISSA_BITS`](Real::MANTISSA_BITS) is 106, [`ulp`](Real::ulp)`(x)`
@@ -63,11 +75,13 @@ use super::{OpBounds, Real, Rounding, Wider};
 pub const DD_BOUNDS: OpBounds = OpBounds {
     unit_exp: -106,
     add: 3.01,
-    mul: 5.0,
+    mul: 7.01,
     div: 9.8,
     sqrt: 3.125,
-    mul_add_product: 5.01,
+    mul_add_product: 7.01,
     mul_add_sum: 3.01,
+    dot3: 22.0,
+    mul_sub_mul: 16.0,
 };
 
 /// A double-double number `hi + lo`, canonical (`hi = RN(hi + lo)`); see the [module docs](self).
@@ -185,7 +199,8 @@ fn mul_fp<F: Fma>(xh: f64, xl: f64, y: f64) -> (f64, f64) {
     fast_two_sum(ch, F::fma(xl, y, cl1))
 }
 
-/// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²) for the operands in the order given: the exact
+/// DW × DW (JMP Algorithm 12, with FMA, ≤ 5u²; division's product, which its 9.8u² bound
+/// assumes) for the operands in the order given: the exact
 /// product of the high parts plus the cross terms (each about u·|x·y|) accumulated by two FMAs,
 /// `xh·yl` first; `xl·yl` (u²·|x·y|) rounded. Not symmetric: swapping `x` and `y` swaps which
 /// cross term the inner FMA takes, and may change the last bit of `lo`.
@@ -197,54 +212,42 @@ fn mul_dw_ordered<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     fast_two_sum(ch, cl1 + cl2)
 }
 
-/// DW × DW, Algorithm 12 made symmetric: `x·y` and `y·x` give the same bits, and
-/// `(−x)·y = −(x·y)`, as in IEEE arithmetic. The watertight triangle needs both: a shared edge's
-/// function, computed from the two triangles with its vertices swapped, must come out exactly
-/// negated. Algorithm 12's cross-term sum `cl2` is computed in both operand orders (`a` for
-/// `(x, y)`, `b` for `(y, x)`: two more FMAs, `xl·yl` shared) and the one of larger magnitude
-/// kept — a choice symmetric in the pair and unchanged by a negation, made without a branch (a
-/// data-dependent branch here mispredicts about every other product). The rest of Algorithm 12
-/// does not depend on the order, so the result is exactly Algorithm 12's for one of the two
-/// orders, and its bound (a theorem for any operands in either order) holds. Only when `a` and
-/// `b` differ with the same magnitude (`a = −b`, possibly `±0`) does the order come from a key
-/// of the operands ([`mul_order_key`]), on a cold path.
+/// DW × DW, symmetric (JMP Algorithm 10, "DWTimesDW1"): the exact product of the high parts
+/// (TwoProd), the two cross terms each rounded and summed in `f64`, `t = RN(RN(xh·yl) +
+/// RN(xl·yh))`, added to TwoProd's error, then Fast2Sum. 9 operations (one FMA), against about
+/// 18 for Algorithm 12 computed in both operand orders.
+///
+/// **Symmetric and odd by construction**: IEEE `×` and `+` commute, so swapping `x` and `y` gives
+/// `RN(RN(yh·xl) + RN(yl·xh))`, the same `t`, and every step is a correctly rounded operation
+/// or TwoProd, which a negation of either operand negates. So `x·y` and `y·x` have the same bits
+/// and `(−x)·y = −(x·y)` (as values: an exactly cancelling `t` is `+0` either way), as in IEEE
+/// arithmetic — what the watertight triangle's shared edges need.
+///
+/// **Error bound: `|z − x·y| ≤ 7u²/(1 − u)²·|x·y|`** (`u = 2⁻⁵³`; JMP's Theorem 5 states
+/// `7u²/(1 + u)²` for it; the proof here is self-contained). Write `xh = Mx·2^ex`, `yh = My·2^ey`
+/// with `1 ≤ Mx, My < 2`, `m = Mx·My ∈ [1, 4)`, and count in units of `2^(ex+ey)`, so that
+/// `xh·yh = m`. Canonical operands have `|xl| ≤ ulp(xh)/2 = u·2^ex`, likewise `yl`, so
+/// `|xh·yl| ≤ u·Mx < 2u`, `|xl·yh| ≤ u·My < 2u`, `|xl·yl| ≤ u²`, and
+/// `|x·y| ≥ |xh·yh|·(1 − u)² = m(1 − u)²` (`|xl| ≤ u·|xh|`). The error is the sum of
+/// - the two rounded cross terms `a = RN(xh·yl)`, `b = RN(xl·yh)`: each below `2u`, so in a
+///   binade at most `[u, 2u)`, half an ulp `≤ u²` each: `2u²`;
+/// - `t = RN(a + b)`: `|a + b| ≤ 4u`, half an ulp `≤ 2u²` (`4u` itself is exact);
+/// - the dropped `xl·yl`: `≤ u²`;
+/// - `cl3 = RN(cl1 + t)`, `cl1` TwoProd's error, `|cl1| ≤ ulp(ch)/2`:
+///   - if `m ≥ 9/7`: `|cl1| ≤ 2u` (`ch ≤ 4`), `|cl1 + t| ≤ 6u`, half an ulp `≤ 4u²`; the total
+///     is `≤ 9u² ≤ 7u²·m`;
+///   - if `m < 9/7`: `ch = RN(m) < 2`, so `|cl1| ≤ u`; and `Mx + My ≤ 1 + m` (as
+///     `(Mx − 1)(My − 1) ≥ 0`), so `|a + b| ≤ u(1 + m)(1 + u) < 3u` and
+///     `|cl1 + t| < u + 3u(1 + u) < 4u`: half an ulp `≤ 2u²`; the total is `≤ 7u² ≤ 7u²·m`;
+/// - the final Fast2Sum is exact: `|ch| ≥ 1` and `|cl3| ≤ 6u`, so its precondition holds.
+///
+/// Dividing by `|x·y| ≥ m(1 − u)²` gives the bound (away from underflow, where the cross terms'
+/// roundings are no longer relative). The contract claims [`DD_BOUNDS`]`.mul = 7.01`.
 #[inline(always)]
 fn mul_dw<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     let (ch, cl1) = two_prod_with::<F>(xh, yh);
-    let t = xl * yl;
-    let a = F::fma(xl, yh, F::fma(xh, yl, t));
-    let b = F::fma(yl, xh, F::fma(yh, xl, t));
-    let (abits, bbits) = (a.to_bits(), b.to_bits());
-    let (ma, mb) = (abits & !(1u64 << 63), bbits & !(1u64 << 63));
-    let cl2 = if ma == mb && abits != bbits {
-        mul_tie(xh, xl, yh, yl, a, b)
-    } else {
-        // b when it is the larger (all ones in the mask), a otherwise: a select, not a jump.
-        let mask = 0u64.wrapping_sub(u64::from(ma < mb));
-        f64::from_bits(abits ^ ((abits ^ bbits) & mask))
-    };
-    fast_two_sum(ch, cl1 + cl2)
-}
-
-/// A total order on the operands of a product that a negation leaves alone: by magnitude, then
-/// by the sign of `lo` relative to `hi`.
-#[inline]
-fn mul_order_key(h: f64, l: f64) -> u128 {
-    let flag = u128::from((l < 0.0) != (h < 0.0));
-    (u128::from(h.abs().to_bits()) << 64) | (u128::from(l.abs().to_bits()) << 1) | flag
-}
-
-/// [`mul_dw`]'s cross-term sum when its two candidates tie in magnitude but differ: `a`, the
-/// `(x, y)` order's, when `x` comes first in [`mul_order_key`]'s order, else `b`. (Equal keys
-/// mean `x = ±y`, where `a = b`.)
-#[cold]
-#[inline(never)]
-fn mul_tie(xh: f64, xl: f64, yh: f64, yl: f64, a: f64, b: f64) -> f64 {
-    if mul_order_key(xh, xl) >= mul_order_key(yh, yl) {
-        a
-    } else {
-        b
-    }
+    let t = xh * yl + xl * yh;
+    fast_two_sum(ch, cl1 + t)
 }
 
 /// DW ÷ DW (JMP Algorithm 18, with FMA, ≤ 9.8u²): the reciprocal of `y` to double-word accuracy
@@ -292,9 +295,9 @@ fn add_any(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
 }
 
 /// `x · y`: an operand whose `lo` is zero takes DW × FP (Algorithm 9, ≤ 2u², 6 flops instead of
-/// Algorithm 12's 9 and its operand order), two of them TwoProd (exact; the Fast2Sum keeps the
+/// [`mul_dw`]'s 9), two of them TwoProd (exact; the Fast2Sum keeps the
 /// pair canonical where the product's error underflows). The `f64` is always the `y` of
-/// Algorithm 9, so the choice, like the order of [`mul_dw`], is symmetric in `x` and `y` and
+/// Algorithm 9, so the choice, like [`mul_dw`] itself, is symmetric in `x` and `y` and
 /// unchanged by negating either.
 #[inline(always)]
 fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
@@ -310,6 +313,97 @@ fn mul_any<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
     } else {
         mul_dw::<F>(xh, xl, yh, yl)
     }
+}
+
+/// One product `x·y` of a fused kernel as `(p, g)`: `p = RN(xh·yh)` and `g` its error terms,
+/// TwoProd's (exact) plus the cross terms rounded as in [`mul_dw`], `g = RN(e + RN(RN(xh·yl) +
+/// RN(xl·yh)))`; `xl·yl` is dropped. Swapping `x` and `y` gives the same bits, negating either
+/// negates both (IEEE `+` and `×` commute and are odd). With `Q = |xh·yh|`: `|e| ≤ uQ`, the
+/// cross terms' sum is below `2uQ(1 + u)²` and errs by at most `u²Q(4 + 2u)` (two products
+/// within `u²Q` each, their sum within `u·2uQ(1 + u)`), `xl·yl` by `u²Q`, and `g`'s rounding by
+/// `u·|e + t| ≤ 3u²Q(1 + u)²`.
+#[inline(always)]
+fn product_terms<F: Fma>(xh: f64, xl: f64, yh: f64, yl: f64) -> (f64, f64) {
+    let (p, e) = two_prod_with::<F>(xh, yh);
+    (p, e + (xh * yl + xl * yh))
+}
+
+/// The fused dot product `x₀·y₀ + x₁·y₁ + x₂·y₂` of double-words ([`Real::dot3`]): the high
+/// parts' products summed error-free (TwoProd, then two TwoSums, so cancellation among them
+/// loses nothing), every error term ([`product_terms`]' `gᵢ`, the TwoSums' residuals `r₁, r₂`)
+/// summed in `f64` as `((g₀ + g₁) + g₂) + (r₁ + r₂)`, then one TwoSum (the result canonical).
+/// About 40 flops, against about 67 for three [`mul_dw`] and two [`add_dw`].
+///
+/// **Error bound: `|z − Σxᵢyᵢ| ≤ 22u²·Σ|xᵢ·yᵢ|`** (first order `21u²`). With `Qᵢ = |xhᵢ·yhᵢ|`,
+/// `Q = ΣQᵢ ≤ Σ|xᵢ·yᵢ|/(1 − u)²` and `s + r₁ + r₂ = Σ RN(xhᵢ·yhᵢ)` exactly, the error is
+/// - per product ([`product_terms`]), the cross terms and the dropped `xl·yl`: `5u²Q`, and
+///   `gᵢ`'s rounding: `3u²Q`;
+/// - `g₀ + g₁`, then `+ g₂` (sums below `3uQ`): `3u²Q` each;
+/// - `r₁ + r₂` (`|r₁| ≤ u(Q₀ + Q₁)(1 + u)²`, `|r₂| ≤ u·|s| ≤ uQ(1 + u)³`, so the sum is below
+///   `2uQ(1 + u)³`): `2u²Q`;
+/// - the last sum (below `5uQ`): `5u²Q`; the final TwoSum is exact.
+///
+/// So `21u²Q` times factors `(1 + u)^k`, `k ≤ 6`, and with `1/(1 − u)²` still below
+/// `21u²(1 + 10u) < 22u²` per unit of `Σ|xᵢ·yᵢ|` (away from underflow) — within `γ(3)` of
+/// [`unit_roundoff`](Real::unit_roundoff) `= 16u²`, i.e. `48u²`. Symmetric in the two factors of
+/// each product and odd (one factor of every product negated negates it). Not symmetric under
+/// reordering the products (nor is the plain `f64` sum): [`Vec3::dot`](crate::geometry::Vec3::dot)
+/// always takes them `x, y, z`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dot3_dw<F: Fma>(
+    x0h: f64,
+    x0l: f64,
+    y0h: f64,
+    y0l: f64,
+    x1h: f64,
+    x1l: f64,
+    y1h: f64,
+    y1l: f64,
+    x2h: f64,
+    x2l: f64,
+    y2h: f64,
+    y2l: f64,
+) -> (f64, f64) {
+    let (p0, g0) = product_terms::<F>(x0h, x0l, y0h, y0l);
+    let (p1, g1) = product_terms::<F>(x1h, x1l, y1h, y1l);
+    let (p2, g2) = product_terms::<F>(x2h, x2l, y2h, y2l);
+    let (s1, r1) = two_sum(p0, p1);
+    let (s, r2) = two_sum(s1, p2);
+    two_sum(s, ((g0 + g1) + g2) + (r1 + r2))
+}
+
+/// The fused difference of products `x·y − z·w` of double-words ([`Real::mul_sub_mul`]): the
+/// high parts' products subtracted error-free (TwoProd twice, one TwoSum), the error terms
+/// summed in `f64` as `(g₀ − g₁) + r`, then one TwoSum. About 25 flops, against about 38 for two
+/// [`mul_dw`] and an [`add_dw`].
+///
+/// **Error bound: `|z − (x·y − z·w)| ≤ 16u²·(|x·y| + |z·w|)`** (first order `15u²`): with
+/// `Q = Q₀ + Q₁` as in [`dot3_dw`], the cross terms and dropped `xl·yl` `5u²Q`, the `gᵢ`
+/// `3u²Q`, `g₀ − g₁` (below `3uQ`) `3u²Q`, the last sum (below `4uQ`, as `|r| ≤ uQ(1 + u)²`)
+/// `4u²Q`; the TwoSums are exact. Within `γ(2) = 32u²`.
+///
+/// **Odd under swapping the products**: `z·w − x·y` takes `TwoSum(p₁, −p₀)`, which is exactly
+/// `−TwoSum(p₀, −p₁)` (its sum is a correctly rounded `p₀ − p₁` negated, its residual the exact
+/// rest), then `(g₁ − g₀) + (−r) = −((g₀ − g₁) + r)` and the final TwoSum of negated operands:
+/// the result is exactly `−(x·y − z·w)`, as `fl(a·b − c·d) = −fl(c·d − a·b)` in IEEE
+/// arithmetic. Swapping the factors of either product changes no bit ([`product_terms`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn mul_sub_mul_dw<F: Fma>(
+    xh: f64,
+    xl: f64,
+    yh: f64,
+    yl: f64,
+    zh: f64,
+    zl: f64,
+    wh: f64,
+    wl: f64,
+) -> (f64, f64) {
+    let (p0, g0) = product_terms::<F>(xh, xl, yh, yl);
+    let (p1, g1) = product_terms::<F>(zh, zl, wh, wl);
+    let (s, r) = two_sum(p0, -p1);
+    two_sum(s, (g0 - g1) + r)
 }
 
 /// DW × DW + DW: the product, then the accurate sum (not fused; see the contract).
@@ -348,6 +442,8 @@ fn has_fma() -> bool {
 /// Both give the same bits: an FMA is correctly rounded either way.
 macro_rules! with_fma {
     ($name:ident, $kernel:ident, ($($a:ident),*)) => {
+        // The fused kernels take every part of every operand (12 for dot3).
+        #[allow(clippy::too_many_arguments)]
         #[inline(always)]
         fn $name($($a: f64),*) -> (f64, f64) {
             #[cfg(any(target_feature = "fma", not(target_arch = "x86_64")))]
@@ -356,6 +452,7 @@ macro_rules! with_fma {
             }
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             {
+                #[allow(clippy::too_many_arguments)]
                 #[cold]
                 #[inline(never)]
                 fn software($($a: f64),*) -> (f64, f64) {
@@ -375,6 +472,16 @@ with_fma!(mul_fast, mul_any, (xh, xl, yh, yl));
 with_fma!(div_fast, div_dw, (xh, xl, yh, yl));
 with_fma!(sqrt_fast, sqrt_dw, (xh, xl));
 with_fma!(mul_add_fast, mul_add_dw, (xh, xl, yh, yl, zh, zl));
+with_fma!(
+    dot3_fast,
+    dot3_dw,
+    (x0h, x0l, y0h, y0l, x1h, x1l, y1h, y1l, x2h, x2l, y2h, y2l)
+);
+with_fma!(
+    mul_sub_mul_fast,
+    mul_sub_mul_dw,
+    (xh, xl, yh, yl, zh, zl, wh, wl)
+);
 
 /// `2^k` as an `f64` for `−1074 ≤ k ≤ 1023` (subnormal below −1022).
 #[inline]
@@ -436,6 +543,23 @@ impl DoubleDouble {
                 lo: 0.0,
             }
         }
+    }
+
+    /// [`checked`](Self::checked) for a fused kernel, `ieee` the plain expression on the
+    /// leading parts: ∞, NaN and overflow as that expression gives them. A zero result is the
+    /// expression's zero when it is one (its sign as in `f64`), else `+0`: the low parts
+    /// cancelled what the leading parts left, an exact zero of a sum of non-zero terms (as
+    /// `x − x = +0`).
+    #[inline(always)]
+    fn checked_fused((hi, lo): (f64, f64), ieee: impl FnOnce() -> f64) -> Self {
+        Self::checked((hi, lo), || {
+            let f = ieee();
+            if hi == 0.0 && f.is_finite() && f != 0.0 {
+                0.0
+            } else {
+                f
+            }
+        })
     }
 
     /// The spacing of the 106-bit grid at the finite non-zero value `self`: `2^(e−105)` for
@@ -579,6 +703,21 @@ impl Real for DoubleDouble {
                 x.mul_add(y, z)
             }
         })
+    }
+    #[inline]
+    fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
+        // The fused kernel (dot3_dw: within 22u²·Σ|aᵢ·bᵢ|), not five double-word operations.
+        let r = dot3_fast(
+            a0.hi, a0.lo, b0.hi, b0.lo, a1.hi, a1.lo, b1.hi, b1.lo, a2.hi, a2.lo, b2.hi, b2.lo,
+        );
+        Self::checked_fused(r, || a0.hi * b0.hi + a1.hi * b1.hi + a2.hi * b2.hi)
+    }
+    #[inline]
+    fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        // The fused kernel (mul_sub_mul_dw: within 16u²·(|a·b| + |c·d|), odd under swapping
+        // the products), not three double-word operations.
+        let r = mul_sub_mul_fast(a.hi, a.lo, b.hi, b.lo, c.hi, c.lo, d.hi, d.lo);
+        Self::checked_fused(r, || a.hi * b.hi - c.hi * d.hi)
     }
     fn next_up(&self) -> Self {
         if self.hi.is_nan() || self.hi == f64::INFINITY {
