@@ -206,11 +206,19 @@ thread_local! {
     static LOCAL: Cell<Option<&'static Cells>> = const { Cell::new(None) };
 }
 
-/// This thread's cells, allocated and registered on its first query.
+/// This thread's cells (read on every query: inline), allocated on its first query.
+#[inline]
 fn local_cells() -> &'static Cells {
-    if let Some(cells) = LOCAL.with(Cell::get) {
-        return cells;
+    match LOCAL.with(Cell::get) {
+        Some(cells) => cells,
+        None => register_cells(),
     }
+}
+
+/// Allocates and registers this thread's cells (once per thread).
+#[cold]
+#[inline(never)]
+fn register_cells() -> &'static Cells {
     let cells: &'static Cells = Box::leak(Box::default());
     REGISTRY
         .lock()

@@ -185,6 +185,7 @@ impl<R: Real> ExactRoots<R> {
 
     /// The certain answer these enclosures give, if any ([`decide_nearest_root`]).
     #[must_use]
+    #[inline]
     pub(crate) fn verdict(&self, t_min: &R, t_max: &R) -> Verdict<R> {
         match self {
             ExactRoots::None => Verdict::Miss,
@@ -214,6 +215,7 @@ pub(crate) enum Verdict<R: Real> {
 
 impl<R: Real> Verdict<R> {
     /// Hit (`true`) or miss (`false`) when decided.
+    #[inline]
     pub(crate) fn decision(&self) -> Option<bool> {
         match self {
             Verdict::Miss => Some(false),
@@ -228,6 +230,7 @@ impl<R: Real> Verdict<R> {
 /// decision if it may fail; a miss when every candidate certainly fails. Only valid when the exact
 /// roots exist; [`ExactRoots::verdict`] checks that.
 #[must_use]
+#[inline]
 pub(crate) fn decide_nearest_root<'a, R: Real>(
     roots: impl IntoIterator<Item = &'a (Interval<R>, Decided)>,
     t_min: &R,
