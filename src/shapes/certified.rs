@@ -12,7 +12,7 @@
 //!    decision alone ([`hits`]: most shadow rays are settled without widening anything); for
 //!    spheres, planes, discs and boxes in
 //!    `R::Wide` on the exactly widened query (`f32 → f64`), with the forward bounds of
-//!    [`Tracked`] (the sphere's and box's `static_roots`, the plane's `static_plane_t`, the
+//!    [`Tracked`] (the sphere's and box's `static_roots`, the plane's `static_plane`, the
 //!    disc's `static_plane` then `static_rim`): the bounds are a few units of `f64`'s roundoff,
 //!    so this one evaluation decides nearly every query *and* encloses `t` narrowly enough
 //!    that both ends round to the same value of `R` — which is then the
@@ -59,7 +59,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use super::plane::static_plane_t;
+use super::plane::static_plane;
 use super::{
     interval_vec, unit_normal, Aabb, Decided, ExactRoots, Hit, Shape, ShapeKind, Triangle, Verdict,
 };
@@ -578,12 +578,14 @@ fn static_verdict_as<R: Real, S: Real>(
         }
         .static_roots(ray, weak)
         .verdict(t_min, t_max),
-        Shape::Plane(p) => plane_verdict(
-            static_plane_t(&v(&p.normal), &v(&p.point), ray, weak),
-            None,
-            t_min,
-            t_max,
-        ),
+        Shape::Plane(p) => {
+            let h = static_plane(&v(&p.normal), &v(&p.point), ray, weak);
+            if h.out_of_range(t_min, t_max) {
+                Verdict::Miss
+            } else {
+                plane_verdict(h.t(), None, t_min, t_max)
+            }
+        }
         Shape::Disc(d) => {
             let d = super::Disc {
                 center: v(&d.center),
@@ -593,12 +595,17 @@ fn static_verdict_as<R: Real, S: Real>(
             let h = d.static_plane(ray, weak);
             // The rim is tested only for a plane hit that may lie in range: one certainly out
             // of it is a miss whatever the rim says (a shadow ray towards a disc light ends
-            // just before the disc, so this is most of a light's occlusion tests).
-            match plane_verdict(h.t.clone(), None, t_min, t_max) {
+            // just before the disc, so this is most of a light's occlusion tests), and most of
+            // those are decided without dividing (`out_of_range`).
+            if h.out_of_range(t_min, t_max) {
+                return Some(Verdict::Miss);
+            }
+            let t = h.t();
+            match plane_verdict(t.clone(), None, t_min, t_max) {
                 Verdict::Miss => Verdict::Miss,
                 _ => {
                     let rim = d.static_rim(&h, ray, weak);
-                    plane_verdict(h.t, Some(rim), t_min, t_max)
+                    plane_verdict(t, Some(rim), t_min, t_max)
                 }
             }
         }

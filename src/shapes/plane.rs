@@ -174,9 +174,9 @@ pub(crate) fn exact_plane_t<R: Real>(n: &Vec3<R>, q: &Vec3<R>, ray: &Ray<R>) -> 
 }
 
 /// The static filter's plane hit ([`static_plane_hit`]): the ray origin's offset `w = q − o`,
-/// numerator `n·w` and denominator `n·d` with their forward error bounds ([`Tracked`]), and the
-/// enclosure of the exact `t = n·w / n·d` (entire when the sign of `n·d` is in doubt: the ray
-/// may be parallel, and only the interval filter or the exact stage can say).
+/// numerator `n·w` and denominator `n·d` with their forward error bounds ([`Tracked`]), from
+/// which [`Self::t`] encloses the exact `t = n·w / n·d` and [`Self::out_of_range`] decides a
+/// miss without dividing.
 pub(crate) struct StaticPlaneHit<R: Real> {
     /// `q − o`, per component.
     pub w: [Tracked<R>; 3],
@@ -184,8 +184,50 @@ pub(crate) struct StaticPlaneHit<R: Real> {
     pub num: Tracked<R>,
     /// `n·d`.
     pub den: Tracked<R>,
-    /// The enclosure of the exact `t`.
-    pub t: Interval<R>,
+    /// Whether the bounds are dropped (the test-only weak variant).
+    weak: bool,
+}
+
+impl<R: Real> StaticPlaneHit<R> {
+    /// The enclosure of the exact `t` (entire when the sign of `n·d` is in doubt: the ray may be
+    /// parallel, and only the interval filter or the exact stage can say).
+    pub(crate) fn t(&self) -> Interval<R> {
+        if self.den.sign(self.weak) == 0 {
+            Interval::entire()
+        } else {
+            &self.num.interval(self.weak) / &self.den.interval(self.weak)
+        }
+    }
+
+    /// True when the exact `t = N/D` certainly lies outside the open `(t_min, t_max)` — at or
+    /// beyond `t_max`, or at or before `t_min` — decided by products instead of the quotient's
+    /// four divisions. Why: a shadow ray aimed at a planar light ends just before it, and a
+    /// candidate behind the closest hit so far lies beyond the narrowed `t_max`, so most plane
+    /// and disc queries of a render are such misses. With the enclosures `N ∈ [n₀, n₁]` and
+    /// `D ∈ [d₀, d₁]`, `D` of certain sign and made positive (both negated otherwise): every
+    /// `N/D ≥ t_max ≥ 0` when `n₀ ≥ t_max·d₁`, every `N/D ≤ t_min` when `n₁ ≤ t_min·d` with
+    /// `d = d₀` for `t_min ≥ 0` and `d₁` below; each product is rounded to nearest and then
+    /// stepped one ulp outward (`next_up`/`next_down`), which holds the exact product (an
+    /// overflow to ∞ decides nothing). `false` when in doubt.
+    pub(crate) fn out_of_range(&self, t_min: &R, t_max: &R) -> bool {
+        let sign = self.den.sign(self.weak);
+        if sign == 0 {
+            return false;
+        }
+        let (n, d) = (self.num.interval(self.weak), self.den.interval(self.weak));
+        let (n0, n1, d0, d1) = if sign > 0 {
+            (n.lo, n.hi, d.lo, d.hi)
+        } else {
+            (-n.hi, -n.lo, -d.hi, -d.lo)
+        };
+        let zero = R::zero();
+        let beyond = *t_max >= zero && n0 >= (t_max.clone() * &d1).next_up();
+        let before = {
+            let dw = if *t_min >= zero { d0 } else { d1 };
+            n1 <= (t_min.clone() * &dw).next_down()
+        };
+        beyond || before
+    }
 }
 
 /// The plane `n·(x − q) = 0` hit by `ray`, for the certified intersector's static filter (a
@@ -203,24 +245,19 @@ pub(crate) fn static_plane_hit<R: Real>(
     let w: [Tracked<R>; 3] = std::array::from_fn(|i| Tracked::diff(&q[i], &ray.o[i]));
     let num = Tracked::dot(&nt, &w, lam);
     let den = Tracked::dot(&nt, &d, lam);
-    let t = if den.sign(weak) == 0 {
-        Interval::entire()
-    } else {
-        &num.interval(weak) / &den.interval(weak)
-    };
-    StaticPlaneHit { w, num, den, t }
+    StaticPlaneHit { w, num, den, weak }
 }
 
 /// The static filter of the certified intersector ([`crate::shapes::certified`]) for the plane
-/// through `point` with normal `normal`: the enclosure of the exact `t` from
-/// [`static_plane_hit`] (entire when the ray may be parallel); `weak` drops the bounds
-/// (test-only variant). A free function of the plane's two exact parts, so that the certified
-/// intersector can evaluate it on widened parts without building a plane.
-pub(crate) fn static_plane_t<R: Real>(
+/// through `point` with normal `normal`: [`static_plane_hit`] with the plane's underflow term;
+/// its [`StaticPlaneHit::t`] encloses the exact `t` (entire when the ray may be parallel);
+/// `weak` drops the bounds (test-only variant). A free function of the plane's two exact parts,
+/// so that the certified intersector can evaluate it on widened parts without building a plane.
+pub(crate) fn static_plane<R: Real>(
     normal: &Vec3<R>,
     point: &Vec3<R>,
     ray: &Ray<R>,
     weak: bool,
-) -> Interval<R> {
-    static_plane_hit(normal, point, ray, &underflow_term::<R>(), weak).t
+) -> StaticPlaneHit<R> {
+    static_plane_hit(normal, point, ray, &underflow_term::<R>(), weak)
 }
