@@ -197,6 +197,42 @@ fn the_decision_check_catches_weakened_filters() {
         "answering undecided queries in plain floats went unnoticed"
     );
     println!("caught: no bound {no_bound}, no fallback {no_fallback} wrong decisions");
+
+    // The occlusion decision (`certified::hits`) runs the triangle's filter in f32 itself, where
+    // its bound matters most: the same oracle check catches it without its bound, and without
+    // its fallback.
+    let occlusion_wrong = |weak: Weakness| -> u64 {
+        let mut wrong = 0;
+        for (_, family) in families(ShapeKind::Triangle) {
+            for i in 0..n {
+                let (shape, ray) = cast_query::<Adaptive>(family, 0x0CC1, i);
+                let (t_min, t_max) = (Adaptive::zero(), Adaptive::infinity());
+                let exact = shape.exact_hit(&ray, &t_min, &t_max).is_some();
+                wrong +=
+                    u64::from(certified::hits_with(weak, &shape, &ray, &t_min, &t_max) != exact);
+            }
+        }
+        wrong
+    };
+    assert_eq!(
+        occlusion_wrong(Weakness::None),
+        0,
+        "the occlusion decision is wrong"
+    );
+    let occ_no_bound = occlusion_wrong(Weakness::NoBound);
+    let occ_no_fallback = occlusion_wrong(Weakness::NoFallback);
+    println!(
+        "caught (occlusion, triangles in f32): no bound {occ_no_bound}, no fallback \
+         {occ_no_fallback} wrong decisions"
+    );
+    assert!(
+        occ_no_bound > 0,
+        "an occlusion triangle filter without a bound went unnoticed"
+    );
+    assert!(
+        occ_no_fallback > 0,
+        "occlusion decisions answered in plain floats went unnoticed"
+    );
 }
 
 /// The static filters of spheres, planes, discs and boxes (`Tracked` forward bounds; run in

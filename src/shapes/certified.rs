@@ -368,22 +368,37 @@ pub fn hit_at<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
 /// `nearest_t(..).is_some()` only for an exact hit whose `t` rounds beyond `R`'s range.)
 #[must_use]
 pub fn hits<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
+    hits_with(Weakness::None, shape, ray, t_min, t_max)
+}
+
+/// [`hits`] or one of its deliberately weakened variants (tests only): `NoBound` trusts the
+/// filters' signs with no error bound, `NoFallback` answers what the first filter leaves
+/// undecided by the plain float evaluation.
+#[doc(hidden)]
+#[must_use]
+pub fn hits_with<R: Real>(
+    weak: Weakness,
+    shape: &Shape<R>,
+    ray: &Ray<R>,
+    t_min: &R,
+    t_max: &R,
+) -> bool {
     if !ray.is_valid() {
         return false;
     }
-    let (hit, decided) = certified_decision(shape, ray, t_min, t_max);
+    let (hit, decided) = certified_decision(weak, shape, ray, t_min, t_max);
     count(shape.kind(), decided, None);
     hit
 }
 
 /// The stages of [`certified_t`] for the decision alone.
 fn certified_decision<R: Real>(
+    weak: Weakness,
     shape: &Shape<R>,
     ray: &Ray<R>,
     t_min: &R,
     t_max: &R,
 ) -> (bool, Stage) {
-    let weak = Weakness::None;
     // Stage 1 in R, before anything is widened: no t is needed, so a filter in R that decides
     // is enough — the static one (sound in any correctly rounded R; in f32 it decides every
     // query whose margin exceeds a few f32 roundoffs, nearly all occlusion tests), else the
@@ -396,6 +411,9 @@ fn certified_decision<R: Real>(
         if let Some(hit) = verdict(weak, shape, ray, t_min, t_max).decision() {
             return (hit, Stage::Filter);
         }
+    }
+    if weak == Weakness::NoFallback {
+        return (plain_t(shape, ray, t_min, t_max).is_some(), Stage::Filter);
     }
     let q = Query::new(ray, t_min);
     let w = q.widened(t_max);
