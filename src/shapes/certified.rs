@@ -463,6 +463,12 @@ fn certified_t<R: Real>(
             .exact_hit(ray, t_min, t_max)
             .map(|h| (h.t.round::<R>(), Stage::Exact))
     };
+    // The NoFallback variant's answer to a query its first filter left undecided: the plain
+    // float evaluation, counted as the filter's.
+    let no_fallback = || {
+        let t = plain_t(shape, ray, t_min, t_max);
+        (t.map(|t| (t, Stage::Filter)), Stage::Filter)
+    };
     // Rounding is monotone: when both ends of an enclosure in R::Wide round alike, so does the
     // exact t.
     let settle = |t: &Interval<R::Wide>| {
@@ -482,10 +488,7 @@ fn certified_t<R: Real>(
             // An enclosure that is a single value is the exact t itself.
             Verdict::Hit(t) if t.lo == t.hi => return (Some((t.lo, Stage::Filter)), Stage::Filter),
             Verdict::Hit(_) => decided = Some(Stage::Filter),
-            Verdict::Undecided if weak == Weakness::NoFallback => {
-                let t = plain_t(shape, ray, t_min, t_max);
-                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
-            }
+            Verdict::Undecided if weak == Weakness::NoFallback => return no_fallback(),
             Verdict::Undecided => {}
         }
     }
@@ -502,10 +505,7 @@ fn certified_t<R: Real>(
                 let t = settle(&t).map(|t| (t, Stage::Filter)).or_else(exact_t);
                 (t, Stage::Filter)
             }
-            Verdict::Undecided if weak == Weakness::NoFallback => {
-                let t = plain_t(shape, ray, t_min, t_max);
-                (t.map(|t| (t, Stage::Filter)), Stage::Filter)
-            }
+            Verdict::Undecided if weak == Weakness::NoFallback => no_fallback(),
             Verdict::Undecided => (exact_t(), Stage::Exact),
         };
     }
@@ -519,10 +519,7 @@ fn certified_t<R: Real>(
                 // settle t without the exact stage.
                 None => decided = Some(Stage::Filter),
             },
-            Some(Verdict::Undecided) if weak == Weakness::NoFallback => {
-                let t = plain_t(shape, ray, t_min, t_max);
-                return (t.map(|t| (t, Stage::Filter)), Stage::Filter);
-            }
+            Some(Verdict::Undecided) if weak == Weakness::NoFallback => return no_fallback(),
             _ => {}
         }
     }

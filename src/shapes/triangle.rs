@@ -323,8 +323,9 @@ impl<R: Real> Triangle<R> {
         // three ulps plus u²·(|vₖ − o|/height + 1/cos θ) ulps.
         let [v0, v1, v2] = &self.v;
         if !error_free::<R>() {
-            // Double-double: every residual below would be zero (`error_free`), and the
-            // compensated form the same plain formula with zeros added to it.
+            // Double-double: every residual below would be zero (`error_free`), so the
+            // compensated form would be plain double-double arithmetic with zeros added; the
+            // plain formula, in the type's own cross and dot products, is that arithmetic.
             let n = (v1 - v0).cross_naive(&(v2 - v0));
             let den = n.dot(&ray.d);
             if den.is_zero() {
