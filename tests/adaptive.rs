@@ -249,45 +249,55 @@ fn the_static_filters_are_sound_in_f32_and_need_their_bounds() {
         ShapeKind::Disc,
         ShapeKind::Box,
     ] {
-        let mut weak_wrong = 0;
-        let mut decided = 0;
-        for (name, family) in families(kind) {
-            for i in 0..n {
-                let (shape, ray) = cast_query::<f32>(family, 0x57A7, i);
-                if !ray.is_valid() {
-                    continue;
-                }
-                let (t_min, t_max) = (0f32, f32::INFINITY);
-                let exact = shape
-                    .exact_hit(&ray, &t_min, &t_max)
-                    .map(|e| e.t.round::<f32>());
-                let wrong = |a: &certified::StaticAnswer<f32>| match (a, exact) {
-                    (certified::StaticAnswer::Miss, Some(_)) => true,
-                    (certified::StaticAnswer::Hit(..), None) => true,
-                    (certified::StaticAnswer::Hit(lo, hi), Some(t)) => !(*lo <= t && t <= *hi),
-                    _ => false,
-                };
-                let a = certified::static_answer(false, &shape, &ray, &t_min, &t_max);
-                assert!(
-                    !wrong(&a),
-                    "{kind:?} {name} query {i}: {a:?}, exact {exact:?}"
-                );
-                decided += u64::from(matches!(
-                    a,
-                    certified::StaticAnswer::Miss | certified::StaticAnswer::Hit(..)
-                ));
-                let w = certified::static_answer(true, &shape, &ray, &t_min, &t_max);
-                weak_wrong += u64::from(wrong(&w));
+        // The box's slabs both ways: by division, and by the ray's reciprocals (one more
+        // rounding per slab, which the same bound must cover).
+        for reciprocal in [false, true] {
+            if reciprocal && kind != ShapeKind::Box {
+                continue;
             }
+            let mut weak_wrong = 0;
+            let mut decided = 0;
+            for (name, family) in families(kind) {
+                for i in 0..n {
+                    let (shape, ray) = cast_query::<f32>(family, 0x57A7, i);
+                    if !ray.is_valid() {
+                        continue;
+                    }
+                    let (t_min, t_max) = (0f32, f32::INFINITY);
+                    let exact = shape
+                        .exact_hit(&ray, &t_min, &t_max)
+                        .map(|e| e.t.round::<f32>());
+                    let wrong = |a: &certified::StaticAnswer<f32>| match (a, exact) {
+                        (certified::StaticAnswer::Miss, Some(_)) => true,
+                        (certified::StaticAnswer::Hit(..), None) => true,
+                        (certified::StaticAnswer::Hit(lo, hi), Some(t)) => !(*lo <= t && t <= *hi),
+                        _ => false,
+                    };
+                    let answer = |no_bound| {
+                        certified::static_answer(no_bound, reciprocal, &shape, &ray, &t_min, &t_max)
+                    };
+                    let a = answer(false);
+                    assert!(
+                        !wrong(&a),
+                        "{kind:?} {name} query {i} (reciprocal {reciprocal}): {a:?}, exact {exact:?}"
+                    );
+                    decided += u64::from(matches!(
+                        a,
+                        certified::StaticAnswer::Miss | certified::StaticAnswer::Hit(..)
+                    ));
+                    weak_wrong += u64::from(wrong(&answer(true)));
+                }
+            }
+            println!(
+                "static filter {kind:?} in f32 (reciprocal {reciprocal}): {decided} decided; \
+                 without bounds {weak_wrong} wrong"
+            );
+            assert!(decided > 0, "{kind:?}: the static filter decides nothing");
+            assert!(
+                weak_wrong > 0,
+                "{kind:?}: a static filter without bounds went unnoticed"
+            );
         }
-        println!(
-            "static filter {kind:?} in f32: {decided} decided; without bounds {weak_wrong} wrong"
-        );
-        assert!(decided > 0, "{kind:?}: the static filter decides nothing");
-        assert!(
-            weak_wrong > 0,
-            "{kind:?}: a static filter without bounds went unnoticed"
-        );
     }
 }
 

@@ -8,6 +8,7 @@ use glam::DVec3;
 use crate::accel::{BuildOptions, Bvh};
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
+use crate::shapes::certified::Query;
 use crate::shapes::{
     Aabb, BoxMethod, Disc, DiscMethod, Formulation, Hit, Plane, PlaneMethod, Quadric,
     QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
@@ -396,7 +397,7 @@ impl<R: Real> Scene<R> {
         t_max: &R,
         skip: Option<PrimId>,
     ) -> Option<SceneHit<R>> {
-        use crate::shapes::certified::{closer, hit_at, reach, Query};
+        use crate::shapes::certified::{closer, hit_at, reach};
         // The best so far as (primitive, certified t): the hit record is built once, for the
         // primitive kept, not for every candidate that was closer for a while.
         let mut best: Option<(PrimId, R)> = None;
@@ -442,27 +443,25 @@ impl<R: Real> Scene<R> {
     /// first occluder found.
     #[must_use]
     pub fn occluded(&self, ray: &Ray<R>, t_min: &R, t_max: &R, skip: Option<PrimId>) -> bool {
+        // For a certified precision the ray is prepared once for all its candidates, and each
+        // asks for the certified decision alone, with no `t` and no hit record
+        // ([`crate::shapes::certified::hits`]).
+        let query = R::CERTIFIED.then(|| Query::new(ray, t_min));
+        let blocks = |p: PrimId| {
+            Some(p) != skip
+                && match &query {
+                    Some(q) => q.hits(&self.prims[p as usize].shape, t_max),
+                    None => self.intersect_prim(p, ray, t_min, t_max).is_some(),
+                }
+        };
         for &p in &self.unbounded {
-            if Some(p) != skip && self.blocks(p, ray, t_min, t_max) {
+            if blocks(p) {
                 return true;
             }
         }
         self.bvh
-            .any_hit(ray, t_min, t_max, |i, _| {
-                let p = self.bounded[i as usize];
-                Some(p) != skip && self.blocks(p, ray, t_min, t_max)
-            })
+            .any_hit(ray, t_min, t_max, |i, _| blocks(self.bounded[i as usize]))
             .is_some()
-    }
-
-    /// Whether primitive `p` has a hit in `(t_min, t_max)`: for a certified precision the
-    /// certified decision alone, with no `t` and no hit record ([`crate::shapes::certified::hits`]).
-    fn blocks(&self, p: PrimId, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
-        if R::CERTIFIED {
-            let shape = &self.prims[p as usize].shape;
-            return crate::shapes::certified::hits(shape, ray, t_min, t_max);
-        }
-        self.intersect_prim(p, ray, t_min, t_max).is_some()
     }
 
     /// The `[[shapes]]` index and within-shape index of a primitive.

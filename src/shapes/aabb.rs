@@ -214,43 +214,94 @@ impl<R: Real> Aabb<R> {
     /// which certainly exist (the closed slabs certainly overlap) when `t_near < t_far` certainly.
     pub(crate) fn exact_roots(&self, ray: &Ray<R>) -> ExactRoots<R> {
         let pt = |x: &R| Interval::point(x.clone());
-        match self.slab_hulls(ray, |b, o, d| &(&pt(b) - &pt(o)) / &pt(d)) {
+        let slab = |b: &R, o: &R, d: &R| &(&pt(b) - &pt(o)) / &pt(d);
+        let hulls = self.fold_slabs(
+            ray,
+            (
+                Interval::point(-R::infinity()),
+                Interval::point(R::infinity()),
+            ),
+            |(near, far): (Interval<R>, Interval<R>), _, near_b, far_b, o, d| {
+                let (t0, t1) = (slab(near_b, o, d), slab(far_b, o, d));
+                (
+                    Interval {
+                        lo: near.lo.max_of(t0.lo),
+                        hi: near.hi.max_of(t0.hi),
+                    },
+                    Interval {
+                        lo: far.lo.min_of(t1.lo),
+                        hi: far.hi.min_of(t1.hi),
+                    },
+                )
+            },
+        );
+        match hulls {
             Some((near, far)) => slab_roots(near, far),
             None => ExactRoots::None,
         }
     }
 
     /// The static filter of the certified intersector ([`crate::shapes::certified`]): the slabs
-    /// of [`Self::exact_roots`] computed plainly, `t̂ = fl(fl(b − o)/d)`, each with a forward
-    /// bound instead of interval division: two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so `|t̂ − T|
-    /// ≤ γ(2)·|T| ≤ γ(4)·|t̂|`, plus `η/2` for a quotient that underflows; each slab is enclosed
-    /// as `[fl(t̂ − e), fl(t̂ + e)]` with `e = fl(6u·|t̂|) + η`, the two units of `u·|t̂|` beyond
-    /// `4u` covering the rounding of `e` and of the endpoints (no outward step). The bound is per
-    /// slab, relative to its own `t̂`: a shadow ray leaving a face has a near slab at `t ≈ 0`
-    /// whose sign must be certain, which a bound scaled by the box's far slab would not give.
-    /// The exact `t_near = maxᵢ` and `t_far = minᵢ` are enclosed by the max and min of the ends
-    /// (both are monotone). An axis with `d = 0` is decided exactly, as there. `weak` drops the
-    /// bounds (test-only variant).
-    pub(crate) fn static_roots(&self, ray: &Ray<R>, weak: bool) -> ExactRoots<R> {
-        let six_u = if weak {
-            R::zero()
-        } else {
-            R::lit(6.0) * R::unit_roundoff()
+    /// of [`Self::exact_roots`] computed plainly, with a forward bound instead of interval
+    /// division. Each slab is `t̂ = fl(fl(b − o)/d)` — two roundings, `t̂ = T(1 + δ₁)(1 + δ₂)`, so
+    /// `|t̂ − T| ≤ γ(2)·|T| ≈ 2u·|t̂|` — or, given `inv_d` ([`reciprocal_direction`], a
+    /// reciprocal per ray instead of a division per slab), `t̂ = fl(fl(b − o)·fl(1/d))`: three
+    /// roundings, `|t̂ − T| ≤ γ(3)·|T| ≤ ½γ(6)·|t̂| ≈ 3u·|t̂|` (the reciprocal is normal, so its
+    /// rounding is relative). Either way plus `η/2` for a result that underflows. A slab is
+    /// enclosed as `[fl(t̂ − e), fl(t̂ + e)]` with `e = fl(6u·|t̂|) + η`: the units of `u·|t̂|`
+    /// beyond the error cover the rounding of `e` and of the endpoints (no outward step), so its
+    /// ends lie beyond `A(t̂) = t̂ − c·|t̂| − η/2` and `B(t̂) = t̂ + c·|t̂| + η/2` with `c = ½γ(6)`,
+    /// both strictly increasing.
+    ///
+    /// Only two slabs get a bound: the largest near `t̂ₖ` and the smallest far one. Why that is
+    /// enough for the exact `t_near = maxᵢ Tᵢ`: every `Tᵢ ≤ B(t̂ᵢ) ≤ B(t̂ₖ) ≤ hiₖ` (B increasing,
+    /// `t̂ᵢ ≤ t̂ₖ`), and `t_near ≥ Tₖ ≥ loₖ`; `t_far` alike with A. The bound stays per slab,
+    /// relative to its own `t̂`: a shadow ray leaving a face has a near slab at `t ≈ 0` whose sign
+    /// must be certain, which one bound scaled by the box's far slab would not give. An axis with
+    /// `d = 0` is decided exactly, as there. `weak` drops the bounds (test-only variant).
+    #[inline(always)]
+    pub(crate) fn static_roots(
+        &self,
+        ray: &Ray<R>,
+        inv_d: Option<&Vec3<R>>,
+        weak: bool,
+    ) -> ExactRoots<R> {
+        // The plain slab distances: the largest near one and the smallest far one. Finite
+        // inputs give no NaN; a quotient overflowed to ±∞ either reaches the finiteness test
+        // below or lies beyond every finite slab on its side, where it changes neither the max
+        // nor the min (and its exact slab, beyond R's range, does not either).
+        let fold = |(near, far): (R, R), t0: R, t1: R| {
+            (
+                if t0 > near { t0 } else { near },
+                if t1 < far { t1 } else { far },
+            )
         };
-        let eta = if weak { R::zero() } else { R::zero().next_up() };
-        let slab = |b: &R, o: &R, d: &R| {
-            let t = (b.clone() - o) / d;
-            let e = six_u.clone() * t.abs() + &eta;
+        let start = (-R::infinity(), R::infinity());
+        let hulls = match inv_d {
+            Some(inv) => self.fold_slabs(ray, start, |acc, axis, near_b, far_b, o, _| {
+                let r = &inv[axis];
+                fold(acc, (near_b.clone() - o) * r, (far_b.clone() - o) * r)
+            }),
+            None => self.fold_slabs(ray, start, |acc, _, near_b, far_b, o, d| {
+                fold(acc, (near_b.clone() - o) / d, (far_b.clone() - o) / d)
+            }),
+        };
+        let Some((near, far)) = hulls else {
+            return ExactRoots::None;
+        };
+        let enclose = |t: R| {
+            if weak {
+                return Interval::point(t);
+            }
+            let e = R::lit(6.0) * R::unit_roundoff() * t.abs() + R::zero().next_up();
             Interval {
                 lo: t.clone() - &e,
                 hi: t + e,
             }
         };
-        let Some((near, far)) = self.slab_hulls(ray, slab) else {
-            return ExactRoots::None;
-        };
-        // A quotient that overflowed (or a NaN, which finite inputs cannot give) decides
-        // nothing; an infinite end left from the start is an axis not constraining.
+        let (near, far) = (enclose(near), enclose(far));
+        // A quotient that overflowed decides nothing; an infinite end left from the start is
+        // an axis not constraining.
         let finite = |x: &R| x.is_finite();
         if near.hi.is_nan() || far.lo.is_nan() || !finite(&near.hi) || !finite(&far.lo) {
             return ExactRoots::NoClaim;
@@ -258,44 +309,66 @@ impl<R: Real> Aabb<R> {
         slab_roots(near, far)
     }
 
-    /// The slab loop of [`Self::exact_roots`] and [`Self::static_roots`]: with `slab(b, o, d)`
-    /// an enclosure of the exact `(b − o)/d`, the enclosures of the exact `t_near = maxᵢ` of the
-    /// near slabs and `t_far = minᵢ` of the far ones (both monotone, so the max and min of the
-    /// ends); an axis with `d = 0` constrains nothing when `o` lies in the closed slab and rules
-    /// every hit out otherwise (`None`), as the oracle decides.
-    fn slab_hulls(
+    /// The slab loop of [`Self::exact_roots`] and [`Self::static_roots`]: `step(acc, axis,
+    /// near_b, far_b, o, d)` folds the near and far planes of each axis with `d ≠ 0` (by the
+    /// sign of `d`) into `acc`; an axis with `d = 0` constrains nothing when `o` lies in the
+    /// closed slab and rules every hit out otherwise (`None`), as the oracle decides. The three
+    /// axes are written out by field, not looped over by index: with a runtime axis every
+    /// `v[axis]` is a match and the loop is not unrolled (a quarter of the certified box
+    /// filter's instructions went to that); inlined, `axis` is a constant at each step.
+    #[inline(always)]
+    fn fold_slabs<A>(
         &self,
         ray: &Ray<R>,
-        slab: impl Fn(&R, &R, &R) -> Interval<R>,
-    ) -> Option<(Interval<R>, Interval<R>)> {
-        let mut near = Interval::point(-R::infinity());
-        let mut far = Interval::point(R::infinity());
-        for axis in 0..3 {
-            let (o, d) = (&ray.o[axis], &ray.d[axis]);
+        acc: A,
+        step: impl Fn(A, usize, &R, &R, &R, &R) -> A,
+    ) -> Option<A> {
+        let axis = |acc: A, axis: usize, min: &R, max: &R, o: &R, d: &R| {
             if d.is_zero() {
-                if *o < self.min[axis] || *o > self.max[axis] {
+                if *o < *min || *o > *max {
                     return None;
                 }
-                continue;
+                return Some(acc);
             }
-            let (near_b, far_b) = if d.is_sign_negative() {
-                (&self.max[axis], &self.min[axis])
+            Some(if d.is_sign_negative() {
+                step(acc, axis, max, min, o, d)
             } else {
-                (&self.min[axis], &self.max[axis])
-            };
-            let t0 = slab(near_b, o, d);
-            let t1 = slab(far_b, o, d);
-            near = Interval {
-                lo: near.lo.max_of(t0.lo),
-                hi: near.hi.max_of(t0.hi),
-            };
-            far = Interval {
-                lo: far.lo.min_of(t1.lo),
-                hi: far.hi.min_of(t1.hi),
-            };
-        }
-        Some((near, far))
+                step(acc, axis, min, max, o, d)
+            })
+        };
+        let (o, d, lo, hi) = (&ray.o, &ray.d, &self.min, &self.max);
+        let acc = axis(acc, 0, &lo.x, &hi.x, &o.x, &d.x)?;
+        let acc = axis(acc, 1, &lo.y, &hi.y, &o.y, &d.y)?;
+        axis(acc, 2, &lo.z, &hi.z, &o.z, &d.z)
     }
+}
+
+/// A ray's [`reciprocal_direction`], computed when a box first asks for it (a ray that meets no
+/// box pays nothing) and then shared by all its candidates.
+pub(crate) struct Reciprocals<R: Real>(std::cell::OnceCell<Option<Vec3<R>>>);
+
+impl<R: Real> Reciprocals<R> {
+    /// Not yet computed.
+    pub(crate) fn new() -> Self {
+        Reciprocals(std::cell::OnceCell::new())
+    }
+
+    /// The reciprocals of `d` (the same direction at every call).
+    pub(crate) fn of(&self, d: &Vec3<R>) -> Option<&Vec3<R>> {
+        self.0.get_or_init(|| reciprocal_direction(d)).as_ref()
+    }
+}
+
+/// `1/d` per component, for [`Aabb::static_roots`]: `Some` when every reciprocal of a non-zero
+/// component is finite and normal (at least `η/ε`, the smallest normal magnitude), so that its
+/// rounding error is relative, as that bound assumes. A zero component's `∞` is never used
+/// (its axis is decided exactly). Always `Some` for an `f32` direction widened to `f64`, whose
+/// reciprocals lie within `(2⁻¹²⁸, 2¹⁴⁹]`.
+fn reciprocal_direction<R: Real>(d: &Vec3<R>) -> Option<Vec3<R>> {
+    let min_normal = R::zero().next_up() / R::epsilon();
+    let inv = d.map(|c| R::one() / c);
+    let normal = |c: &R, r: &R| c.is_zero() || (r.is_finite() && r.abs() >= min_normal);
+    (normal(&d.x, &inv.x) && normal(&d.y, &inv.y) && normal(&d.z, &inv.z)).then_some(inv)
 }
 
 /// The entry and exit of a box from the enclosures of its exact `t_near` and `t_far`: an empty

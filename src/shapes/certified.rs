@@ -59,6 +59,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
+use super::aabb::Reciprocals;
 use super::plane::static_plane;
 use super::{
     interval_vec, unit_normal, Aabb, Decided, ExactRoots, Hit, Shape, ShapeKind, Triangle, Verdict,
@@ -314,6 +315,12 @@ pub struct Query<'a, R: Real> {
     valid: bool,
     wide_ray: Ray<R::Wide>,
     wide_t_min: R::Wide,
+    /// The direction's reciprocals in `R`, for the box filter of a decision alone
+    /// ([`Query::hits`]); once per ray (when a box first asks), so that the box filter
+    /// multiplies instead of dividing six times per box.
+    inv_d: Reciprocals<R>,
+    /// The widened direction's reciprocals, for the box filter in `R::Wide`.
+    wide_inv_d: Reciprocals<R::Wide>,
 }
 
 impl<'a, R: Real> Query<'a, R> {
@@ -327,6 +334,8 @@ impl<'a, R: Real> Query<'a, R> {
             valid: ray.is_valid(),
             wide_ray: Ray::new(w(&ray.o), w(&ray.d)),
             wide_t_min: t_min.to_wide(),
+            inv_d: Reciprocals::new(),
+            wide_inv_d: Reciprocals::new(),
         }
     }
 
@@ -346,10 +355,26 @@ impl<'a, R: Real> Query<'a, R> {
         t.map(|(t, _)| t).filter(|t| self.ray.at(t).is_finite())
     }
 
+    /// [`hits`] of `shape` for this ray in `(t_min, t_max)`.
+    #[must_use]
+    pub fn hits(&self, shape: &Shape<R>, t_max: &R) -> bool {
+        self.hits_with(Weakness::None, shape, t_max)
+    }
+
+    fn hits_with(&self, weak: Weakness, shape: &Shape<R>, t_max: &R) -> bool {
+        if !self.valid {
+            return false;
+        }
+        let (hit, decided) = certified_decision(weak, shape, self, t_max);
+        count(shape.kind(), decided, None);
+        hit
+    }
+
     /// The query with its range's upper end `t_max`, widened.
     fn widened(&self, t_max: &R) -> Widened<'_, R> {
         Widened {
             ray: &self.wide_ray,
+            inv_d: &self.wide_inv_d,
             t_min: &self.wide_t_min,
             t_max: t_max.to_wide(),
         }
@@ -368,7 +393,7 @@ pub fn hit_at<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
 /// `nearest_t(..).is_some()` only for an exact hit whose `t` rounds beyond `R`'s range.)
 #[must_use]
 pub fn hits<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t_min: &R, t_max: &R) -> bool {
-    hits_with(Weakness::None, shape, ray, t_min, t_max)
+    Query::new(ray, t_min).hits(shape, t_max)
 }
 
 /// [`hits`] or one of its deliberately weakened variants (tests only): `NoBound` trusts the
@@ -383,27 +408,25 @@ pub fn hits_with<R: Real>(
     t_min: &R,
     t_max: &R,
 ) -> bool {
-    if !ray.is_valid() {
-        return false;
-    }
-    let (hit, decided) = certified_decision(weak, shape, ray, t_min, t_max);
-    count(shape.kind(), decided, None);
-    hit
+    Query::new(ray, t_min).hits_with(weak, shape, t_max)
 }
 
 /// The stages of [`certified_t`] for the decision alone.
 fn certified_decision<R: Real>(
     weak: Weakness,
     shape: &Shape<R>,
-    ray: &Ray<R>,
-    t_min: &R,
+    q: &Query<'_, R>,
     t_max: &R,
 ) -> (bool, Stage) {
+    let (ray, t_min) = (q.ray, q.t_min);
     // Stage 1 in R, before anything is widened: no t is needed, so a filter in R that decides
     // is enough — the static one (sound in any correctly rounded R; in f32 it decides every
     // query whose margin exceeds a few f32 roundoffs, nearly all occlusion tests), else the
     // filter in R of triangles and quadrics.
-    if let Some(hit) = static_verdict(weak, shape, ray, t_min, t_max).and_then(|v| v.decision()) {
+    let inv_d = Some(&q.inv_d);
+    if let Some(hit) = static_verdict_as(weak, shape, R::clone, ray, inv_d, t_min, t_max)
+        .and_then(|v| v.decision())
+    {
         return (hit, Stage::Filter);
     }
     let static_wide = has_static_filter::<R::Wide>(shape);
@@ -415,7 +438,6 @@ fn certified_decision<R: Real>(
     if weak == Weakness::NoFallback {
         return (plain_t(shape, ray, t_min, t_max).is_some(), Stage::Filter);
     }
-    let q = Query::new(ray, t_min);
     let w = q.widened(t_max);
     if static_wide {
         if let Some(hit) = w.static_verdict(weak, shape).and_then(|v| v.decision()) {
@@ -433,6 +455,7 @@ fn certified_decision<R: Real>(
 /// widened shape, [`widen_shape`], built only when it runs) evaluate.
 struct Widened<'q, R: Real> {
     ray: &'q Ray<R::Wide>,
+    inv_d: &'q Reciprocals<R::Wide>,
     t_min: &'q R::Wide,
     t_max: R::Wide,
 }
@@ -440,7 +463,15 @@ struct Widened<'q, R: Real> {
 impl<R: Real> Widened<'_, R> {
     /// The static filter in `R::Wide` ([`static_verdict_as`]).
     fn static_verdict(&self, weak: Weakness, shape: &Shape<R>) -> Option<Verdict<R::Wide>> {
-        static_verdict_as(weak, shape, R::to_wide, self.ray, self.t_min, &self.t_max)
+        static_verdict_as(
+            weak,
+            shape,
+            R::to_wide,
+            self.ray,
+            Some(self.inv_d),
+            self.t_min,
+            &self.t_max,
+        )
     }
 
     /// Stage 2's interval filter in `R::Wide` on the widened shape ([`verdict`]).
@@ -540,7 +571,7 @@ fn certified_t<R: Real>(
     (exact_t(), decided.unwrap_or(Stage::Exact))
 }
 
-/// Whether [`static_verdict`] answers for `shape` in `S`: spheres, planes, discs and boxes, when
+/// Whether [`static_verdict_as`] answers for `shape` in `S`: spheres, planes, discs and boxes, when
 /// `S` rounds correctly (the one place that says which kinds have a static filter).
 fn has_static_filter<S: Real>(shape: &Shape<impl Real>) -> bool {
     Tracked::<S>::applies()
@@ -551,27 +582,18 @@ fn has_static_filter<S: Real>(shape: &Shape<impl Real>) -> bool {
 }
 
 /// The static filter ([`crate::real::Tracked`] bounds) of spheres, planes, discs and boxes, in
-/// `S` (`R::Wide` on the widened query for a `t`; `R` itself first for a decision alone);
-/// `None` for the other kinds and when the bounds do not apply to `S` (arithmetic not
-/// correctly rounded).
-fn static_verdict<S: Real>(
-    weak: Weakness,
-    shape: &Shape<S>,
-    ray: &Ray<S>,
-    t_min: &S,
-    t_max: &S,
-) -> Option<Verdict<S>> {
-    static_verdict_as(weak, shape, S::clone, ray, t_min, t_max)
-}
-
-/// [`static_verdict`] in `S` for a shape in `R` whose parts `conv` converts exactly to `S`
-/// ([`Real::to_wide`] for the widened query): only the primitive's own parts are converted,
-/// no [`Shape`] in `S` is built (this is on the path of every query).
+/// `S` (`R::Wide` on the widened query for a `t`; `R` itself first for a decision alone), for
+/// a shape in `R` whose parts `conv` converts exactly to `S` ([`Real::to_wide`] for the widened
+/// query, `R::clone` in `R`): only the primitive's own parts are converted, no [`Shape`] in `S`
+/// is built (this is on the path of every query). `inv_d`: the ray's reciprocals
+/// ([`Reciprocals`]) for the box's slabs, else they divide. `None` for
+/// the other kinds and when the bounds do not apply to `S` (arithmetic not correctly rounded).
 fn static_verdict_as<R: Real, S: Real>(
     weak: Weakness,
     shape: &Shape<R>,
     conv: impl Fn(&R) -> S,
     ray: &Ray<S>,
+    inv_d: Option<&Reciprocals<S>>,
     t_min: &S,
     t_max: &S,
 ) -> Option<Verdict<S>> {
@@ -591,7 +613,7 @@ fn static_verdict_as<R: Real, S: Real>(
             min: v(&b.min),
             max: v(&b.max),
         }
-        .static_roots(ray, weak)
+        .static_roots(ray, inv_d.and_then(|r| r.of(&ray.d)), weak)
         .verdict(t_min, t_max),
         Shape::Plane(p) => {
             let h = static_plane(&v(&p.normal), &v(&p.point), ray, weak);
@@ -645,11 +667,14 @@ pub enum StaticAnswer<S: Real> {
     Undecided,
 }
 
-/// [`StaticAnswer`] of the static filter in `S` (`no_bound`: the weakened variant).
+/// [`StaticAnswer`] of the static filter in `S` (`no_bound`: the weakened variant;
+/// `reciprocal`: the box's slabs by the ray's reciprocals where [`Query`] has them, else by
+/// division).
 #[doc(hidden)]
 #[must_use]
 pub fn static_answer<S: Real>(
     no_bound: bool,
+    reciprocal: bool,
     shape: &Shape<S>,
     ray: &Ray<S>,
     t_min: &S,
@@ -660,7 +685,8 @@ pub fn static_answer<S: Real>(
     } else {
         Weakness::None
     };
-    match static_verdict(weak, shape, ray, t_min, t_max) {
+    let inv_d = reciprocal.then(Reciprocals::new);
+    match static_verdict_as(weak, shape, S::clone, ray, inv_d.as_ref(), t_min, t_max) {
         None => StaticAnswer::NotApplicable,
         Some(Verdict::Miss) => StaticAnswer::Miss,
         Some(Verdict::Hit(t)) => StaticAnswer::Hit(t.lo, t.hi),
