@@ -38,6 +38,20 @@ pub enum OffsetStrategy {
 }
 
 impl OffsetStrategy {
+    /// The strategy's place in [`Self::ALL`] (an epsilon of any size in the epsilon's place): a
+    /// fixed order, for ties.
+    #[must_use]
+    pub fn rank(self) -> usize {
+        match self {
+            OffsetStrategy::None => 0,
+            OffsetStrategy::Epsilon(_) => 1,
+            OffsetStrategy::Scaled => 2,
+            OffsetStrategy::ErrorBound => 3,
+            OffsetStrategy::IntOffset => 4,
+            OffsetStrategy::SkipSelf => 5,
+        }
+    }
+
     /// Every strategy (with the default epsilon), in table order.
     pub const ALL: [OffsetStrategy; 6] = [
         OffsetStrategy::None,

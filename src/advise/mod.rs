@@ -13,8 +13,9 @@
 //! 3. **offsets**: each other strategy of [`OffsetStrategy::ALL`] with the base's formulations
 //!    (only when the integrator spawns shadow or secondary rays; else the offset is unused);
 //! 4. **composed**: per kind the cheapest formulation with no geometric failure on shapes of
-//!    that kind, with the cheapest offset without self-hits — measured like the others (so the
-//!    composition is checked, not assumed).
+//!    that kind, with the cheapest offset without self-hits (costs within [`COST_MARGIN`] equal,
+//!    the fixed order of [`preference`] deciding among equals) — measured like the others (so
+//!    the composition is checked, not assumed).
 //!
 //! The rungs are explored in increasing cost of their base; once a candidate has passed, rungs
 //! whose base costs more than [`EXPLORE_FACTOR`] times it are not explored (listed as skipped;
@@ -24,7 +25,8 @@
 //! ## The choice
 //! The cheapest measured candidate (time per ray) with no failing property ([`Property`]) whose
 //! verification passes, costs within [`COST_MARGIN`] of each other counting as equal and the
-//! narrower precision then preferred ([`preference`]): the caller's `verify` renders it through the same path as the printed
+//! narrower precision, then a fixed order of formulations and offsets, deciding among equals
+//! ([`preference`]): the caller's `verify` renders it through the same path as the printed
 //! `raycheck render` command (the command line parsed back) on a grid twice as fine, and
 //! re-checks every property; a failed verification moves on to the next candidate.
 
@@ -317,7 +319,10 @@ pub const EXPLORE_FACTOR: f64 = 2.0;
 /// The passing rows in order of preference: repeatedly, among the remaining rows within
 /// [`COST_MARGIN`] of the cheapest, the one of fewest significand bits, then a plain rung
 /// before a certified one of the same bits (what passes without certification does not need
-/// it), then the cheapest.
+/// it), then the first in a fixed order — formulations, then offset, each in its list's order
+/// ([`IntersectConfig`]'s order, [`OffsetStrategy::rank`]). Why not the cheapest among those:
+/// costs within the margin are equal as far as the timing can tell, so picking the cheapest
+/// would let timing noise (another load, another machine) change the advice from run to run.
 #[must_use]
 pub fn preference(rows: &[Row]) -> Vec<usize> {
     let mut left: Vec<usize> = (0..rows.len())
@@ -332,11 +337,10 @@ pub fn preference(rows: &[Row]) -> Vec<usize> {
             .iter()
             .enumerate()
             .take_while(|(_, &i)| ns(i) <= limit)
-            .min_by(|(_, &a), (_, &b)| {
-                let p = |i: usize| rows[i].candidate.precision;
-                (p(a).bits(), p(a).certified())
-                    .cmp(&(p(b).bits(), p(b).certified()))
-                    .then(ns(a).total_cmp(&ns(b)))
+            .min_by_key(|(_, &i)| {
+                let c = &rows[i].candidate;
+                let p = c.precision;
+                (p.bits(), p.certified(), c.config, c.offset.rank())
             })
             .unwrap_or((0, &fastest));
         out.push(left.remove(k));
@@ -449,16 +453,23 @@ impl Search<'_> {
                 offsets.push(self.measure(Candidate { offset: o, ..b }, Stage::Offset));
             }
         }
-        // Stage 4: the cheapest clean formulation per kind and the cheapest clean offset.
+        // Stage 4: the cheapest clean formulation per kind and the cheapest clean offset, costs
+        // within COST_MARGIN counting as equal and the fixed order deciding among equals (as
+        // in `preference`, so that timing noise does not change what is composed).
         let cheapest = |rows: &[usize], ok: &dyn Fn(&Metrics) -> bool| -> Option<usize> {
-            rows.iter()
+            let ns = |i: usize| self.rows[i].metrics.ns_per_ray;
+            let clean: Vec<usize> = rows
+                .iter()
                 .copied()
                 .filter(|&i| ok(&self.rows[i].metrics))
-                .min_by(|&a, &c| {
-                    self.rows[a]
-                        .metrics
-                        .ns_per_ray
-                        .total_cmp(&self.rows[c].metrics.ns_per_ray)
+                .collect();
+            let fastest = clean.iter().map(|&i| ns(i)).min_by(f64::total_cmp)?;
+            clean
+                .into_iter()
+                .filter(|&i| ns(i) <= fastest * (1.0 + COST_MARGIN))
+                .min_by_key(|&i| {
+                    let c = &self.rows[i].candidate;
+                    (c.config, c.offset.rank())
                 })
         };
         let mut config = b.config;
@@ -698,5 +709,61 @@ impl Advice {
                 ))
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::SphereMethod;
+
+    fn row(precision: Precision, sphere: SphereMethod, ns_per_ray: f64) -> Row {
+        Row {
+            candidate: Candidate {
+                precision,
+                config: IntersectConfig {
+                    sphere,
+                    ..IntersectConfig::default()
+                },
+                offset: OffsetStrategy::ErrorBound,
+            },
+            stage: Stage::Formulation,
+            metrics: Metrics {
+                ns_per_ray,
+                ..Metrics::default()
+            },
+            verification: None,
+        }
+    }
+
+    /// Costs within the margin count as equal: which of two such candidates is measured
+    /// cheaper must not change the preference (timing noise would change the advice), while
+    /// fewer bits still win within the margin and a candidate beyond it comes later.
+    #[test]
+    fn timing_noise_within_the_margin_does_not_change_the_preference() {
+        use SphereMethod::{Algebraic, Geometric, Haines};
+        let order = |rows: &[Row]| -> Vec<(Precision, SphereMethod)> {
+            preference(rows)
+                .into_iter()
+                .map(|i| (rows[i].candidate.precision, rows[i].candidate.config.sphere))
+                .collect()
+        };
+        let a = [
+            row(Precision::F32, Haines, 100.0),
+            row(Precision::F32, Geometric, 110.0),
+            row(Precision::F64, Algebraic, 95.0),
+            row(Precision::F32, Algebraic, 300.0),
+        ];
+        let mut b = a.clone();
+        b[0].metrics.ns_per_ray = 112.0;
+        b[1].metrics.ns_per_ray = 99.0;
+        let expected = vec![
+            (Precision::F32, Geometric),
+            (Precision::F32, Haines),
+            (Precision::F64, Algebraic),
+            (Precision::F32, Algebraic),
+        ];
+        assert_eq!(order(&a), expected);
+        assert_eq!(order(&b), expected);
     }
 }

@@ -420,7 +420,18 @@ fn print_advice(advice: &Advice, scene: &str, integrator: Option<IntegratorKind>
                     k + 1
                 ),
                 None => {
-                    "passes, but within the cost margin of the choice, which has fewer bits".into()
+                    let (p, q) = (
+                        r.candidate.precision,
+                        advice.choice.map(|c| advice.rows[c].candidate.precision),
+                    );
+                    let which = match q {
+                        Some(q) if q.bits() < p.bits() => "which has fewer bits",
+                        Some(q) if q.bits() == p.bits() && q.certified() != p.certified() => {
+                            "which is the plain rung of the same bits"
+                        }
+                        _ => "which comes first in the fixed order of formulations and offsets",
+                    };
+                    format!("passes, but within the cost margin of the choice, {which}")
                 }
             });
         }

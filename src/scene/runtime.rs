@@ -20,8 +20,9 @@ use super::{AreaLight, Camera, Geometry, Light, LoadedScene, Material, WhittedDe
 /// Index of a primitive in [`Scene::prims`].
 pub type PrimId = u32;
 
-/// Which formulation each primitive kind is intersected with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which formulation each primitive kind is intersected with. Ordered field by field, each in
+/// its formulation list's order (a fixed order for ties, as `raycheck advise` breaks them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct IntersectConfig {
     /// Sphere formulation.
     pub sphere: SphereMethod,
