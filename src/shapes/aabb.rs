@@ -354,8 +354,14 @@ impl<R: Real> Reciprocals<R> {
     }
 
     /// The reciprocals of `d` (the same direction at every call).
+    #[inline]
     pub(crate) fn of(&self, d: &Vec3<R>) -> Option<&Vec3<R>> {
-        self.0.get_or_init(|| reciprocal_direction(d)).as_ref()
+        // Not `get_or_init`, whose first call goes through a cold, out-of-line path: here the
+        // first call is the common one (a lone query, a ray meeting one box).
+        if self.0.get().is_none() {
+            let _ = self.0.set(reciprocal_direction(d));
+        }
+        self.0.get().and_then(Option::as_ref)
     }
 }
 
