@@ -9,7 +9,7 @@
 //! per precision:
 //! 1. **base**: the scene's own formulations and offset;
 //! 2. **formulations**: each other formulation of each kind present, one kind at a time, the
-//!    others at the base's;
+//!    others at the base's (none on a certified rung, which ignores formulations);
 //! 3. **offsets**: each other strategy of [`OffsetStrategy::ALL`] with the base's formulations
 //!    (only when the integrator spawns shadow or secondary rays; else the offset is unused);
 //! 4. **composed**: per kind the cheapest formulation with no geometric failure on shapes of
@@ -205,8 +205,8 @@ pub fn method_name(f: Formulation) -> String {
     name.split_once('/').map_or(name, |(_, m)| m).to_string()
 }
 
-/// The flags of a candidate, in command-line order: `precision`, one per kind present,
-/// `offset`, and `integrator` when given.
+/// The flags of a candidate, in command-line order: `precision`, one per kind present (none
+/// for a certified precision, which ignores them), `offset`, and `integrator` when given.
 #[must_use]
 pub fn choice_flags(
     cand: &Candidate,
@@ -217,6 +217,11 @@ pub fn choice_flags(
     if let Some(i) = integrator {
         out.push(("integrator".into(), i.to_string()));
     }
+    let kinds = if cand.precision.certified() {
+        &[]
+    } else {
+        kinds
+    };
     for &k in kinds {
         out.push((kind_flag(k), method_name(formulation_of(&cand.config, k))));
     }
@@ -435,6 +440,10 @@ impl Search<'_> {
     /// Stages 2–4 for one precision, from its base row.
     fn explore(&mut self, base: usize, kinds: &[ShapeKind], vary_offsets: bool) {
         let b = self.rows[base].candidate;
+        // A certified rung answers with its own intersector whatever formulation is asked for
+        // (`Real::CERTIFIED`): varying them would only measure the same geometry again, and
+        // let timing noise pick a formulation flag that does nothing.
+        let kinds = if b.precision.certified() { &[] } else { kinds };
         let mut per_kind: Vec<(ShapeKind, Vec<usize>)> = Vec::new();
         for &k in kinds {
             let mut rows = vec![base];
@@ -734,6 +743,24 @@ mod tests {
             },
             verification: None,
         }
+    }
+
+    /// A certified precision ignores formulations: its advised command names none.
+    #[test]
+    fn a_certified_choice_names_no_formulation() {
+        use crate::shapes::SphereMethod::Haines;
+        let kinds = [ShapeKind::Sphere, ShapeKind::Plane];
+        let names = |p: Precision| -> Vec<String> {
+            choice_flags(&row(p, Haines, 1.0).candidate, &kinds, None)
+                .into_iter()
+                .map(|(f, _)| f)
+                .collect()
+        };
+        assert_eq!(names(Precision::Adaptive), ["precision", "offset"]);
+        assert_eq!(
+            names(Precision::F32),
+            ["precision", "sphere", "plane", "offset"]
+        );
     }
 
     /// Costs within the margin count as equal: which of two such candidates is measured
