@@ -600,7 +600,7 @@ pub fn advise(
 }
 
 /// Re-checks a configuration on `loaded` (its camera sized for the verification) against a
-/// fresh ground truth: every property measured again ([`measure`]).
+/// fresh ground truth: every property measured again ([`measure()`]).
 ///
 /// # Errors
 /// [`AdviseError::Pool`] when the timing render's pool cannot be built.

@@ -1,5 +1,5 @@
 //! The `raycheck` command line: one module per subcommand, one error type ([`CliError`]), one
-//! way to print (stdout through [`say!`], which ignores a closed stdout; errors as
+//! way to print (stdout through `say!`, which ignores a closed stdout; errors as
 //! `raycheck: error: …` on stderr with exit status 2). The work lives in the library; these
 //! modules parse flags, call it and print.
 //!

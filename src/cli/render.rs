@@ -32,8 +32,8 @@ pub struct RenderArgs {
     // Help generated from the integrator list: "Integrator: whitted, aov, direct or path".
     #[arg(long, help = format!("Integrator: {}", IntegratorKind::choices()))]
     pub integrator: Option<IntegratorKind>,
-    /// Offset strategy for secondary rays: none, epsilon[:E], scaled, error-bound, int-offset,
-    /// skip-self.
+    /// Offset strategy for secondary rays: none, epsilon (or epsilon:E, E the distance),
+    /// scaled, error-bound, int-offset, skip-self.
     #[arg(long)]
     pub offset: Option<OffsetStrategy>,
     /// Samples per pixel (1 = exact pixel centres).

@@ -123,7 +123,7 @@ impl ExactT {
     /// Rationals compare directly, a root with a rational by [`QuadraticRoot::cmp_rational`].
     /// Two roots `x = p₁ + q₁√Δ₁` and `y = p₂ + q₂√Δ₂` (`p = −b/2a`, `q = ±1/2a`): the sign of
     /// `x − y = A + B√Δ₁ + C√Δ₂` with `A = p₁ − p₂`, `B = q₁`, `C = −q₂` is decided by squaring
-    /// ([`sign_of_root_sum`]): `u = A + B√Δ₁` and `v = C√Δ₂` have known signs; when they differ,
+    /// (`sign_of_root_sum`): `u = A + B√Δ₁` and `v = C√Δ₂` have known signs; when they differ,
     /// `sign(u + v) = sign(u)·sign(u² − v²)` and `u² − v² = (A² + B²Δ₁ − C²Δ₂) + 2AB√Δ₁` is
     /// again of the one-root form. No enclosure, no precision to choose: exact.
     #[must_use]

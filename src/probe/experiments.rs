@@ -518,7 +518,7 @@ fn box_t_range(o: &Q3, d: &Q3, p: &Q3, e: &Q3) -> Option<(Option<Rational>, Opti
 /// [`exact_hit_parameter`].
 ///
 /// No rounding anywhere: the box's points on the ray form a parameter interval with rational
-/// ends ([`box_t_range`]), and `t_exact` — rational, or a quadratic irrational for spheres and
+/// ends (`box_t_range`), and `t_exact` — rational, or a quadratic irrational for spheres and
 /// quadrics — is compared with those ends exactly ([`ExactT::cmp_rational`]: the sign of a
 /// quadratic at a rational, with the root's side of the vertex). A point on the ray lies in the
 /// box iff its parameter lies in that interval, so this decides containment of the exact point.

@@ -371,7 +371,7 @@ fn fused<R: Real>(
 }
 
 /// The contract of a [`Rounding::Bounded`] type with the bounds `b` and a grid of `bits` bits:
-/// the grid clauses of [`check_grid`]; `unit_roundoff` at least every relative bound; each
+/// the grid clauses of `check_grid`; `unit_roundoff` at least every relative bound; each
 /// operation within its bound and every result canonical ([`measure_bounded`], 4000 operand
 /// sets), the fused [`Real::dot3`] and [`Real::mul_sub_mul`] within theirs (at most `γ(3)`
 /// and `γ(2)`), symmetric in each product's factors, `mul_sub_mul` odd under swapping its

@@ -204,7 +204,7 @@ impl<R: Real> Aabb<R> {
     /// `o_i` lies in the closed slab and rules every hit out otherwise (as the oracle decides).
     /// The exact `t_near = max_i` and `t_far = min_i` are enclosed by the max and min of the
     /// endpoints (both are monotone). When an exact hit exists `t_near ≤ t_far`, in increasing
-    /// order for [`super::nearest_exact_root`]: entry if in range, else exit (a ray from inside).
+    /// order for `nearest_exact_root`: entry if in range, else exit (a ray from inside).
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
         self.exact_roots(ray).enclosure(t_min, t_max)

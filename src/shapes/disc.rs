@@ -69,7 +69,7 @@ impl<R: Real> Disc<R> {
     }
 
     /// The nearest hit in `(t_min, t_max)` with formulation `m`: `t` from the supporting plane
-    /// ([`super::plane::intersect_plane`]), then `|p − c|² ≤ r²`. Parallel rays (`n·d = 0`)
+    /// (`plane::intersect_plane`), then `|p − c|² ≤ r²`. Parallel rays (`n·d = 0`)
     /// return `None`, as for the plane.
     #[must_use]
     pub fn intersect(&self, m: DiscMethod, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
@@ -100,7 +100,7 @@ impl<R: Real> Disc<R> {
     }
 
     /// An enclosure of the exact parameter at which `ray` meets the disc's supporting plane
-    /// `n·(x − c) = 0` ([`super::plane::exact_plane_t`]); the exact hit point of a disc hit is that
+    /// `n·(x − c) = 0` (`plane::exact_plane_t`); the exact hit point of a disc hit is that
     /// plane point (the rim test decides hit or miss, not where).
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>) -> Interval<R> {

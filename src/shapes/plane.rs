@@ -107,7 +107,7 @@ impl<R: Real> Plane<R> {
 
     /// An enclosure of the exact parameter at which `ray` meets the represented plane
     /// `n·(x − p₀) = 0`: `n·(p₀ − o) / n·d` in interval arithmetic from the exact `n`, `p₀`, `o`,
-    /// `d` ([`super::plane_t_enclosure`]). The same for both formulations: it encloses the exact
+    /// `d` (`plane_t_enclosure`). The same for both formulations: it encloses the exact
     /// `t`, not either formulation's rounding of it, so Hesse's cancellation far from the origin
     /// shows as the distance from its `t` to this enclosure (honestly large), not as a wider box.
     #[must_use]

@@ -365,7 +365,7 @@ impl<R: Real> Quadric<R> {
     /// Their exact order is proven by disjoint enclosures; overlapping ones are merged into
     /// their hull (the exact hit is one of them). Each candidate's clip test is decided on the
     /// enclosure of its points `o + T·d` (inside, outside, or undecided), and
-    /// [`super::nearest_exact_root`] keeps every root the exact hit can be.
+    /// `nearest_exact_root` keeps every root the exact hit can be.
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
         self.exact_roots(ray).enclosure(t_min, t_max)

@@ -215,7 +215,7 @@ impl<R: Real> Sphere<R> {
     /// `q = b' + sign(b')·√Δ'` (no cancellation) when the sign of `b'` is certain, else
     /// `(b' ∓ √Δ')/a` directly; either way an exact identity, enclosed. With `a > 0` the smaller
     /// exact root is `(b' − √Δ')/a`, so the pair is in increasing order and
-    /// [`super::nearest_exact_root`] picks the one the oracle reports.
+    /// `nearest_exact_root` picks the one the oracle reports.
     #[must_use]
     pub fn exact_t_enclosure(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Interval<R>> {
         self.exact_roots(ray).enclosure(t_min, t_max)

@@ -9,11 +9,11 @@
 //! - [`mesh`]: closed test meshes with a known inside (jittered spheres, the cube, random
 //!   tetrahedra and convex polyhedra) and exact insideness tests.
 //! - [`aims`]: rays from inside a mesh aimed exactly at its vertices and edges, or grazing it.
-//! - [`strategies`] (feature `testkit`): the proptest strategies and the seeded runner of the
+//! - `strategies` (feature `testkit`): the proptest strategies and the seeded runner of the
 //!   property suites.
 //! - [`queries`]: the one seeded query generator (random primitives at a magnitude, hard
 //!   triangle cases); [`survey`]: the one ULP-survey engine over formulations × precisions.
-//! - [`fuzz`] (feature `testkit`): the fuzz targets' decoders and exact judges, split by concern.
+//! - `fuzz` (feature `testkit`): the fuzz targets' decoders and exact judges, split by concern.
 
 pub mod aims;
 #[cfg(feature = "testkit")]

@@ -487,7 +487,7 @@ fn grazing_target(
 }
 
 /// A query of [`Family::Grazing`]: a primitive of `kind` near `offset` and a ray meeting it at a
-/// point `p` of its surface ([`grazing_target`]) under `angle` (radians, `(0, π/2]`) to the
+/// point `p` of its surface (`grazing_target`) under `angle` (radians, `(0, π/2]`) to the
 /// tangent plane there.
 ///
 /// The unit direction is `d̂ = cos θ·τ − sin θ·n` (a random unit tangent `τ`, into the surface

@@ -6,7 +6,7 @@
 //! `Mp<24>` round it to 24 bits, `f64` and every wider MPFR width take it exactly), and the oracle
 //! answers for that very representation. The oracle is the costly part, so one query's answers
 //! are shared by the representations that hold the same values (checked per query, not assumed
-//! per type: see [`OracleCache`]); what is measured is the same as asking the oracle every time.
+//! per type: see `OracleCache`); what is measured is the same as asking the oracle every time.
 
 use rayon::prelude::*;
 

@@ -1,10 +1,10 @@
 //! The **offsets** section: what each spawn-ray offset strategy costs and buys, in three parts.
 //!
-//! 1. [`rehits`]: the re-hit rate of every strategy per precision, over all formulations and per
+//! 1. `rehits`: the re-hit rate of every strategy per precision, over all formulations and per
 //!    primitive kind, read from the probe's rows ([`crate::probe::table::probe`]).
-//! 2. [`leaks`]: the smallest gap between two parallel surfaces each strategy handles (the light
+//! 2. `leaks`: the smallest gap between two parallel surfaces each strategy handles (the light
 //!    does not leak through), from the one gap engine ([`crate::probe::gaps`]).
-//! 3. [`gallery`]: the far-from-origin scene rendered with the Whitted integrator per strategy ×
+//! 3. `gallery`: the far-from-origin scene rendered with the Whitted integrator per strategy ×
 //!    precision, with each render's shadow self-hit rate.
 //!
 //! Sizes: [`Sizes::quick`] (the whole section in well under 30 s on 2 cores) or [`Sizes::full`];
