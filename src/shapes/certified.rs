@@ -586,8 +586,8 @@ fn has_static_filter<S: Real>(shape: &Shape<impl Real>) -> bool {
 /// a shape in `R` whose parts `conv` converts exactly to `S` ([`Real::to_wide`] for the widened
 /// query, `R::clone` in `R`): only the primitive's own parts are converted, no [`Shape`] in `S`
 /// is built (this is on the path of every query). `inv_d`: the ray's reciprocals
-/// ([`Reciprocals`]) for the box's slabs, else they divide. `None` for
-/// the other kinds and when the bounds do not apply to `S` (arithmetic not correctly rounded).
+/// ([`Reciprocals`]) for the box's slabs, else they divide. `None` for the other kinds and when
+/// the bounds do not apply to `S` (arithmetic not correctly rounded).
 fn static_verdict_as<R: Real, S: Real>(
     weak: Weakness,
     shape: &Shape<R>,
