@@ -67,6 +67,10 @@ impl Real for Adaptive {
         Adaptive(self.0.mul_add(a.0, b.0))
     }
     #[inline]
+    fn product_error(a: &Self, b: &Self, p: &Self) -> Self {
+        Adaptive(<f32 as Real>::product_error(&a.0, &b.0, &p.0))
+    }
+    #[inline]
     fn next_up(&self) -> Self {
         Adaptive(self.0.next_up())
     }

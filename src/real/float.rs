@@ -29,8 +29,27 @@ pub fn rational_to_f64(q: &Rational) -> f64 {
     f.to_f64()
 }
 
+/// `a·b − RN(a·b)` for `f32` operands, computed in `f64`: the same bits as the fused
+/// `fma(a, b, −p)`, without an FMA (which, without `target-feature=+fma`, is a call to a
+/// software `fmaf`). Why it is exact: `a·b` has at most 48 significant bits and its exponent is
+/// within `f64`'s range (`2⁻²⁹⁸ … 2²⁵⁶`), so it is exact in `f64`; `p = RN₃₂(a·b)` lies on a grid
+/// no finer than `a·b`'s last bit and within half an `f32` ulp of it, so `a·b − p` fits in 48
+/// bits and is exact too; the one rounding left, to `f32`, is the FMA's own. (`p = ±∞` gives
+/// `∓∞` both ways.)
+#[inline]
+fn f32_product_error(a: f32, b: f32, p: f32) -> f32 {
+    (f64::from(a) * f64::from(b) - f64::from(p)) as f32
+}
+
+/// `a·b − p` by the FMA (`f64`: no wider hardware type to compute it in).
+#[inline]
+fn f64_product_error(a: f64, b: f64, p: f64) -> f64 {
+    a.mul_add(b, -p)
+}
+
 macro_rules! impl_real_for_ieee {
-    ($t:ty, $bits_ty:ty, $name:literal, $wide:ty, $to_wide:expr, $from_wide:expr, $to_rat_f:ident) => {
+    ($t:ty, $bits_ty:ty, $name:literal, $wide:ty, $to_wide:expr, $from_wide:expr, $to_rat_f:ident,
+     $product_error:ident) => {
         impl Real for $t {
             const NAME: &'static str = $name;
             const MANTISSA_BITS: u32 = <$t>::MANTISSA_DIGITS;
@@ -71,6 +90,10 @@ macro_rules! impl_real_for_ieee {
             #[inline]
             fn mul_add(&self, a: &Self, b: &Self) -> Self {
                 <$t>::mul_add(*self, *a, *b)
+            }
+            #[inline]
+            fn product_error(a: &Self, b: &Self, p: &Self) -> Self {
+                $product_error(*a, *b, *p)
             }
             #[inline]
             fn next_up(&self) -> Self {
@@ -154,7 +177,8 @@ impl_real_for_ieee!(
     f64,
     f64::from,
     |w: &f64| *w as f32,
-    rational_to_f32
+    rational_to_f32,
+    f32_product_error
 );
 impl_real_for_ieee!(
     f64,
@@ -163,5 +187,52 @@ impl_real_for_ieee!(
     Wider<f64>,
     |x: f64| <Wider<f64> as Real>::lit(x), // exact: 113 ≥ 53 bits
     |w: &Wider<f64>| w.0.to_f64(),
-    rational_to_f64
+    rational_to_f64,
+    f64_product_error
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `f32_product_error` gives the FMA's bits on every kind of operand (random bit patterns
+    /// over the whole range: subnormal, overflowing and infinite products included), and a
+    /// product error computed in `f32` without the FMA — 0 for every inexact product — differs
+    /// from it, so the comparison can fail.
+    #[test]
+    fn the_f32_product_error_is_the_fmas() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            // xorshift64*: a fixed, seeded stream of operands.
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 32) as u32
+        };
+        let mut checked = 0u32;
+        let mut weak_wrong = 0u32;
+        for i in 0..2_000_000u32 {
+            let (mut a, mut b) = (f32::from_bits(next()), f32::from_bits(next()));
+            if i % 4 == 0 {
+                // Operands near 1: products of ordinary magnitude, most of them inexact.
+                a = 1.0 + a.abs().fract();
+                b = 1.0 + b.abs().fract();
+            }
+            if a.is_nan() || b.is_nan() {
+                continue;
+            }
+            let p = a * b;
+            let fused = a.mul_add(b, -p);
+            let ours = <f32 as Real>::product_error(&a, &b, &p);
+            assert!(
+                ours.to_bits() == fused.to_bits() || (ours.is_nan() && fused.is_nan()),
+                "a = {a:e}, b = {b:e}: {ours:e} against the FMA's {fused:e}"
+            );
+            checked += 1;
+            let weak = a * b - p;
+            weak_wrong += u32::from(weak.to_bits() != fused.to_bits() && !fused.is_nan());
+        }
+        assert!(checked > 1_900_000);
+        assert!(weak_wrong > 100_000, "the unfused variant went unnoticed");
+    }
+}

@@ -154,6 +154,14 @@ pub trait Real:
     /// double-double's is not fused).
     #[must_use]
     fn mul_add(&self, a: &Self, b: &Self) -> Self;
+    /// `a·b − p` rounded once, for `p = fl(a·b)`: the product's rounding error that
+    /// [`two_product`] recovers. By default the fused `a.mul_add(b, −p)`; a type may compute
+    /// it another way that gives the same bits (`f32`: exactly in `f64`, no FMA needed).
+    #[must_use]
+    #[inline]
+    fn product_error(a: &Self, b: &Self, p: &Self) -> Self {
+        a.mul_add(b, &-p.clone())
+    }
     /// The next representable value towards +∞ (the smallest positive value from ±0).
     #[must_use]
     fn next_up(&self) -> Self;
@@ -399,7 +407,7 @@ pub fn two_product<R: Real>(a: &R, b: &R) -> (R, R) {
     if !error_free::<R>() {
         return (p, R::zero());
     }
-    let e = a.mul_add(b, &-p.clone());
+    let e = R::product_error(a, b, &p);
     (p, e)
 }
 
