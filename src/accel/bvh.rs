@@ -1,5 +1,6 @@
 //! The BVH's types and its conservative traversal (the build is in `build.rs`).
 
+use super::rounded::{BvhFloat, RoundedKind, RoundedRay};
 use super::slab::RayCtx;
 use crate::geometry::Ray;
 use crate::real::Real;
@@ -369,7 +370,7 @@ impl<R: Real> Bvh<R> {
         ray: &Ray<R>,
         t_min: &R,
         t_max: &R,
-        mut visit: impl FnMut(u32, &R) -> Step<R>,
+        visit: impl FnMut(u32, &R) -> Step<R>,
     ) {
         // Invalid queries miss without calling the test (NaN in the ray would otherwise make
         // every slab comparison fail, i.e. visit every node).
@@ -378,6 +379,19 @@ impl<R: Real> Bvh<R> {
             return;
         }
         let ctx = RayCtx::new(ray, MODES[M]);
+        self.walk::<false>(counters, &ctx, t_min, t_max, visit);
+    }
+
+    /// The traversal loop proper, for a prepared ray (`SLACK`: a rounded ray's widened slabs,
+    /// [`RayCtx::for_rounded`]). The query is valid and `t_min < t_max`.
+    fn walk<const SLACK: bool>(
+        &self,
+        counters: &mut TraversalCounters,
+        ctx: &RayCtx<R>,
+        t_min: &R,
+        t_max: &R,
+        mut visit: impl FnMut(u32, &R) -> Step<R>,
+    ) {
         // The interval a box must meet: [lower(t_min), raise(t_cur)], widened by the same
         // relative 2γ(3) as the box's exit. Why: the box's entry distance and a primitive's t
         // estimate nearby quantities with independent roundings. At a shared vertex the incident
@@ -392,7 +406,10 @@ impl<R: Real> Bvh<R> {
         let mut t_hi = ctx.raise(&t_cur);
 
         counters.box_tests += 1;
-        if ctx.enter(&self.nodes[0].bounds, &t_lo, &t_hi).is_none() {
+        if ctx
+            .enter::<SLACK>(&self.nodes[0].bounds, &t_lo, &t_hi)
+            .is_none()
+        {
             return;
         }
         // Fixed stack: at most one pending sibling per level, and the depth is ≤ MAX_DEPTH. The
@@ -421,8 +438,8 @@ impl<R: Real> Bvh<R> {
                 // Interior: test both children, go to the nearer, push the farther.
                 let (a, b) = (node + 1, n.offset as usize);
                 counters.box_tests += 2;
-                let ta = ctx.enter(&self.nodes[a].bounds, &t_lo, &t_hi);
-                let tb = ctx.enter(&self.nodes[b].bounds, &t_lo, &t_hi);
+                let ta = ctx.enter::<SLACK>(&self.nodes[a].bounds, &t_lo, &t_hi);
+                let tb = ctx.enter::<SLACK>(&self.nodes[b].bounds, &t_lo, &t_hi);
                 match (ta, tb) {
                     (Some(ta), Some(tb)) => {
                         let (near, far, t_far_child) =
@@ -454,6 +471,88 @@ impl<R: Real> Bvh<R> {
                     if t_enter <= t_hi {
                         node = stack_node[sp] as usize;
                         break;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl<T: BvhFloat> Bvh<T> {
+    /// [`Bvh::visit_candidates`] for a ray of a wider precision rounded to the BVH's float
+    /// ([`RoundedRay`]), over boxes rounded outward from that precision's: every primitive
+    /// whose (unrounded) box the exact ray meets within `[t_min, t_cur]` is visited. `t_min` and
+    /// `t_max` are the query's bounds rounded down and up to `T`; `visit` returns the new
+    /// `t_cur` rounded up.
+    ///
+    /// An exactly representable ray is traversed as by [`Bvh::visit_candidates`] (same nodes,
+    /// same order); a rounded one with its slack; one that does not fit `T` visits every
+    /// primitive.
+    pub fn visit_candidates_rounded(
+        &self,
+        ray: &RoundedRay<T>,
+        t_min: &T,
+        t_max: &T,
+        mut visit: impl FnMut(u32, &T) -> Option<T>,
+    ) {
+        let mut counters = TraversalCounters::default();
+        self.traverse_rounded(&mut counters, ray, t_min, t_max, |prim, t_cur| match visit(
+            prim, t_cur,
+        ) {
+            Some(t) => Step::Closer(t),
+            None => Step::Miss,
+        });
+    }
+
+    /// [`Bvh::any_hit`] for a rounded ray, as [`Bvh::visit_candidates_rounded`].
+    pub fn any_hit_rounded(
+        &self,
+        ray: &RoundedRay<T>,
+        t_min: &T,
+        t_max: &T,
+        mut test: impl FnMut(u32) -> bool,
+    ) -> Option<u32> {
+        let mut counters = TraversalCounters::default();
+        let mut found = None;
+        self.traverse_rounded(&mut counters, ray, t_min, t_max, |prim, _| {
+            if test(prim) {
+                found = Some(prim);
+                Step::Stop
+            } else {
+                Step::Miss
+            }
+        });
+        found
+    }
+
+    /// The traversal of a rounded ray, by its kind.
+    fn traverse_rounded(
+        &self,
+        counters: &mut TraversalCounters,
+        ray: &RoundedRay<T>,
+        t_min: &T,
+        t_max: &T,
+        mut visit: impl FnMut(u32, &T) -> Step<T>,
+    ) {
+        match ray.kind {
+            RoundedKind::Exact => self.traverse_in::<0>(counters, &ray.ray, t_min, t_max, visit),
+            RoundedKind::Widened => {
+                if self.nodes.is_empty()
+                    || t_min.partial_cmp(t_max) != Some(std::cmp::Ordering::Less)
+                {
+                    return;
+                }
+                let ctx = RayCtx::for_rounded(ray);
+                self.walk::<true>(counters, &ctx, t_min, t_max, visit);
+            }
+            RoundedKind::Everything => {
+                let mut t_cur = *t_max;
+                for &prim in &self.prims {
+                    counters.primitive_tests += 1;
+                    match visit(prim, &t_cur) {
+                        Step::Miss => {}
+                        Step::Closer(t) => t_cur = t,
+                        Step::Stop => return,
                     }
                 }
             }

@@ -79,9 +79,11 @@
 pub mod bounds;
 mod build;
 mod bvh;
+mod rounded;
 pub mod scaling;
 mod slab;
 
 pub use crate::mesh::IndexedMesh;
 pub use bounds::{sphere_bounds, triangle_bounds};
 pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
+pub use rounded::{BvhFloat, RoundedRay};

@@ -20,6 +20,9 @@ pub(super) struct RayCtx<R> {
     s_down: R,
     inf: R,
     mode: BoxTest,
+    /// Per axis, the absolute widening of the slab distances of a rounded ray
+    /// ([`super::RoundedRay`]); used only by the `SLACK` instantiation of [`RayCtx::enter`].
+    slack: Vec3<R>,
 }
 
 impl<R: Real> RayCtx<R> {
@@ -41,7 +44,20 @@ impl<R: Real> RayCtx<R> {
             s_down: R::one() - two_g3,
             inf: R::infinity(),
             mode,
+            slack: Vec3::new(R::zero(), R::zero(), R::zero()),
         }
+    }
+
+    /// The robust test of a ray rounded from a wider precision: its slab distances widened by
+    /// the ray's per-axis slack, and the relative margins `2γ(8)` instead of `2γ(3)` (the
+    /// bound is derived in [`super::RoundedRay`]).
+    pub(super) fn for_rounded(ray: &super::RoundedRay<R>) -> Self {
+        let mut ctx = RayCtx::new(&ray.ray, BoxTest::Robust);
+        let two_g8 = R::lit(2.0) * R::gamma(8);
+        ctx.s_up = R::one() + &two_g8;
+        ctx.s_down = R::one() - two_g8;
+        ctx.slack = ray.slack.clone();
+        ctx
     }
 
     /// `x` moved up (towards +∞) by the relative margin `2γ(3)` in robust mode; `x` otherwise.
@@ -70,8 +86,11 @@ impl<R: Real> RayCtx<R> {
 
     /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
     /// `[t_lo, t_hi]`, else `None`.
+    /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
+    /// `[t_lo, t_hi]`, else `None`. With `SLACK` (a rounded ray, [`RayCtx::for_rounded`]) each
+    /// near slab distance is lowered and each far one raised by the axis's slack.
     #[inline]
-    pub(super) fn enter(&self, b: &Aabb<R>, t_lo: &R, t_hi: &R) -> Option<R> {
+    pub(super) fn enter<const SLACK: bool>(&self, b: &Aabb<R>, t_lo: &R, t_hi: &R) -> Option<R> {
         // Slab distances: for each axis the near plane (chosen by the sign bit of 1/d, so that ±0
         // behave alike) and the far plane, t = (plane − o)·(1/d): three roundings each.
         let mut t_near = t_lo.clone();
@@ -82,8 +101,14 @@ impl<R: Real> RayCtx<R> {
             } else {
                 (&b.min[axis], &b.max[axis])
             };
-            let t0 = (near_b.clone() - &self.o[axis]) * &self.inv_d[axis];
-            let t1 = (far_b.clone() - &self.o[axis]) * &self.inv_d[axis];
+            let mut t0 = (near_b.clone() - &self.o[axis]) * &self.inv_d[axis];
+            let mut t1 = (far_b.clone() - &self.o[axis]) * &self.inv_d[axis];
+            if SLACK {
+                // What the origin's rounding may have moved the slab (an infinite slack makes
+                // the axis prune nothing: −∞ and +∞, or NaN, which is ignored below).
+                t0 -= &self.slack[axis];
+                t1 += &self.slack[axis];
+            }
             // Written so that NaN (origin on a slab plane, d_i = 0: 0·∞) fails and is ignored.
             if t0 > t_near {
                 t_near = t0;
@@ -149,7 +174,7 @@ mod tests {
             }
             let ray = Ray::from_f64(o, d);
             let ctx = RayCtx::new(&ray, BoxTest::Robust);
-            let mine = ctx.enter(&b, &f32::NEG_INFINITY, &f32::INFINITY);
+            let mine = ctx.enter::<false>(&b, &f32::NEG_INFINITY, &f32::INFINITY);
             let theirs = b.slabs(&ray.o, &ctx.inv_d, BoxMethod::RobustSlabs);
             match (&mine, &theirs) {
                 (Some(t), Some(s)) => {

@@ -18,7 +18,7 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 
 use rug::Rational;
 
-use super::Real;
+use super::{BvhScalar, Real};
 
 /// An `f32` whose intersections are certified (module documentation).
 #[derive(Clone, Copy, Default, PartialEq, PartialOrd)]
@@ -28,6 +28,7 @@ impl Real for Adaptive {
     const NAME: &'static str = "adaptive";
     const MANTISSA_BITS: u32 = f32::MANTISSA_DIGITS;
     const CERTIFIED: bool = true;
+    const BVH_SCALAR: BvhScalar = BvhScalar::Native;
     type Wide = f64;
 
     #[inline]

@@ -3,7 +3,7 @@
 use rug::float::Round;
 use rug::{Float, Rational};
 
-use super::Real;
+use super::{BvhScalar, Real};
 use crate::real::Wider;
 
 /// `q` rounded to the nearest `f32` (ties to even), subnormals and overflow included.
@@ -53,6 +53,7 @@ macro_rules! impl_real_for_ieee {
         impl Real for $t {
             const NAME: &'static str = $name;
             const MANTISSA_BITS: u32 = <$t>::MANTISSA_DIGITS;
+            const BVH_SCALAR: BvhScalar = BvhScalar::Native;
             type Wide = $wide;
 
             #[inline]

@@ -108,6 +108,11 @@ pub trait Real:
     /// rounded) whatever formulation is asked for, and the scene orders hits exactly.
     const CERTIFIED: bool = false;
 
+    /// The scalar the scene's BVH is built and traversed in ([`BvhScalar`]): the type itself for
+    /// hardware floats, the narrowest hardware float that holds the type's values otherwise, so
+    /// that software arithmetic is spent on primitive tests only.
+    const BVH_SCALAR: BvhScalar = BvhScalar::F64;
+
     /// The type a formulation falls back to when a float decision is exactly ambiguous (the
     /// watertight triangle's edge functions): wide enough that the product of two values of
     /// `Self` is exact in it (at least `2·BITS` bits). `f32 → f64`, `f64 → Wider<f64>` (113
@@ -121,6 +126,27 @@ pub trait Real:
     /// Exact value as `f64` when representable, otherwise rounded to nearest.
     #[must_use]
     fn to_f64(&self) -> f64;
+    /// The largest `f64` at or below `self` (exact when representable; `−∞` below the range,
+    /// NaN for NaN). By default the nearest `f64`, stepped down when it lies above `self` (which
+    /// needs [`Real::lit`] exact on it: true for every type with at least `f64`'s range or at most
+    /// its precision, the nearest `f64` of such a value having no more bits than the value).
+    #[must_use]
+    fn to_f64_down(&self) -> f64 {
+        let y = self.to_f64();
+        match Self::lit(y).partial_cmp(self) {
+            Some(std::cmp::Ordering::Greater) => y.next_down(),
+            _ => y,
+        }
+    }
+    /// The smallest `f64` at or above `self`: the mirror of [`Real::to_f64_down`].
+    #[must_use]
+    fn to_f64_up(&self) -> f64 {
+        let y = self.to_f64();
+        match Self::lit(y).partial_cmp(self) {
+            Some(std::cmp::Ordering::Less) => y.next_up(),
+            _ => y,
+        }
+    }
     /// Exact value as an `f32` when representable, otherwise rounded to nearest.
     #[must_use]
     fn to_f32(&self) -> f32 {
@@ -298,6 +324,25 @@ pub trait Real:
     fn is_zero(&self) -> bool {
         *self == Self::zero()
     }
+}
+
+/// What a scene's BVH is built and traversed in for a precision ([`Real::BVH_SCALAR`]).
+///
+/// A software type (MPFR, double-double) traversing a BVH of its own spends most of a render in
+/// box tests and most of its memory in node boxes, although box tests only need to be
+/// conservative. So such a scene builds one BVH in a hardware float over boxes rounded *outward*
+/// from the precision's primitive boxes, and traverses it with the ray rounded to that float and
+/// widened by what the rounding may have moved it ([`crate::accel::RoundedRay`]): no candidate is
+/// ever dropped, and only the primitive tests run in the precision itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BvhScalar {
+    /// A BVH in the type itself (`f32`, `f64`, [`Adaptive`]: hardware arithmetic already).
+    Native,
+    /// An `f32` BVH: for types whose values are `f32` values (`Mp<24>`), so that their
+    /// traversal computes exactly what `f32`'s does and `Mp<24>` reproduces `f32` bit for bit.
+    F32,
+    /// An `f64` BVH (`Mp<53>` reproduces `f64` bit for bit; wider types round their rays).
+    F64,
 }
 
 /// The rounding contract of a [`Real`] type ([`Real::ROUNDING`]).

@@ -19,10 +19,10 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-use rug::float::Special;
+use rug::float::{Round, Special};
 use rug::{Float, Rational};
 
-use super::Real;
+use super::{BvhScalar, Real};
 
 /// The MPFR widths offered by the harness and by `--precision mp:BITS` (generated from
 /// [`precision_list!`](crate::precision_list)).
@@ -224,6 +224,12 @@ macro_rules! mp_real_methods {
         fn to_f64(&self) -> f64 {
             self.0.to_f64()
         }
+        fn to_f64_down(&self) -> f64 {
+            self.0.to_f64_round(Round::Down)
+        }
+        fn to_f64_up(&self) -> f64 {
+            self.0.to_f64_round(Round::Up)
+        }
         fn to_rational(&self) -> Option<Rational> {
             self.0.to_rational()
         }
@@ -311,6 +317,11 @@ macro_rules! mp_real_methods {
 impl<const BITS: u32> Real for Mp<BITS> {
     const NAME: &'static str = name_str(&Self::NAME_BYTES);
     const MANTISSA_BITS: u32 = BITS;
+    const BVH_SCALAR: BvhScalar = if BITS <= f32::MANTISSA_DIGITS {
+        BvhScalar::F32
+    } else {
+        BvhScalar::F64
+    };
     type Wide = Wider<Self>;
 
     mp_real_methods!(BITS, Mp, Wider::<Self>::BITS, Wider::wrap);

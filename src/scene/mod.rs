@@ -2,6 +2,7 @@
 //! ([`obj`]), the pinhole camera ([`camera`]), and the scene in a precision `R` with its BVH, its
 //! materials and its lights ([`Scene`], [`Light`]).
 
+mod accel;
 pub mod camera;
 pub mod desc;
 mod light;

@@ -5,7 +5,6 @@ use std::ops::Range;
 
 use glam::DVec3;
 
-use crate::accel::{BuildOptions, Bvh};
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 use crate::shapes::certified::Query;
@@ -14,6 +13,7 @@ use crate::shapes::{
     QuadricMethod, Shape, Sphere, SphereMethod, Triangle, TriangleMethod,
 };
 
+use super::accel::SceneBvh;
 use super::light::build_lights;
 use super::{AreaLight, Camera, Geometry, Light, LoadedScene, Material, WhittedDefects};
 
@@ -115,7 +115,8 @@ pub struct Scene<R: Real> {
     unbounded: Vec<PrimId>,
     /// Bounded primitives, in BVH order of `bvh`'s primitive indices.
     bounded: Vec<PrimId>,
-    bvh: Bvh<R>,
+    /// The BVH over `bounded`, in `R`'s BVH scalar ([`Real::BVH_SCALAR`]).
+    bvh: SceneBvh<R>,
     /// Warnings from building in `R` (triangles degenerate after rounding).
     pub warnings: Vec<String>,
     /// Materials in file order (indexed by [`super::ShapeSpec::material`]).
@@ -238,19 +239,11 @@ impl<R: Real> Scene<R> {
             }
             shape_prims.push(start..prims.len() as u32);
         }
-        let mut unbounded = Vec::new();
-        let mut bounded = Vec::new();
-        let mut boxes = Vec::new();
-        for (i, p) in prims.iter().enumerate() {
-            match prim_bounds(&p.shape) {
-                Some(b) => {
-                    bounded.push(i as PrimId);
-                    boxes.push(b);
-                }
-                None => unbounded.push(i as PrimId),
-            }
-        }
-        let bvh = Bvh::build(&boxes, &BuildOptions::default());
+        let (bounded, unbounded): (Vec<PrimId>, Vec<PrimId>) = (0..prims.len() as PrimId)
+            .partition(|&i| !matches!(prims[i as usize].shape, Shape::Plane(_)));
+        let bvh = SceneBvh::build(bounded.iter().map(|&i| {
+            prim_bounds(&prims[i as usize].shape).expect("every shape but a plane is bounded")
+        }));
         let lights = build_lights::<R>(spec);
         let area_lights: Vec<usize> = (0..lights.len())
             .filter(|&i| matches!(lights[i], Light::Area(_)))
@@ -373,17 +366,22 @@ impl<R: Real> Scene<R> {
                 best = Some(SceneHit { hit: h, prim: p });
             }
         }
-        let found = self.bvh.closest_hit(ray, t_min, &t_best, |i, t_far| {
+        let start = t_best.clone();
+        self.bvh.visit(ray, t_min, &start, |i| {
             let p = self.bounded[i as usize];
             if Some(p) == skip {
                 return None;
             }
-            self.intersect_prim(p, ray, t_min, t_far)
-                .map(|h| (h.t.clone(), (p, h)))
-        });
-        if let Some((_, (p, h))) = found {
+            let h = self.intersect_prim(p, ray, t_min, &t_best)?;
+            // Accept only a t strictly inside the current interval (the BVH contract's guard:
+            // a sloppy test cannot make the answer depend on the visiting order).
+            if !(h.t > *t_min && h.t < t_best) {
+                return None;
+            }
+            t_best = h.t.clone();
             best = Some(SceneHit { hit: h, prim: p });
-        }
+            Some(t_best.clone())
+        });
         best
     }
 
@@ -431,7 +429,7 @@ impl<R: Real> Scene<R> {
             consider(p, &mut best);
         }
         let start = reach(best.as_ref().map(|b| &b.1), t_max);
-        self.bvh.visit_candidates(ray, t_min, &start, |i, _| {
+        self.bvh.visit(ray, t_min, &start, |i| {
             let p = self.bounded[i as usize];
             consider(p, &mut best).then(|| reach(best.as_ref().map(|b| &b.1), t_max))
         });
@@ -461,7 +459,7 @@ impl<R: Real> Scene<R> {
             }
         }
         self.bvh
-            .any_hit(ray, t_min, t_max, |i, _| blocks(self.bounded[i as usize]))
+            .any(ray, t_min, t_max, |i| blocks(self.bounded[i as usize]))
             .is_some()
     }
 
