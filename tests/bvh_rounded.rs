@@ -335,3 +335,78 @@ fn rays_beyond_the_float_visit_everything<R: Real, T: BvhFloat>() {
     });
     assert_eq!(n, boxes.len(), "{}", R::NAME);
 }
+
+/// Through the scene: `Mp<24>` (an `f32` BVH over its boxes) answers every camera ray and every
+/// shadow ray of the example scenes exactly as `f32` (its own BVH), and `Mp<53>` (an `f64` BVH)
+/// as `f64`: the same primitive, the same `t` bit for bit, the same occlusion verdict.
+fn scene_matches<A: Real, B: Real>(file: &str) {
+    use raycheck::scene::{load_scene, IntersectConfig, Scene};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let loaded = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let config = IntersectConfig::default();
+    let (a, b) = (
+        Scene::<A>::build(&loaded, config),
+        Scene::<B>::build(&loaded, config),
+    );
+    // Every 4th pixel of every 4th row of the scene's own resolution.
+    let (w, h) = (a.camera.width, a.camera.height);
+    let mut hits = 0;
+    let mut rays = 0;
+    for y in (0..h).step_by(4) {
+        for x in (0..w).step_by(4) {
+            rays += 1;
+            let (ra, rb) = (
+                a.camera.pixel_center_ray(x, y),
+                b.camera.pixel_center_ray(x, y),
+            );
+            let ha = a.closest(&ra, &A::zero(), &A::infinity(), None);
+            let hb = b.closest(&rb, &B::zero(), &B::infinity(), None);
+            let key_a = ha.as_ref().map(|h| (h.prim, h.hit.t.to_f64().to_bits()));
+            let key_b = hb.as_ref().map(|h| (h.prim, h.hit.t.to_f64().to_bits()));
+            assert_eq!(
+                key_a,
+                key_b,
+                "{file} pixel ({x}, {y}): {} vs {}",
+                A::NAME,
+                B::NAME
+            );
+            // A shadow ray from the hit towards a fixed point above the scene.
+            if let (Some(ha), Some(hb)) = (ha, hb) {
+                hits += 1;
+                let up = [0.3, 5.0, 0.7];
+                let to = |p: &Vec3<A>| {
+                    Vec3::new(
+                        A::lit(up[0]) - &p.x,
+                        A::lit(up[1]) - &p.y,
+                        A::lit(up[2]) - &p.z,
+                    )
+                };
+                let tob = |p: &Vec3<B>| {
+                    Vec3::new(
+                        B::lit(up[0]) - &p.x,
+                        B::lit(up[1]) - &p.y,
+                        B::lit(up[2]) - &p.z,
+                    )
+                };
+                let sa = Ray::new(ha.hit.p.clone(), to(&ha.hit.p));
+                let sb = Ray::new(hb.hit.p.clone(), tob(&hb.hit.p));
+                let oa = a.occluded(&sa, &A::zero(), &A::one(), Some(ha.prim));
+                let ob = b.occluded(&sb, &B::zero(), &B::one(), Some(hb.prim));
+                assert_eq!(oa, ob, "{file} shadow ray of pixel ({x}, {y})");
+            }
+        }
+    }
+    assert!(hits > rays / 4, "{file}: {hits} hits of {rays} rays");
+}
+
+#[test]
+fn mp24_scenes_match_f32_and_mp53_match_f64() {
+    for file in [
+        "scenes/mesh.toml",
+        "scenes/cornell.toml",
+        "scenes/far_from_origin.toml",
+    ] {
+        scene_matches::<f32, Mp<24>>(file);
+        scene_matches::<f64, Mp<53>>(file);
+    }
+}

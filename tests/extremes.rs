@@ -711,7 +711,7 @@ fn families<R: Real>(n: u64) -> Vec<Family> {
             ray.clone(),
         ));
         if let Some(qd) = ellipsoid([0.0; 3], 1.0, [1.0, 1.5, 0.75], [0.1, 0.0, -0.2]) {
-            z.push((Shape::Quadric(qd), ray));
+            z.push((Shape::from(qd), ray));
         }
     }
     out.push(Family {
@@ -780,7 +780,7 @@ fn hostile_shapes() -> Vec<Shape<f64>> {
         v.push(t);
     }
     if let Some(qd) = ellipsoid([0.0; 3], 1.0, [1.0, 1.0, 1.0], [0.0; 3]) {
-        v.push(Shape::Quadric(qd));
+        v.push(Shape::from(qd));
     }
     v
 }

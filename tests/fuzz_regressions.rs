@@ -1258,7 +1258,7 @@ mod exact_judge {
     fn quadric_far_root<R: Real>() {
         let coef = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0].map(R::lit);
         let bounds = Aabb::new(v::<R>([-2.0; 3]), v::<R>([2.0; 3])).unwrap();
-        let s = Shape::Quadric(Quadric::new(coef, bounds).unwrap());
+        let s = Shape::from(Quadric::new(coef, bounds).unwrap());
         let r = ray::<R>([0.25, 0.0, -5.0], [0.0, 0.0, 1.0]);
         for m in [QuadricMethod::World, QuadricMethod::Object] {
             let f = Formulation::Quadric(m);

@@ -295,7 +295,7 @@ fn quadric_cases<R: Real>() {
         |min: [f64; 3], max: [f64; 3]| Aabb::new(Vec3::from_f64(min), Vec3::from_f64(max)).unwrap();
     let k = |c: [f64; 10]| c.map(R::lit);
     // Cylinder x² + z² = 1 along y, clipped to |y| ≤ 1.
-    let cyl = Shape::Quadric(
+    let cyl = Shape::from(
         Quadric::new(
             k([1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0]),
             bounds([-2.0, -1.0, -2.0], [2.0, 1.0, 2.0]),
@@ -331,7 +331,7 @@ fn quadric_cases<R: Real>() {
         "down the axis",
     );
     // Unit sphere as a quadric, clipped to x ≥ 0: the near root is clipped, the far one wins.
-    let half = Shape::Quadric(
+    let half = Shape::from(
         Quadric::new(
             k([1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0]),
             bounds([0.0, -2.0, -2.0], [2.0, 2.0, 2.0]),
@@ -346,7 +346,7 @@ fn quadric_cases<R: Real>() {
         "clipped near root",
     );
     // A plane as a degenerate quadric (a = 0 along every ray): z − 1 = 0.
-    let plane = Shape::Quadric(
+    let plane = Shape::from(
         Quadric::new(
             k([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0]),
             bounds([-5.0, -5.0, -5.0], [5.0, 5.0, 5.0]),
@@ -445,7 +445,7 @@ fn tangent_clip_boxes<R: Real>() {
         let origin = v::<R>(cx, 0.0, cz);
         let coef = [1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -r * r].map(R::lit);
         let bounds = Aabb::new(v(cx - r, 0.0, cz - r), v(cx + r, 1.3, cz + r)).unwrap();
-        let q = Shape::Quadric(Quadric::with_origin(coef, origin, bounds.clone()).unwrap());
+        let q = Shape::from(Quadric::with_origin(coef, origin, bounds.clone()).unwrap());
         // For each tangent line, rays from 5r outside, across a fan of offsets beside the line.
         for (side, (nx, nz)) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)]
             .into_iter()

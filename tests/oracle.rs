@@ -382,7 +382,7 @@ fn tie_query(
             };
             break (
                 label,
-                Shape::Quadric(quadric),
+                Shape::from(quadric),
                 Ray::from_f64(world(o), mul(s, d)),
             );
         },

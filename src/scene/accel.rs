@@ -8,10 +8,13 @@
 
 use std::cmp::Ordering;
 
+use rayon::prelude::*;
+
+use super::runtime::{Prim, PrimId};
 use crate::accel::{BuildOptions, Bvh, BvhFloat, RoundedRay};
-use crate::geometry::Ray;
+use crate::geometry::{Ray, Vec3};
 use crate::real::{BvhScalar, Real};
-use crate::shapes::Aabb;
+use crate::shapes::{Aabb, Shape};
 
 /// A BVH over the scene's bounded primitives (ids are positions in the box list it was built
 /// from).
@@ -25,8 +28,54 @@ pub(super) enum SceneBvh<R> {
     F64(Bvh<f64>),
 }
 
-/// `b` rounded outward to `T`: a box containing it.
-fn outward<R: Real, T: BvhFloat>(b: &Aabb<R>) -> Aabb<T> {
+/// A box containing the primitive as represented in `R` (outward-rounded where it is computed).
+pub(super) fn prim_bounds<R: Real>(s: &Shape<R>) -> Option<Aabb<R>> {
+    let out = |c: &Vec3<R>, r: &R| -> Aabb<R> {
+        let lo = c.map(|x| (x.clone() - r).down_one_rounding());
+        let hi = c.map(|x| (x.clone() + r).up_one_rounding());
+        Aabb { min: lo, max: hi }
+    };
+    match s {
+        Shape::Sphere(sp) => Some(out(&sp.center, &sp.radius)),
+        // A disc lies within the sphere of its radius around its centre.
+        Shape::Disc(d) => Some(out(&d.center, &d.radius)),
+        Shape::Triangle(t) => Some(Aabb {
+            min: t.v[0].min(&t.v[1]).min(&t.v[2]),
+            max: t.v[0].max(&t.v[1]).max(&t.v[2]),
+        }),
+        Shape::Box(b) => Some(b.clone()),
+        Shape::Quadric(q) => Some(q.bounds.clone()),
+        Shape::Plane(_) => None,
+    }
+}
+
+/// The box of a bounded primitive (every shape but a plane), rounded outward to `T`. A
+/// triangle's is taken from its rounded vertices directly (rounding is monotone, so the least
+/// rounded-down coordinate is the rounded-down least one: the same box, without building the
+/// box in `R` first).
+fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
+    if let Shape::Triangle(t) = s {
+        let v = &t.v;
+        let least = |x: T, y: T| if y < x { y } else { x };
+        let most = |x: T, y: T| if y > x { y } else { x };
+        let lo = |a: usize| {
+            least(
+                least(T::below(&v[0][a]), T::below(&v[1][a])),
+                T::below(&v[2][a]),
+            )
+        };
+        let hi = |a: usize| {
+            most(
+                most(T::above(&v[0][a]), T::above(&v[1][a])),
+                T::above(&v[2][a]),
+            )
+        };
+        return Aabb {
+            min: Vec3::new(lo(0), lo(1), lo(2)),
+            max: Vec3::new(hi(0), hi(1), hi(2)),
+        };
+    }
+    let b = prim_bounds(s).expect("every shape but a plane is bounded");
     Aabb {
         min: b.min.map(T::below),
         max: b.max.map(T::above),
@@ -34,18 +83,32 @@ fn outward<R: Real, T: BvhFloat>(b: &Aabb<R>) -> Aabb<T> {
 }
 
 impl<R: Real> SceneBvh<R> {
-    /// Builds the BVH over `boxes` (one per bounded primitive, in id order) in `R`'s BVH scalar.
-    /// The boxes are consumed one at a time, so a software precision never holds them all.
-    pub(super) fn build(boxes: impl Iterator<Item = Aabb<R>>) -> Self {
+    /// Builds the BVH over the primitives `bounded` of `prims` (BVH id `i` is `bounded[i]`) in
+    /// `R`'s BVH scalar. The boxes are computed in parallel (on the current rayon pool); a
+    /// software precision's are rounded outward as they are computed, never held in `R`.
+    pub(super) fn build(prims: &[Prim<R>], bounded: &[PrimId]) -> Self {
         let options = BuildOptions::default();
+        let shape = |i: &PrimId| &prims[*i as usize].shape;
         match R::BVH_SCALAR {
-            BvhScalar::Native => SceneBvh::Native(Bvh::build(&boxes.collect::<Vec<_>>(), &options)),
+            BvhScalar::Native => {
+                let boxes: Vec<Aabb<R>> = bounded
+                    .par_iter()
+                    .map(|i| prim_bounds(shape(i)).expect("every shape but a plane is bounded"))
+                    .collect();
+                SceneBvh::Native(Bvh::build(&boxes, &options))
+            }
             BvhScalar::F32 => {
-                let boxes: Vec<Aabb<f32>> = boxes.map(|b| outward(&b)).collect();
+                let boxes: Vec<Aabb<f32>> = bounded
+                    .par_iter()
+                    .map(|i| outward_bounds(shape(i)))
+                    .collect();
                 SceneBvh::F32(Bvh::build(&boxes, &options))
             }
             BvhScalar::F64 => {
-                let boxes: Vec<Aabb<f64>> = boxes.map(|b| outward(&b)).collect();
+                let boxes: Vec<Aabb<f64>> = bounded
+                    .par_iter()
+                    .map(|i| outward_bounds(shape(i)))
+                    .collect();
                 SceneBvh::F64(Bvh::build(&boxes, &options))
             }
         }

@@ -4,6 +4,7 @@
 use std::ops::Range;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
@@ -136,27 +137,6 @@ pub struct Scene<R: Real> {
     pub whitted_defects: WhittedDefects,
 }
 
-/// A box containing the primitive as represented in `R` (outward-rounded where it is computed).
-fn prim_bounds<R: Real>(s: &Shape<R>) -> Option<Aabb<R>> {
-    let out = |c: &Vec3<R>, r: &R| -> Aabb<R> {
-        let lo = c.map(|x| (x.clone() - r).down_one_rounding());
-        let hi = c.map(|x| (x.clone() + r).up_one_rounding());
-        Aabb { min: lo, max: hi }
-    };
-    match s {
-        Shape::Sphere(sp) => Some(out(&sp.center, &sp.radius)),
-        // A disc lies within the sphere of its radius around its centre.
-        Shape::Disc(d) => Some(out(&d.center, &d.radius)),
-        Shape::Triangle(t) => Some(Aabb {
-            min: t.v[0].min(&t.v[1]).min(&t.v[2]),
-            max: t.v[0].max(&t.v[1]).max(&t.v[2]),
-        }),
-        Shape::Box(b) => Some(b.clone()),
-        Shape::Quadric(q) => Some(q.bounds.clone()),
-        Shape::Plane(_) => None,
-    }
-}
-
 impl<R: Real> Scene<R> {
     /// Builds the scene in `R`: primitives from the `f64` description rounded to `R`, the BVH.
     #[must_use]
@@ -205,11 +185,20 @@ impl<R: Real> Scene<R> {
                     Err(e) => fail(e.to_string()),
                 },
                 Geometry::Triangles(tris) => {
+                    // Rounded and checked in parallel (on the current rayon pool), a chunk at a
+                    // time so that only one chunk is ever held twice; kept in file order.
+                    const CHUNK: usize = 1 << 14;
                     let mut degenerate = 0;
-                    for (i, t) in tris.iter().enumerate() {
-                        match Triangle::new(v(t[0]), v(t[1]), v(t[2])) {
-                            Ok(tri) => push(Shape::Triangle(tri), i as u32),
-                            Err(_) => degenerate += 1,
+                    for (c, chunk) in tris.chunks(CHUNK).enumerate() {
+                        let built: Vec<Option<Triangle<R>>> = chunk
+                            .par_iter()
+                            .map(|t| Triangle::new(v(t[0]), v(t[1]), v(t[2])).ok())
+                            .collect();
+                        for (j, tri) in built.into_iter().enumerate() {
+                            match tri {
+                                Some(tri) => push(Shape::Triangle(tri), (c * CHUNK + j) as u32),
+                                None => degenerate += 1,
+                            }
                         }
                     }
                     if degenerate > 0 {
@@ -232,7 +221,7 @@ impl<R: Real> Scene<R> {
                     let bounds = Aabb::new(v(*min), v(*max));
                     let quadric = |b| Quadric::with_origin(coefficients.map(R::lit), v(*origin), b);
                     match bounds.and_then(quadric) {
-                        Ok(q) => push(Shape::Quadric(q), 0),
+                        Ok(q) => push(Shape::Quadric(Box::new(q)), 0),
                         Err(e) => fail(e.to_string()),
                     }
                 }
@@ -241,9 +230,7 @@ impl<R: Real> Scene<R> {
         }
         let (bounded, unbounded): (Vec<PrimId>, Vec<PrimId>) = (0..prims.len() as PrimId)
             .partition(|&i| !matches!(prims[i as usize].shape, Shape::Plane(_)));
-        let bvh = SceneBvh::build(bounded.iter().map(|&i| {
-            prim_bounds(&prims[i as usize].shape).expect("every shape but a plane is bounded")
-        }));
+        let bvh = SceneBvh::build(&prims, &bounded);
         let lights = build_lights::<R>(spec);
         let area_lights: Vec<usize> = (0..lights.len())
             .filter(|&i| matches!(lights[i], Light::Area(_)))

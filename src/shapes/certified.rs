@@ -714,14 +714,14 @@ fn widen_shape<R: Real>(shape: &Shape<R>) -> Shape<R::Wide> {
             normal: w(&d.normal),
             radius: d.radius.to_wide(),
         }),
-        Shape::Quadric(q) => Shape::Quadric(super::Quadric::from_parts(
+        Shape::Quadric(q) => Shape::Quadric(Box::new(super::Quadric::from_parts(
             q.coef.clone().map(|c| c.to_wide()),
             w(&q.origin),
             Aabb {
                 min: w(&q.bounds.min),
                 max: w(&q.bounds.max),
             },
-        )),
+        ))),
         Shape::Box(b) => Shape::Box(Aabb {
             min: w(&b.min),
             max: w(&b.max),

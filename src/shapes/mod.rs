@@ -384,10 +384,17 @@ pub enum Shape<R: Real> {
     Disc(Disc<R>),
     /// A triangle.
     Triangle(Triangle<R>),
-    /// A quadric clipped to a box.
-    Quadric(Quadric<R>),
+    /// A quadric clipped to a box (boxed: its 29 numbers would otherwise set the size of every
+    /// primitive, a mesh's triangles included: 936 instead of 296 bytes a shape in `Mp<256>`).
+    Quadric(Box<Quadric<R>>),
     /// An axis-aligned box.
     Box(Aabb<R>),
+}
+
+impl<R: Real> From<Quadric<R>> for Shape<R> {
+    fn from(q: Quadric<R>) -> Self {
+        Shape::Quadric(Box::new(q))
+    }
 }
 
 impl<R: Real> Shape<R> {
@@ -440,14 +447,14 @@ impl<R: Real> Shape<R> {
             Shape::Triangle(s) => Shape::Triangle(Triangle {
                 v: [s.v[0].cast(), s.v[1].cast(), s.v[2].cast()],
             }),
-            Shape::Quadric(s) => Shape::Quadric(Quadric::from_parts(
+            Shape::Quadric(s) => Shape::Quadric(Box::new(Quadric::from_parts(
                 std::array::from_fn(|i| cast_real(&s.coef[i])),
                 s.origin.cast(),
                 Aabb {
                     min: s.bounds.min.cast(),
                     max: s.bounds.max.cast(),
                 },
-            )),
+            ))),
             Shape::Box(s) => Shape::Box(Aabb {
                 min: s.min.cast(),
                 max: s.max.cast(),

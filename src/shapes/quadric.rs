@@ -149,7 +149,7 @@ impl<R: Real> Quadric<R> {
     ) -> Option<Hit<R>> {
         if R::CERTIFIED {
             return super::certified::intersect(
-                &super::Shape::Quadric(self.clone()),
+                &super::Shape::Quadric(Box::new(self.clone())),
                 ray,
                 t_min,
                 t_max,

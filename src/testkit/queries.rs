@@ -318,7 +318,7 @@ pub fn random_query(
             let bounds = Aabb::new(&center - &half, &center + &half).expect("box");
             let target = &center + &v3(random_in_ball(rng)).scale(&1.2);
             let quadric = Quadric::with_origin(coef, center, bounds).expect("quadric");
-            (Shape::Quadric(quadric), target)
+            (Shape::Quadric(Box::new(quadric)), target)
         }
         ShapeKind::Box => {
             let h = v3([
@@ -455,7 +455,7 @@ fn grazing_target(
                 .gradient(&Vec3::from_dvec3(p))
                 .to_dvec3()
                 .normalize();
-            break (Shape::Quadric(quadric), p, n);
+            break (Shape::Quadric(Box::new(quadric)), p, n);
         },
         ShapeKind::Box => {
             let h = v3([

@@ -390,7 +390,7 @@ pub fn extreme_query(kind: ShapeKind) -> BoxedStrategy<(Shape<f64>, Ray<f64>)> {
         )
             .prop_filter_map("quadric", |(c, s, a, x)| {
                 let q = ellipsoid(c, s, a, x)?;
-                Some((Shape::Quadric(q), c))
+                Some((Shape::Quadric(Box::new(q)), c))
             })
             .boxed(),
     };

@@ -135,7 +135,7 @@ pub fn check_quadric(c: &QuadricCase) {
         let Ok(q) = Quadric::new(c.coefficients().map(r::<R>), bounds) else {
             return;
         };
-        check_all(&Shape::Quadric(q), &c.ray, Some(c.ray.aim), true);
+        check_all(&Shape::Quadric(Box::new(q)), &c.ray, Some(c.ray.aim), true);
     }
     each_precision!(run(c));
 }
