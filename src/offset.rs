@@ -39,17 +39,20 @@ pub enum OffsetStrategy {
 
 impl OffsetStrategy {
     /// The strategy's place in [`Self::ALL`] (an epsilon of any size in the epsilon's place): a
-    /// fixed order, for ties.
+    /// fixed order, for ties. Derived from `ALL` — the position of the variant with the same
+    /// [`std::mem::discriminant`] — so the order is written once; a linear scan of six entries,
+    /// cheap enough for the sorts that call it.
+    ///
+    /// # Panics
+    /// Only if `ALL` lacks a variant (a new strategy not added there); the unit test
+    /// `rank_is_the_place_in_all` checks every entry.
     #[must_use]
     pub fn rank(self) -> usize {
-        match self {
-            OffsetStrategy::None => 0,
-            OffsetStrategy::Epsilon(_) => 1,
-            OffsetStrategy::Scaled => 2,
-            OffsetStrategy::ErrorBound => 3,
-            OffsetStrategy::IntOffset => 4,
-            OffsetStrategy::SkipSelf => 5,
-        }
+        let variant = std::mem::discriminant(&self);
+        Self::ALL
+            .iter()
+            .position(|s| std::mem::discriminant(s) == variant)
+            .expect("OffsetStrategy::ALL holds every variant")
     }
 
     /// Every strategy (with the default epsilon), in table order.
@@ -215,5 +218,20 @@ impl OffsetStrategy {
             t_max: R::one() - R::lit(SHADOW_EPSILON),
             skip: matches!(self, OffsetStrategy::SkipSelf).then_some(prim),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `rank` is the place in `ALL`, and an epsilon of any size takes the epsilon's place.
+    #[test]
+    fn rank_is_the_place_in_all() {
+        for (i, s) in OffsetStrategy::ALL.into_iter().enumerate() {
+            assert_eq!(s.rank(), i, "{s}");
+        }
+        assert_eq!(OffsetStrategy::Epsilon(0.5).rank(), 1);
+        assert_eq!(OffsetStrategy::Epsilon(0.0).rank(), 1);
     }
 }
