@@ -321,36 +321,56 @@ pub const COST_MARGIN: f64 = 0.25;
 /// while the next rung up the ladder (`dd`, MPFR) costs 10× or more.
 pub const EXPLORE_FACTOR: f64 = 2.0;
 
-/// The passing rows in order of preference: repeatedly, among the remaining rows within
-/// [`COST_MARGIN`] of the cheapest, the one of fewest significand bits, then a plain rung
-/// before a certified one of the same bits (what passes without certification does not need
-/// it), then the first in a fixed order — formulations, then offset, each in its list's order
-/// ([`IntersectConfig`]'s order, [`OffsetStrategy::rank`]). Why not the cheapest among those:
-/// costs within the margin are equal as far as the timing can tell, so picking the cheapest
-/// would let timing noise (another load, another machine) change the advice from run to run.
+/// The passing rows in order of preference: repeatedly the `preferred` of the remaining rows,
+/// listed cheapest first — among the rows within [`COST_MARGIN`] of the cheapest, the one of
+/// fewest significand bits, then a plain rung before a certified one of the same bits (what
+/// passes without certification does not need it), then the first in a fixed order —
+/// formulations, then offset, each in its list's order ([`IntersectConfig`]'s order,
+/// [`OffsetStrategy::rank`]) — and of rows equal in all that (an `epsilon:E` and the default
+/// epsilon, two rungs of the same bits) the cheaper. Why not the cheapest among those: costs
+/// within the margin are equal as far as the timing can tell, so picking the cheapest would let
+/// timing noise (another load, another machine) change the advice from run to run.
 #[must_use]
 pub fn preference(rows: &[Row]) -> Vec<usize> {
     let mut left: Vec<usize> = (0..rows.len())
         .filter(|&i| rows[i].metrics.passes())
         .collect();
     let ns = |i: usize| rows[i].metrics.ns_per_ray;
+    // Cheapest first (a stable sort: equal costs in row order), so that `preferred` gives equal
+    // tie keys to the cheaper.
     left.sort_by(|&a, &b| ns(a).total_cmp(&ns(b)));
     let mut out = Vec::with_capacity(left.len());
-    while let Some(&fastest) = left.first() {
-        let limit = ns(fastest) * (1.0 + COST_MARGIN);
-        let (k, _) = left
-            .iter()
-            .enumerate()
-            .take_while(|(_, &i)| ns(i) <= limit)
-            .min_by_key(|(_, &i)| {
-                let c = &rows[i].candidate;
-                let p = c.precision;
-                (p.bits(), p.certified(), c.config, c.offset.rank())
-            })
-            .unwrap_or((0, &fastest));
+    while !left.is_empty() {
+        // No row within the margin (a NaN or negative cost, which a timing does not give):
+        // the cheapest.
+        let k = preferred(rows, &left).unwrap_or(0);
         out.push(left.remove(k));
     }
     out
+}
+
+/// The place in `among` (indices of `rows`) of the preferred row: among those within
+/// [`COST_MARGIN`] of the cheapest of `among` (by `f64::total_cmp`), the least by the tie key
+/// `(bits, certified, config, offset rank)` ([`preference`] says why these), and of rows with
+/// equal keys the first in `among`. That last rule is the callers' to set by their order:
+/// [`preference`] lists `among` cheapest first, so equal keys go to the cheaper; stage 4 of the
+/// search lists the base first, so the base's own `epsilon:E` wins over the default epsilon of
+/// the same rank whichever is cheaper. `None` when no row lies within the margin: `among` empty,
+/// or its cheapest cost NaN or negative.
+fn preferred(rows: &[Row], among: &[usize]) -> Option<usize> {
+    let ns = |i: usize| rows[i].metrics.ns_per_ray;
+    let fastest = among.iter().map(|&i| ns(i)).min_by(f64::total_cmp)?;
+    let limit = fastest * (1.0 + COST_MARGIN);
+    among
+        .iter()
+        .enumerate()
+        .filter(|&(_, &i)| ns(i) <= limit)
+        .min_by_key(|&(_, &i)| {
+            let c = &rows[i].candidate;
+            let p = c.precision;
+            (p.bits(), p.certified(), c.config, c.offset.rank())
+        })
+        .map(|(k, _)| k)
 }
 
 /// Verifies the passing rows in order of preference until one holds; returns its index.
@@ -463,23 +483,19 @@ impl Search<'_> {
             }
         }
         // Stage 4: the cheapest clean formulation per kind and the cheapest clean offset, costs
-        // within COST_MARGIN counting as equal and the fixed order deciding among equals (as
-        // in `preference`, so that timing noise does not change what is composed).
+        // within COST_MARGIN counting as equal and the fixed order deciding among equals (the
+        // rule of `preference`, so that timing noise does not change what is composed). Every
+        // row here is of the base's precision, so of the tie key only the formulations and the
+        // offset differ. Unlike `preference`, equal keys go to the first listed, not to the
+        // cheaper: the base, listed first, keeps its own `epsilon:E` over the default epsilon
+        // of `OffsetStrategy::ALL` (the same rank) whichever of the two is cheaper.
         let cheapest = |rows: &[usize], ok: &dyn Fn(&Metrics) -> bool| -> Option<usize> {
-            let ns = |i: usize| self.rows[i].metrics.ns_per_ray;
             let clean: Vec<usize> = rows
                 .iter()
                 .copied()
                 .filter(|&i| ok(&self.rows[i].metrics))
                 .collect();
-            let fastest = clean.iter().map(|&i| ns(i)).min_by(f64::total_cmp)?;
-            clean
-                .into_iter()
-                .filter(|&i| ns(i) <= fastest * (1.0 + COST_MARGIN))
-                .min_by_key(|&i| {
-                    let c = &self.rows[i].candidate;
-                    (c.config, c.offset.rank())
-                })
+            preferred(&self.rows, &clean).map(|k| clean[k])
         };
         let mut config = b.config;
         for (k, rows) in &per_kind {
@@ -792,5 +808,36 @@ mod tests {
         ];
         assert_eq!(order(&a), expected);
         assert_eq!(order(&b), expected);
+    }
+
+    /// Of two rows equal in the tie key (an `epsilon:E` and the default epsilon), `preferred`
+    /// takes the first listed — stage 4 lists the base first, so the base's own epsilon is
+    /// composed — while `preference`, listing them cheapest first, puts the cheaper first.
+    #[test]
+    fn equal_tie_keys_go_to_the_first_listed_and_in_preference_to_the_cheaper() {
+        let with = |offset: OffsetStrategy, ns: f64| Row {
+            candidate: Candidate {
+                offset,
+                ..row(Precision::F32, SphereMethod::Haines, ns).candidate
+            },
+            ..row(Precision::F32, SphereMethod::Haines, ns)
+        };
+        let rows = [
+            with(OffsetStrategy::Epsilon(1e-3), 110.0),
+            with(OffsetStrategy::Epsilon(1e-4), 100.0),
+            with(OffsetStrategy::Scaled, 90.0),
+        ];
+        // `preferred` answers a place in `among`; the row it names:
+        let pick = |rows: &[Row], among: &[usize]| preferred(rows, among).map(|k| among[k]);
+        assert_eq!(pick(&rows, &[0, 1, 2]), Some(0));
+        assert_eq!(pick(&rows, &[1, 0, 2]), Some(1));
+        assert_eq!(preference(&rows), [1, 0, 2]);
+        // Beyond the margin of the cheapest, the fixed order no longer decides.
+        let far = [
+            with(OffsetStrategy::None, 200.0),
+            with(OffsetStrategy::Scaled, 90.0),
+        ];
+        assert_eq!(pick(&far, &[0, 1]), Some(1));
+        assert_eq!(pick(&far, &[]), None);
     }
 }
