@@ -39,6 +39,21 @@
 //! slab test's IEEE rules ([`crate::shapes::aabb`]). The other [`BoxTest`]s exist to measure what
 //! each margin buys; the tests show the textbook slab test leaving holes in a closed mesh.
 //!
+//! # Software precisions: one hardware-float BVH, rounded rays
+//! A scene in a software precision (`Mp<BITS>`, double-double; [`crate::real::BvhScalar`])
+//! does not build a `Bvh<R>`: it builds a `Bvh<f64>` (`Bvh<f32>` for `Mp<24>`) over its
+//! primitive boxes rounded *outward*, and traverses it with [`RoundedRay`]: the ray's origin and
+//! direction rounded to the float, each slab distance widened by what the origin's rounding can
+//! move it (a per-axis slack), and the relative margins `2γ(8)` instead of `2γ(3)` for the
+//! direction's rounding (the bound is derived on [`RoundedRay`]). The query interval is rounded
+//! outward and every new closest distance rounded up. So every primitive whose box the exact ray
+//! meets is still visited, and only the primitive tests run in MPFR; the nodes are hardware
+//! floats. A ray that is exactly representable in the float (every `Mp<53>` ray of an `f64`
+//! scene) is traversed by the native test unchanged, so `Mp<53>` visits what `f64` visits, in
+//! the same order (and `Mp<24>` what `f32` visits); a ray beyond the float's range visits every
+//! primitive. `tests/bvh_rounded.rs` checks it against exact (rational) box tests and shows the
+//! naive port (the rounded ray traversed as if exact) dropping boxes.
+//!
 //! [`scaling`] has the scaling measurement (mesh, camera, timing) shared by `benches/bvh.rs` and
 //! `examples/bvh_scaling.rs`; [`bounds`] has the primitive boxes. The meshes are
 //! [`crate::mesh::IndexedMesh`] (re-exported here for the BVH's users).
