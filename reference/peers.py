@@ -3,7 +3,7 @@ rays, Embree on the watertightness suite's rays, and Mitsuba 3 (scalar_rgb, llvm
 same scenes. Prints ONE JSON document (stdout, or --out FILE); everything else goes to stderr.
 
     reference/.venv/bin/python reference/peers.py [--out FILE] [--quick] [--repeats N]
-        [--only embree_rays,embree_leaks,mitsuba] [--break-watertight]
+        [--only embree_rays,embree_leaks,precisions,memory,mitsuba] [--break-watertight]
 
 Run from anywhere; it works in the repository root. Expects the release `raycheck` binary (under
 `$CARGO_TARGET_DIR`, default `target/`) and the
@@ -29,6 +29,14 @@ Sections (the schema the report reads):
                 10^±3, translations up to 1e8, all float32) cast through Embree in both modes,
                 and raycheck's own f32 counts on the same rays (watertight, Möller–Trumbore).
                 Every ray must hit: a miss is a leak.
+  precisions    raycheck's own software precisions against f64 on the same scene: `raycheck
+                render --precision P --threads 1` for f64, mp:53 and mp:256 (scenes/mesh.toml aov
+                640x480, scenes/slide19.toml whitted 320x240; --quick a quarter of each side);
+                render time of the pixel loop (the summary line), interleaved, best of --repeats.
+  memory        peak RSS (the child's own, from wait4) and scene build time (the summary line's
+                `build`) of f64 and mp:256 on one large mesh (`examples/make_mesh.rs` level 8:
+                the 1.31M-triangle blob; --quick level 5, 20480 triangles), aov 64x64,
+                --threads 2, interleaved, best of --repeats (the least peak and the least build).
   mitsuba       `raycheck render --precision f32` against reference/time_mitsuba.py in each
                 variant, same scene, integrator, spp and threads; wall time of the render alone
                 (raycheck: its summary line, pixel loop after the BVH build; Mitsuba: mi.render +
@@ -54,7 +62,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-SECTIONS = ("embree_rays", "embree_leaks", "mitsuba")
+SECTIONS = ("embree_rays", "embree_leaks", "precisions", "memory", "mitsuba")
 MITSUBA_SCENES = ("cornell_box", "glass", "slide19_path")
 LEAK_MODES = ("embree-default", "embree-robust", "raycheck-watertight-f32",
               "raycheck-moller-trumbore-f32")
@@ -81,6 +89,24 @@ class Runner:
         if check and p.returncode != 0:
             raise RuntimeError(f"command failed ({p.returncode}): {line}\n{p.stderr[-2000:]}")
         return p
+
+
+    def run_measured(self, argv: list[str]) -> tuple[str, float]:
+        """Runs `argv` (recorded as `run` does) and returns its stdout and its own peak RSS in
+        MB (wait4's rusage of that child alone)."""
+        line = " ".join(shlex.quote(str(a)) for a in argv)
+        self.commands.append(line)
+        log(f"$ {line}")
+        with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+            p = subprocess.Popen([str(a) for a in argv], cwd=ROOT, stdout=out, stderr=err)
+            _, status, usage = os.wait4(p.pid, 0)
+            p.returncode = os.waitstatus_to_exitcode(status)
+            out.seek(0)
+            err.seek(0)
+            stdout, stderr = out.read().decode(), err.read().decode()
+        if p.returncode != 0:
+            raise RuntimeError(f"command failed ({p.returncode}): {line}\n{stderr[-2000:]}")
+        return stdout, usage.ru_maxrss / 1024.0
 
 
 def packages() -> dict:
@@ -243,6 +269,78 @@ def raycheck_render(run: Runner, scene: Path, spp: int, threads: int, out: Path)
     return float(m.group(1))
 
 
+SUMMARY_BUILD = re.compile(r"\(build ([0-9.]+) ms\)")
+PRECISION_SCENES = (("scenes/mesh.toml", "aov", 640, 480), ("scenes/slide19.toml", "whitted", 320, 240))
+PRECISIONS = {"f64": "f64_s", "mp:53": "mp53_s", "mp:256": "mp256_s"}
+
+
+def raycheck_measured(run: Runner, argv: list) -> tuple[float, float, float]:
+    """One `raycheck render` (argv after `render`): its render seconds and build seconds (from
+    the summary line) and its peak RSS in MB."""
+    out, rss = run.run_measured([raycheck_binary(), "render", *argv])
+    first = out.splitlines()[0].strip() if out else ""
+    m, b = SUMMARY_SECONDS.search(first), SUMMARY_BUILD.search(first)
+    if not m or not b:
+        raise RuntimeError(f"raycheck render: no time or build in its summary line {first!r}")
+    return float(m.group(1)), float(b.group(1)) / 1e3, rss
+
+
+def precisions(run: Runner, quick: bool, repeats: int, tmp: Path) -> list[dict]:
+    rows = []
+    for scene, integrator, w, h in PRECISION_SCENES:
+        if quick:
+            w, h = w // 4, h // 4
+        best = {p: float("inf") for p in PRECISIONS}
+        # Step: one run of each per repeat, interleaved, so the load affects all alike.
+        for _ in range(repeats):
+            for p in PRECISIONS:
+                t, _, _ = raycheck_measured(run, [scene, "--integrator", integrator, "--precision", p,
+                                                  "--width", w, "--height", h, "--threads", 1,
+                                                  "-o", tmp / "p.npz"])
+                best[p] = min(best[p], t)
+        log(f"{scene} {integrator}: " + ", ".join(f"{p} {best[p]:.3f} s" for p in PRECISIONS))
+        row = {"scene": scene, "integrator": integrator, "width": w, "height": h, "threads": 1}
+        row.update({key: round(best[p], 4) for p, key in PRECISIONS.items()})
+        rows.append(row)
+    return rows
+
+
+def memory(run: Runner, quick: bool, repeats: int, tmp: Path) -> list[dict]:
+    level = 5 if quick else 8
+    obj = tmp / f"blob{level}.obj"
+    run.run(example("make_mesh", [obj, level]))
+    triangles = sum(1 for ln in obj.open() if ln.startswith("f "))
+    scene = tmp / "memory.toml"
+    scene.write_text(f"""[camera]
+origin = [0.0, 0.4, 3.2]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 40
+width = 64
+height = 64
+
+[materials.clay]
+type = "diffuse"
+albedo = [0.7, 0.55, 0.4]
+
+[[shapes]]
+type = "mesh"
+file = "{obj}"
+material = "clay"
+""")
+    best = {p: (float("inf"), float("inf")) for p in ("f64", "mp:256")}
+    for _ in range(repeats):
+        for p in best:
+            _, build, rss = raycheck_measured(run, [scene, "--integrator", "aov", "--precision", p,
+                                                    "--threads", 2, "-o", tmp / "m.npz"])
+            best[p] = (min(best[p][0], rss), min(best[p][1], build))
+    log(f"memory, {triangles} triangles: f64 {best['f64'][0]:.0f} MB / {best['f64'][1]:.2f} s build, "
+        f"mp:256 {best['mp:256'][0]:.0f} MB / {best['mp:256'][1]:.2f} s build")
+    return [{"mesh": f"blob level {level}", "triangles": triangles, "width": 64, "height": 64, "threads": 2,
+             "f64_rss_mb": round(best["f64"][0], 1), "mp256_rss_mb": round(best["mp:256"][0], 1),
+             "f64_build_s": round(best["f64"][1], 4), "mp256_build_s": round(best["mp:256"][1], 4)}]
+
+
 def python_command() -> str:
     """This interpreter, relative to the repository root when it lives there (the venv)."""
     exe = Path(sys.executable).absolute()
@@ -350,13 +448,17 @@ def main(argv=None) -> int:
                                  ["reference/.venv/bin/python", "reference/peers.py", *(argv or sys.argv[1:])]))
     log(f"load at start: {os.getloadavg()}")
     doc = {"kind": "peers", "packages": packages(), "commands": run.commands,
-           "embree_rays": [], "embree_leaks": [], "mitsuba": []}
+           "embree_rays": [], "embree_leaks": [], "precisions": [], "memory": [], "mitsuba": []}
     with tempfile.TemporaryDirectory(prefix="raycheck_peers_") as tmp:
         tmp = Path(tmp)
         if "embree_rays" in only:
             doc["embree_rays"] = embree_rays(run, sizes, res, repeats, args.clock, tmp)
         if "embree_leaks" in only:
             doc["embree_leaks"] = embree_leaks(run, leak_rays, args.break_watertight, tmp)
+        if "precisions" in only:
+            doc["precisions"] = precisions(run, quick, repeats, tmp)
+        if "memory" in only:
+            doc["memory"] = memory(run, quick, repeats, tmp)
         if "mitsuba" in only:
             doc["mitsuba"] = mitsuba(run, spp, args.threads, repeats, tmp)
     log(f"load at end: {os.getloadavg()}")

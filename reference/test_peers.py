@@ -26,12 +26,17 @@ RAY_KEYS = {"mesh": str, "triangles": int, "rays": int, "threads": int,
 LEAK_KEYS = {"mode": str, "rays": int, "misses": int}
 MITSUBA_KEYS = {"scene": str, "integrator": str, "spp": int, "threads": int,
                 "scalar_rgb_s": float, "llvm_ad_rgb_s": (float, type(None)), "raycheck_s": float}
+PRECISION_KEYS = {"scene": str, "integrator": str, "width": int, "height": int, "threads": int,
+                  "f64_s": float, "mp53_s": float, "mp256_s": float}
+MEMORY_KEYS = {"mesh": str, "triangles": int, "width": int, "height": int, "threads": int,
+               "f64_rss_mb": float, "mp256_rss_mb": float, "f64_build_s": float, "mp256_build_s": float}
 LEAK_MODES = {"embree-default", "embree-robust", "raycheck-watertight-f32", "raycheck-moller-trumbore-f32"}
 
 
 def check_schema(doc: dict) -> None:
     """Raises AssertionError unless `doc` has exactly the schema the report reads."""
-    assert set(doc) == {"kind", "packages", "commands", "embree_rays", "embree_leaks", "mitsuba"}, sorted(doc)
+    assert set(doc) == {"kind", "packages", "commands", "embree_rays", "embree_leaks", "precisions", "memory",
+                        "mitsuba"}, sorted(doc)
     assert doc["kind"] == "peers", doc["kind"]
     assert set(doc["packages"]) == PACKAGES, sorted(doc["packages"])
     assert all(isinstance(v, str) and v for v in doc["packages"].values()), doc["packages"]
@@ -53,6 +58,10 @@ def check_schema(doc: dict) -> None:
     rows("embree_rays", RAY_KEYS)
     rows("embree_leaks", LEAK_KEYS)
     rows("mitsuba", MITSUBA_KEYS)
+    rows("precisions", PRECISION_KEYS)
+    rows("memory", MEMORY_KEYS)
+    for r in doc["precisions"] + doc["memory"]:
+        assert all(v > 0 for k, v in r.items() if k.endswith(("_s", "_mb"))), r
     for r in doc["embree_rays"]:
         assert r["threads"] == 1 and r["rays"] > 0 and r["triangles"] > 0, r
         assert min(r["embree_default_mrays"], r["embree_robust_mrays"], r["raycheck_f32_mrays"]) > 0, r
@@ -81,6 +90,8 @@ class TestPeers(unittest.TestCase):
         check_schema(doc)
         self.assertEqual(len(doc["embree_rays"]), 2)
         self.assertEqual({r["scene"] for r in doc["mitsuba"]}, {"cornell_box", "glass", "slide19_path"})
+        self.assertEqual(len(doc["precisions"]), 2)
+        self.assertEqual(len(doc["memory"]), 1)
         # The same rays: raycheck's and Embree's hit counts are compared by peers.py (stderr);
         # here, that every leak mode saw every exported ray.
         self.assertEqual(len({r["rays"] for r in doc["embree_leaks"]}), 1)
@@ -95,6 +106,9 @@ class TestPeers(unittest.TestCase):
             lambda d: d["embree_leaks"].pop(),
             lambda d: d["mitsuba"][0].update(llvm_ad_rgb_s="n/a"),
             lambda d: d["mitsuba"][0].update(raycheck_s=True),
+            lambda d: d.pop("precisions"),
+            lambda d: d["precisions"][0].update(mp256_s="slow"),
+            lambda d: d["memory"][0].update(mp256_rss_mb=0.0),
         ):
             bad = copy.deepcopy(self.quick)
             mutate(bad)

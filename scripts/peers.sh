@@ -5,7 +5,7 @@
 #   scripts/peers.sh [--out FILE] [--quick] [--repeats N] [--only SECTIONS] [...]
 #
 # Set-up: system packages (scripts/setup.sh), the pinned venv (reference/setup_venv.sh), the
-# release binary and the two examples the run uses, and Debian's libllvm19 for Mitsuba's
+# release binary and the three examples the run uses, and Debian's libllvm19 for Mitsuba's
 # llvm_ad_rgb variant when it is missing (apt-get, as root; otherwise peers.py records that
 # variant as null with the reason).
 set -eu
@@ -24,5 +24,5 @@ if [ ! -e /usr/lib/x86_64-linux-gnu/libLLVM-19.so ] && [ -z "${DRJIT_LIBLLVM_PAT
 fi
 # Two builds: the binary alone (as users get it), then the examples (which enable the test kit).
 nice cargo build --release --quiet >&2
-nice cargo build --release --quiet --example peer_rays --example export_watertight >&2
+nice cargo build --release --quiet --example peer_rays --example export_watertight --example make_mesh >&2
 exec reference/.venv/bin/python reference/peers.py "$@"

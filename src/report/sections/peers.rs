@@ -10,11 +10,15 @@
 //!  "embree_rays": [{"mesh", "triangles", "rays", "threads",
 //!                   "embree_default_mrays", "embree_robust_mrays", "raycheck_f32_mrays"}],
 //!  "embree_leaks": [{"mode", "rays", "misses"}],
+//!  "precisions": [{"scene", "integrator", "width", "height", "threads",
+//!                  "f64_s", "mp53_s", "mp256_s"}],        raycheck's MPFR renders against f64
+//!  "memory": [{"mesh", "triangles", "width", "height", "threads",
+//!              "f64_rss_mb", "mp256_rss_mb", "f64_build_s", "mp256_build_s"}],
 //!  "mitsuba": [{"scene", "integrator", "spp", "threads",
 //!               "scalar_rgb_s", "llvm_ad_rgb_s" (or null), "raycheck_s"}]}
 //! ```
 //!
-//! `embree_rays`, `embree_leaks` and `mitsuba` may be absent (not measured); when present every
+//! Every array may be absent (not measured: older documents have no `precisions` or `memory`); when present every
 //! field is checked, and an error names the file and the field (`mitsuba[2].raycheck_s`). Rates
 //! are million rays per second, times are seconds, and every rate and time must be positive.
 
@@ -82,6 +86,50 @@ pub struct MitsubaRun {
     pub raycheck_s: f64,
 }
 
+/// raycheck's software precisions against its `f64` on one scene (render time of the pixel loop).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PrecisionRun {
+    /// Scene file.
+    pub scene: String,
+    /// Integrator.
+    pub integrator: String,
+    /// Image width.
+    pub width: u64,
+    /// Image height.
+    pub height: u64,
+    /// Threads.
+    pub threads: u64,
+    /// `f64`, seconds.
+    pub f64_s: f64,
+    /// `mp:53`, seconds.
+    pub mp53_s: f64,
+    /// `mp:256`, seconds.
+    pub mp256_s: f64,
+}
+
+/// Peak memory and scene build time of `f64` and `mp:256` on one large mesh.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct MemoryRun {
+    /// Mesh name.
+    pub mesh: String,
+    /// Triangles.
+    pub triangles: u64,
+    /// Image width.
+    pub width: u64,
+    /// Image height.
+    pub height: u64,
+    /// Threads.
+    pub threads: u64,
+    /// `f64` peak resident memory, MB.
+    pub f64_rss_mb: f64,
+    /// `mp:256` peak resident memory, MB.
+    pub mp256_rss_mb: f64,
+    /// `f64` scene build (primitives and BVH), seconds.
+    pub f64_build_s: f64,
+    /// `mp:256` scene build, seconds.
+    pub mp256_build_s: f64,
+}
+
 /// A checked peers document.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct Peers {
@@ -95,6 +143,10 @@ pub struct Peers {
     pub embree_leaks: Vec<EmbreeLeak>,
     /// Mitsuba timing rows.
     pub mitsuba: Vec<MitsubaRun>,
+    /// MPFR-against-f64 timing rows.
+    pub precisions: Vec<PrecisionRun>,
+    /// Memory rows.
+    pub memory: Vec<MemoryRun>,
     /// Top-level arrays absent from the document.
     pub absent: Vec<String>,
 }
@@ -253,6 +305,41 @@ pub fn parse(path: &Path, doc: &Value) -> Result<Peers, ReportError> {
                     scalar_rgb_s: f.positive("scalar_rgb_s")?,
                     llvm_ad_rgb_s: f.positive_or_null("llvm_ad_rgb_s")?,
                     raycheck_s: f.positive("raycheck_s")?,
+                });
+            }
+        }
+    }
+    match top.array("precisions")? {
+        None => p.absent.push("precisions".into()),
+        Some(rows) => {
+            for f in rows {
+                p.precisions.push(PrecisionRun {
+                    scene: f.string("scene")?,
+                    integrator: f.string("integrator")?,
+                    width: f.count("width")?,
+                    height: f.count("height")?,
+                    threads: f.count("threads")?,
+                    f64_s: f.positive("f64_s")?,
+                    mp53_s: f.positive("mp53_s")?,
+                    mp256_s: f.positive("mp256_s")?,
+                });
+            }
+        }
+    }
+    match top.array("memory")? {
+        None => p.absent.push("memory".into()),
+        Some(rows) => {
+            for f in rows {
+                p.memory.push(MemoryRun {
+                    mesh: f.string("mesh")?,
+                    triangles: f.count("triangles")?,
+                    width: f.count("width")?,
+                    height: f.count("height")?,
+                    threads: f.count("threads")?,
+                    f64_rss_mb: f.positive("f64_rss_mb")?,
+                    mp256_rss_mb: f.positive("mp256_rss_mb")?,
+                    f64_build_s: f.positive("f64_build_s")?,
+                    mp256_build_s: f.positive("mp256_build_s")?,
                 });
             }
         }
@@ -438,6 +525,68 @@ fn mitsuba_part(p: &Peers, s: &mut Section) {
     });
 }
 
+/// The cost of raycheck's MPFR precisions against its `f64` (issue targets: `mp:53` ≤ 20×,
+/// `mp:256` ≤ 40× the time; `mp:256` ≤ 3× the peak memory and ≤ 2× the build).
+fn precision_part(p: &Peers, s: &mut Section) {
+    if !p.precisions.is_empty() {
+        s.tables.push(Table {
+            caption: "raycheck's MPFR renders against its f64, render time of the pixel loop in seconds (targets: mp:53 ≤ 20×, mp:256 ≤ 40× the f64 time)".into(),
+            header: [
+                "scene", "integrator", "size", "threads", "f64", "mp:53", "mp:256", "mp:53 ÷ f64",
+                "mp:256 ÷ f64",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: p
+                .precisions
+                .iter()
+                .map(|r| {
+                    vec![
+                        r.scene.clone(),
+                        r.integrator.clone(),
+                        format!("{}×{}", r.width, r.height),
+                        r.threads.to_string(),
+                        format!("{:.3}", r.f64_s),
+                        format!("{:.3}", r.mp53_s),
+                        format!("{:.3}", r.mp256_s),
+                        format!("{:.1}×", r.mp53_s / r.f64_s),
+                        format!("{:.1}×", r.mp256_s / r.f64_s),
+                    ]
+                })
+                .collect(),
+        });
+    }
+    if !p.memory.is_empty() {
+        s.tables.push(Table {
+            caption: "Peak resident memory and scene build (primitives and BVH) of f64 and mp:256 on one large mesh (targets: mp:256 ≤ 3× the f64 peak, ≤ 2× its build)".into(),
+            header: [
+                "mesh", "triangles", "size", "threads", "f64 peak MB", "mp:256 peak MB",
+                "peak ratio", "f64 build s", "mp:256 build s", "build ratio",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: p
+                .memory
+                .iter()
+                .map(|r| {
+                    vec![
+                        r.mesh.clone(),
+                        r.triangles.to_string(),
+                        format!("{}×{}", r.width, r.height),
+                        r.threads.to_string(),
+                        format!("{:.0}", r.f64_rss_mb),
+                        format!("{:.0}", r.mp256_rss_mb),
+                        format!("{:.2}×", r.mp256_rss_mb / r.f64_rss_mb),
+                        format!("{:.3}", r.f64_build_s),
+                        format!("{:.3}", r.mp256_build_s),
+                        format!("{:.2}×", r.mp256_build_s / r.f64_build_s),
+                    ]
+                })
+                .collect(),
+        });
+    }
+}
+
 /// Builds the section from the first `peers` document, or says how to make one.
 ///
 /// # Errors
@@ -460,7 +609,7 @@ pub fn build(ctx: &Context) -> Result<Section, ReportError> {
     };
     let p = parse(path, doc)?;
     s.text.push(format!(
-        "From {}: Embree's ray throughput next to raycheck's f32 watertight BVH on the same meshes and rays, rays from inside closed meshes that escape, and Mitsuba 3 render times next to raycheck's for the same scenes. Ratios are raycheck ÷ peer: for throughput below 1 means raycheck is slower, for time above 1 means raycheck is slower.",
+        "From {}: Embree's ray throughput next to raycheck's f32 watertight BVH on the same meshes and rays, rays from inside closed meshes that escape, Mitsuba 3 render times next to raycheck's for the same scenes, and what raycheck's MPFR precisions cost against its f64. Ratios are raycheck ÷ peer: for throughput below 1 means raycheck is slower, for time above 1 means raycheck is slower.",
         path.display()
     ));
     if docs.len() > 1 {
@@ -482,6 +631,7 @@ pub fn build(ctx: &Context) -> Result<Section, ReportError> {
     embree_part(&p, &mut s);
     leak_part(&p, &mut s);
     mitsuba_part(&p, &mut s);
+    precision_part(&p, &mut s);
     s.commands = PRODUCE.map(String::from).to_vec();
     s.commands.extend(p.commands.iter().cloned());
     s.data = serde_json::to_value(&p).unwrap_or(Value::Null);
@@ -499,7 +649,11 @@ mod tests {
                 "embree_default_mrays":10.0,"embree_robust_mrays":8.0,"raycheck_f32_mrays":2.0}],
             "embree_leaks":[{"mode":"default","rays":1000,"misses":3}],
             "mitsuba":[{"scene":"cornell","integrator":"path","spp":16,"threads":1,
-                "scalar_rgb_s":2.0,"llvm_ad_rgb_s":null,"raycheck_s":3.0}]})
+                "scalar_rgb_s":2.0,"llvm_ad_rgb_s":null,"raycheck_s":3.0}],
+            "precisions":[{"scene":"mesh","integrator":"aov","width":64,"height":48,"threads":1,
+                "f64_s":0.1,"mp53_s":1.3,"mp256_s":1.9}],
+            "memory":[{"mesh":"blob","triangles":20480,"width":64,"height":64,"threads":2,
+                "f64_rss_mb":20.0,"mp256_rss_mb":40.0,"f64_build_s":0.1,"mp256_build_s":0.2}]})
     }
 
     #[test]
@@ -507,13 +661,22 @@ mod tests {
         let p = parse(Path::new("p.json"), &doc()).unwrap();
         assert_eq!(p.embree_rays[0].raycheck_f32_mrays, 2.0);
         assert_eq!(p.mitsuba[0].llvm_ad_rgb_s, None);
+        assert_eq!(p.precisions[0].mp256_s, 1.9);
+        assert_eq!(p.memory[0].triangles, 20480);
         assert!(p.absent.is_empty());
+        // An older document without the precision rows still reads, and says they are absent.
+        let mut d = doc();
+        d.as_object_mut().unwrap().remove("precisions");
+        let p = parse(Path::new("p.json"), &d).unwrap();
+        assert_eq!(p.absent, ["precisions"]);
     }
 
     #[test]
     fn a_bad_field_is_named_with_its_file_and_path() {
-        let cases: [(&str, Value, &str); 5] = [
+        let cases: [(&str, Value, &str); 7] = [
             ("/embree_rays/0/rays", json!("many"), "embree_rays[0].rays"),
+            ("/precisions/0/mp53_s", json!(-1.0), "precisions[0].mp53_s"),
+            ("/memory/0/triangles", json!(1.5), "memory[0].triangles"),
             ("/mitsuba/0/raycheck_s", json!(0.0), "mitsuba[0].raycheck_s"),
             (
                 "/embree_leaks/0/misses",
