@@ -379,15 +379,19 @@ impl<R: Real> Bvh<R> {
             return;
         }
         let ctx = RayCtx::new(ray, MODES[M]);
-        self.walk::<false>(counters, &ctx, t_min, t_max, visit);
+        self.walk::<false>(counters, ctx, t_min, t_max, visit);
     }
 
     /// The traversal loop proper, for a prepared ray (`SLACK`: a rounded ray's widened slabs,
     /// [`RayCtx::for_rounded`]). The query is valid and `t_min < t_max`.
+    // Inlined into each caller, and the context taken by value: as a call with the context
+    // behind a reference, the primitive test was no longer inlined into the loop (measured +5 %
+    // instructions on an f32 Cornell render).
+    #[inline(always)]
     fn walk<const SLACK: bool>(
         &self,
         counters: &mut TraversalCounters,
-        ctx: &RayCtx<R>,
+        ctx: RayCtx<R>,
         t_min: &R,
         t_max: &R,
         mut visit: impl FnMut(u32, &R) -> Step<R>,
@@ -543,7 +547,7 @@ impl<T: BvhFloat> Bvh<T> {
                     return;
                 }
                 let ctx = RayCtx::for_rounded(ray);
-                self.walk::<true>(counters, &ctx, t_min, t_max, visit);
+                self.walk::<true>(counters, ctx, t_min, t_max, visit);
             }
             RoundedKind::Everything => {
                 let mut t_cur = *t_max;

@@ -19,7 +19,7 @@ use crate::shapes::{Aabb, Shape};
 /// A BVH over the scene's bounded primitives (ids are positions in the box list it was built
 /// from).
 #[derive(Debug)]
-pub(super) enum SceneBvh<R> {
+pub(crate) enum SceneBvh<R> {
     /// In the precision itself.
     Native(Bvh<R>),
     /// In `f32`, over boxes rounded outward.
@@ -117,6 +117,7 @@ impl<R: Real> SceneBvh<R> {
     /// Calls `visit(prim)` for every primitive whose box the ray may meet in `(t_min, t_cur)`,
     /// front to back; `visit` returns `Some(t)` to shrink `t_cur` to `t` (see
     /// [`Bvh::visit_candidates`]). Nothing is visited for an invalid ray or `!(t_min < t_max)`.
+    #[inline]
     pub(super) fn visit(
         &self,
         ray: &Ray<R>,
@@ -133,6 +134,7 @@ impl<R: Real> SceneBvh<R> {
 
     /// The first primitive (front to back) for which `test(prim)` holds among those whose box
     /// the ray may meet in `(t_min, t_max)`.
+    #[inline]
     pub(super) fn any(
         &self,
         ray: &Ray<R>,
