@@ -63,7 +63,7 @@ pub(crate) enum RoundedKind {
     /// The ray is exactly representable in `T`: the BVH's own robust traversal, unchanged (so
     /// `Mp<53>` visits what `f64` visits, in the same order).
     Exact,
-    /// Rounded: slab distances widened by [`RoundedRay::slack`] and the larger relative margin.
+    /// Rounded: slab distances widened by the per-axis slack and the larger relative margin.
     Widened,
     /// The ray does not fit `T` (a component beyond its range, or a direction that rounds to
     /// zero): every primitive is a candidate.
@@ -83,7 +83,7 @@ pub(crate) enum RoundedKind {
 ///   normal, so `d↓/d` is within that of 1;
 /// - the absolute term for the origin: `|o − o↓| ≤ o↑ − o↓`, divided by `|d|`.
 ///
-/// The traversal subtracts [`Self::slack`] `= 2·fl((o↑ − o↓)·|fl(1/d↓)|)` from each near and adds
+/// The traversal subtracts the slack `= 2·fl((o↑ − o↓)·|fl(1/d↓)|)` from each near and adds
 /// it to each far slab distance (twice the bound: the product's and the sum's roundings are
 /// inside the factor 2), and widens exits and the query interval by `2γ(8)` instead of `2γ(3)`
 /// (`γ(6)`, one more rounding for the slack's sum, one for the margin's product; every term
@@ -145,12 +145,6 @@ impl<T: BvhFloat> RoundedRay<T> {
             slack: Vec3::new(slack[0], slack[1], slack[2]),
             kind,
         })
-    }
-
-    /// True when the ray is exactly representable in `T` (the native traversal runs unchanged).
-    #[must_use]
-    pub fn is_exact(&self) -> bool {
-        self.kind == RoundedKind::Exact
     }
 
     /// **Deliberately not conservative, for tests only**: the rounded ray traversed as if it
