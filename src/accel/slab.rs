@@ -60,19 +60,20 @@ impl<R: Real> RayCtx<R> {
         ctx
     }
 
-    /// `x` moved up (towards +∞) by the relative margin `2γ(3)` in robust mode; `x` otherwise.
+    /// `x` moved up (towards +∞) by the relative margin (`2γ(3)`; `2γ(8)` for a rounded ray) in
+    /// robust mode; `x` otherwise.
     #[inline]
     pub(super) fn raise(&self, x: &R) -> R {
         self.widen(x, true)
     }
 
-    /// `x` moved down by the relative margin `2γ(3)` in robust mode; `x` otherwise.
+    /// `x` moved down by the relative margin in robust mode; `x` otherwise.
     #[inline]
     pub(super) fn lower(&self, x: &R) -> R {
         self.widen(x, false)
     }
 
-    /// `x` moved up (`up`) or down by the relative margin `2γ(3)` in robust mode; `x` otherwise.
+    /// `x` moved up (`up`) or down by the relative margin in robust mode; `x` otherwise.
     #[inline]
     fn widen(&self, x: &R, up: bool) -> R {
         match self.mode {
@@ -84,8 +85,6 @@ impl<R: Real> RayCtx<R> {
         }
     }
 
-    /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
-    /// `[t_lo, t_hi]`, else `None`.
     /// The entry distance `max(t_near, t_lo)` when the ray's slab span meets the box within
     /// `[t_lo, t_hi]`, else `None`. With `SLACK` (a rounded ray, [`RayCtx::for_rounded`]) each
     /// near slab distance is lowered and each far one raised by the axis's slack.
