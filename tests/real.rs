@@ -89,6 +89,49 @@ fn difference_of_products_is_accurate<R: Real>() {
     assert!((a * &b - R::one()).is_zero() || R::MANTISSA_BITS > 1000);
 }
 
+/// `to_f64_down` / `to_f64_up` (what the outward-rounded BVH boxes and rounded rays are made
+/// of): the `f64`s just below and above the value, equal exactly when it is an `f64`; checked
+/// against the exact rational, on values with bits below the `f64` grid, huge and tiny ones.
+fn directed_f64_conversions<R: Real>() {
+    let tiny = R::lit(f64::MIN_POSITIVE) * R::lit(0.75);
+    let mut values = vec![
+        R::zero(),
+        R::lit(-0.0),
+        R::lit(1.0),
+        R::lit(-3.5),
+        tiny.clone(),
+        -tiny,
+    ];
+    for x in [0.1, -2.5, 1e10, 3.0e-7, 1e300, -1e-300] {
+        // x, and x moved by 2^-70 of itself: inexact in f64 for every type wider than it.
+        let v = R::lit(x);
+        values.push(v.clone() + v.clone() * R::lit(2f64.powi(-70)));
+        values.push(v);
+    }
+    // (1e300 is ∞ in f32: skipped there.)
+    for v in values.into_iter().filter(Real::is_finite) {
+        let (lo, hi) = (v.to_f64_down(), v.to_f64_up());
+        let q = v.to_rational().unwrap();
+        let (ql, qh) = (
+            Rational::from_f64(lo).unwrap(),
+            Rational::from_f64(hi).unwrap(),
+        );
+        assert!(ql <= q && q <= qh, "{v:?}: {lo:e} .. {hi:e}");
+        if lo == hi {
+            assert_eq!(ql, q, "{v:?}: equal bounds but not exact");
+        } else {
+            assert_eq!(
+                lo.next_up(),
+                hi,
+                "{v:?}: {lo:e} and {hi:e} are not neighbours"
+            );
+        }
+    }
+    assert!(R::infinity().to_f64_down() == f64::INFINITY);
+    assert!((-R::infinity()).to_f64_up() == f64::NEG_INFINITY);
+    assert!((R::zero() / R::zero()).to_f64_down().is_nan());
+}
+
 /// The documented floating-point contract of `Real` holds.
 fn contract<R: Real>() {
     check_contract::<R>().unwrap();
@@ -100,6 +143,7 @@ per_precision!(; light:
     stepping,
     conversions,
     difference_of_products_is_accurate,
+    directed_f64_conversions,
     contract,
 );
 
