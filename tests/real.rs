@@ -103,9 +103,10 @@ fn directed_f64_conversions<R: Real>() {
         -tiny,
     ];
     for x in [0.1, -2.5, 1e10, 3.0e-7, 1e300, -1e-300] {
-        // x, and x moved by 2^-70 of itself: inexact in f64 for every type wider than it.
+        // x, and x moved by 2^-60 of itself: inexact in f64 for every type wider than it (Mp<64>
+        // included).
         let v = R::lit(x);
-        values.push(v.clone() + v.clone() * R::lit(2f64.powi(-70)));
+        values.push(v.clone() + v.clone() * R::lit(2f64.powi(-60)));
         values.push(v);
     }
     // (1e300 is ∞ in f32: skipped there.)
