@@ -238,6 +238,89 @@ fn interval_edge_cases<R: Real>() {
     assert!(!d.lo.is_finite() && !d.hi.is_finite());
 }
 
+/// The interval product by its definition: the hull of the four endpoint products in the order
+/// lo·lo, lo·hi, hi·lo, hi·hi (the first of equal extremes kept), each endpoint stepped one
+/// rounding outward except an exact zero, every endpoint stepped when a product underflowed,
+/// the entire line for a NaN product. `order` permutes the four products, for the weak variant.
+fn four_product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>, order: [usize; 4]) -> Interval<R> {
+    let f = [
+        (&a.lo, &b.lo),
+        (&a.lo, &b.hi),
+        (&a.hi, &b.lo),
+        (&a.hi, &b.hi),
+    ];
+    let f = order.map(|i| f[i]);
+    let p = f.map(|(x, y)| x.clone() * y);
+    if p.iter().any(Real::is_nan) {
+        return Interval::new(-R::infinity(), R::infinity());
+    }
+    let under = f
+        .iter()
+        .zip(&p)
+        .any(|((x, y), p)| p.is_zero() && !x.is_zero() && !y.is_zero());
+    let (mut lo, mut hi) = (p[0].clone(), p[0].clone());
+    for x in &p[1..] {
+        if *x < lo {
+            lo = x.clone();
+        }
+        if *x > hi {
+            hi = x.clone();
+        }
+    }
+    let step_lo = under || !lo.is_zero();
+    let step_hi = under || !hi.is_zero();
+    Interval {
+        lo: if step_lo { lo.down_one_rounding() } else { lo },
+        hi: if step_hi { hi.up_one_rounding() } else { hi },
+    }
+}
+
+/// The same value and the same sign bit (tells `−0` from `+0`).
+fn same_bits<R: Real>(x: &R, y: &R) -> bool {
+    (x == y && x.is_sign_negative() == y.is_sign_negative()) || (x.is_nan() && y.is_nan())
+}
+
+/// `Interval`'s product computes one or two endpoint products when a factor is a single value
+/// (`lo = hi`), four otherwise; it must equal the four-product hull bit for bit, signs of zeros
+/// included, also for the point `[−0, +0]`. Factors: a point (half of them, zeros of both signs
+/// among them) against a random interval, in both orders, and two points. The weak variant, the
+/// four products taken with lo·hi before lo·lo, differs on some of these factors (the sign of a
+/// zero endpoint), so the comparison can tell a hull that keeps another of equal extremes.
+fn interval_product_of_a_single_value_is_the_four_product_hull<R: Real>() {
+    let mut rng = st::rng(st::name_seed("interval_product_point"));
+    let trials = st::scaled(if is_mpfr::<R>() { 20_000 } else { 100_000 });
+    let (mut points, mut weak_differs) = (0u64, 0u64);
+    for i in 0..trials {
+        let point_factor = |rng: &mut rand::rngs::SmallRng| match rng.random_range(0..8) {
+            0 => Interval::new(-R::zero(), R::zero()),
+            _ => Interval::point(value::<R>(rng)),
+        };
+        let (a, b) = match i % 4 {
+            0 => (point_factor(&mut rng), interval::<R>(&mut rng)),
+            1 => (interval::<R>(&mut rng), point_factor(&mut rng)),
+            2 => (point_factor(&mut rng), point_factor(&mut rng)),
+            _ => (interval::<R>(&mut rng), interval::<R>(&mut rng)),
+        };
+        points += u64::from(a.lo == a.hi || b.lo == b.hi);
+        let got = &a * &b;
+        let want = four_product_hull(&a, &b, [0, 1, 2, 3]);
+        assert!(
+            same_bits(&got.lo, &want.lo) && same_bits(&got.hi, &want.hi),
+            "{}: {a:?} * {b:?} = {got:?}, the four-product hull is {want:?}",
+            R::NAME
+        );
+        let weak = four_product_hull(&a, &b, [1, 0, 2, 3]);
+        weak_differs +=
+            u64::from(!(same_bits(&weak.lo, &want.lo) && same_bits(&weak.hi, &want.hi)));
+    }
+    assert!(points * 2 > trials, "{}: too few point factors", R::NAME);
+    assert!(
+        weak_differs > 0,
+        "{}: the comparison never told the weak variant's hull apart",
+        R::NAME
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Hit-point error bounds
 // ---------------------------------------------------------------------------------------------
@@ -1483,6 +1566,7 @@ per_precision!(
     interval_operations_contain_the_exact_result,
     interval_edge_cases,
     interval_division_underflow_from_a_numerator_containing_zero,
+    interval_product_of_a_single_value_is_the_four_product_hull,
     hit_point_bounds_contain_the_surface,
     zero_error_bound_is_reported,
     halved_hit_bound_is_reported,

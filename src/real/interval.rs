@@ -43,7 +43,7 @@ fn down<R: Real>(x: R) -> R {
     if x.is_zero() {
         x
     } else {
-        x.down_one_rounding()
+        x.into_down_one_rounding()
     }
 }
 /// Above the error of one operation, except for an exact zero (see [`down`]).
@@ -52,7 +52,7 @@ fn up<R: Real>(x: R) -> R {
     if x.is_zero() {
         x
     } else {
-        x.up_one_rounding()
+        x.into_up_one_rounding()
     }
 }
 
@@ -130,7 +130,9 @@ impl<R: Real> Interval<R> {
     #[must_use]
     #[inline]
     pub fn contains_zero(&self) -> bool {
-        self.lo <= R::zero() && R::zero() <= self.hi
+        use std::cmp::Ordering::{Equal, Greater, Less};
+        matches!(self.lo.cmp_zero(), Some(Less | Equal))
+            && matches!(self.hi.cmp_zero(), Some(Greater | Equal))
     }
     /// The square, tighter than `self * self` when the interval straddles 0.
     #[must_use]
@@ -222,24 +224,42 @@ impl<R: Real> Sub for &Interval<R> {
 impl<R: Real> Mul for &Interval<R> {
     type Output = Interval<R>;
     fn mul(self, o: Self) -> Interval<R> {
-        // The extremes of a product of intervals are among the four endpoint products.
-        let p = [
-            self.lo.clone() * &o.lo,
-            self.lo.clone() * &o.hi,
-            self.hi.clone() * &o.lo,
-            self.hi.clone() * &o.hi,
-        ];
-        if p.iter().any(Real::is_nan) {
-            return Interval::entire();
+        // The extremes of a product of intervals are among the four endpoint products, in the
+        // order lo·lo, lo·hi, hi·lo, hi·hi. A factor that is a single value (lo = hi: the
+        // coefficients and exact inputs most products here have) repeats two of them: the
+        // repeat is the same value (the endpoints are equal values, and the operations are
+        // functions of the values up to the sign of a zero), and the hull keeps the first of
+        // equal extremes, so dropping the repeats gives the same interval, bit for bit, with one
+        // or two products instead of four (an MPFR product allocates). A NaN endpoint is never
+        // equal to itself, so it takes the four products and gives the entire line.
+        match (self.lo == self.hi, o.lo == o.hi) {
+            (true, true) => product_hull([(&self.lo, &o.lo)]),
+            (true, false) => product_hull([(&self.lo, &o.lo), (&self.lo, &o.hi)]),
+            (false, true) => product_hull([(&self.lo, &o.lo), (&self.hi, &o.lo)]),
+            (false, false) => product_hull([
+                (&self.lo, &o.lo),
+                (&self.lo, &o.hi),
+                (&self.hi, &o.lo),
+                (&self.hi, &o.hi),
+            ]),
         }
-        // A product that rounded to zero from two non-zero factors underflowed.
-        let underflow = |x: &R, y: &R, p: &R| p.is_zero() && !x.is_zero() && !y.is_zero();
-        let underflowed = underflow(&self.lo, &o.lo, &p[0])
-            || underflow(&self.lo, &o.hi, &p[1])
-            || underflow(&self.hi, &o.lo, &p[2])
-            || underflow(&self.hi, &o.hi, &p[3]);
-        outward_hull(&p, underflowed)
     }
+}
+
+/// The outward hull ([`outward_hull`]) of the products of the factor pairs, or the entire line
+/// when one is NaN.
+#[inline(always)]
+fn product_hull<R: Real, const N: usize>(factors: [(&R, &R); N]) -> Interval<R> {
+    let p = factors.map(|(x, y)| x.clone() * y);
+    if p.iter().any(Real::is_nan) {
+        return Interval::entire();
+    }
+    // A product that rounded to zero from two non-zero factors underflowed.
+    let underflowed = factors
+        .iter()
+        .zip(&p)
+        .any(|((x, y), p)| p.is_zero() && !x.is_zero() && !y.is_zero());
+    outward_hull(p, underflowed)
 }
 
 impl<R: Real> Div for &Interval<R> {
@@ -262,28 +282,36 @@ impl<R: Real> Div for &Interval<R> {
         // has a non-zero endpoint whose quotient can underflow.
         let nums = [&self.lo, &self.lo, &self.hi, &self.hi];
         let underflowed = q.iter().zip(nums).any(|(v, n)| v.is_zero() && !n.is_zero());
-        outward_hull(&q, underflowed)
+        outward_hull(q, underflowed)
     }
 }
 
-/// The smallest interval holding the four rounded endpoint results, stepped outward: by one value
+/// The smallest interval holding the rounded endpoint results, stepped outward: by one value
 /// except at exact zeros (see [`down`]) — unless a result `underflowed` to zero, when every
-/// endpoint is stepped.
-fn outward_hull<R: Real>(v: &[R; 4], underflowed: bool) -> Interval<R> {
-    let mut lo = v[0].clone();
-    let mut hi = v[0].clone();
-    for x in &v[1..] {
-        if *x < lo {
-            lo = x.clone();
+/// endpoint is stepped. Of equal extremes the first is kept (it matters only for the sign of a
+/// zero). The extremes are moved out of `v`, not copied.
+#[inline(always)]
+fn outward_hull<R: Real, const N: usize>(v: [R; N], underflowed: bool) -> Interval<R> {
+    let (mut lo, mut hi) = (0, 0);
+    for i in 1..N {
+        if v[i] < v[lo] {
+            lo = i;
         }
-        if *x > hi {
-            hi = x.clone();
+        if v[i] > v[hi] {
+            hi = i;
         }
     }
+    let mut v = v.map(Some);
+    let (lo, hi) = match (v[lo].take(), v[hi].take()) {
+        (Some(l), Some(h)) => (l, h),
+        // One element is both extremes (all values equal).
+        (Some(l), None) => (l.clone(), l),
+        _ => unreachable!("the extremes are taken once each"),
+    };
     if underflowed {
         Interval {
-            lo: lo.down_one_rounding(),
-            hi: hi.up_one_rounding(),
+            lo: lo.into_down_one_rounding(),
+            hi: hi.into_up_one_rounding(),
         }
     } else {
         Interval {

@@ -216,6 +216,20 @@ pub trait Real:
     fn up_one_rounding(&self) -> Self {
         self.next_up()
     }
+    /// [`Real::down_one_rounding`] of a value the caller no longer needs: the same result, but a
+    /// type whose values own memory (MPFR) steps this one in place instead of copying it.
+    #[must_use]
+    #[inline(always)]
+    fn into_down_one_rounding(self) -> Self {
+        self.down_one_rounding()
+    }
+    /// [`Real::up_one_rounding`] of a value the caller no longer needs (see
+    /// [`Real::into_down_one_rounding`]).
+    #[must_use]
+    #[inline(always)]
+    fn into_up_one_rounding(self) -> Self {
+        self.up_one_rounding()
+    }
 
     /// True for values that are neither NaN nor ±∞.
     #[must_use]
@@ -323,6 +337,13 @@ pub trait Real:
     #[inline]
     fn is_zero(&self) -> bool {
         *self == Self::zero()
+    }
+    /// `self` compared with zero (`None` for NaN): `self.partial_cmp(&Self::zero())`, which a
+    /// type whose values own memory (MPFR) answers without making a zero.
+    #[must_use]
+    #[inline(always)]
+    fn cmp_zero(&self) -> Option<std::cmp::Ordering> {
+        self.partial_cmp(&Self::zero())
     }
 }
 

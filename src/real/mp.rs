@@ -292,6 +292,21 @@ macro_rules! mp_real_methods {
             }
             $wrap(f)
         }
+        fn into_down_one_rounding(mut self) -> Self {
+            // Correctly rounded: one step down, as `down_one_rounding` (`next_down`) takes.
+            self.0.next_down();
+            self
+        }
+        fn into_up_one_rounding(mut self) -> Self {
+            self.0.next_up();
+            self
+        }
+        fn is_zero(&self) -> bool {
+            self.0.is_zero()
+        }
+        fn cmp_zero(&self) -> Option<Ordering> {
+            self.0.cmp0()
+        }
         fn is_finite(&self) -> bool {
             self.0.is_finite()
         }
