@@ -164,6 +164,8 @@ pub fn report_error(e: &CliError) {
 /// run the subcommand.
 #[must_use]
 pub fn main() -> ExitCode {
+    // MPFR values allocate through a per-thread block cache (results do not depend on it).
+    crate::real::mp_alloc::install();
     run(&Cli::parse())
 }
 

@@ -17,6 +17,7 @@ pub mod dd;
 pub mod float;
 pub mod interval;
 pub mod mp;
+pub mod mp_alloc;
 pub mod precisions;
 pub mod tracked;
 
