@@ -82,6 +82,21 @@ fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
     }
 }
 
+/// The BVH in the float `T` over the primitives `bounded` of `prims`, their boxes computed in
+/// parallel (on the current rayon pool) and rounded outward as they are computed
+/// ([`outward_bounds`]): one body for the `f32` and the `f64` BVH of [`SceneBvh::build`].
+fn rounded<R: Real, T: BvhFloat>(
+    prims: &[Prim<R>],
+    bounded: &[PrimId],
+    options: &BuildOptions,
+) -> Bvh<T> {
+    let boxes: Vec<Aabb<T>> = bounded
+        .par_iter()
+        .map(|&i| outward_bounds(&prims[i as usize].shape))
+        .collect();
+    Bvh::build(&boxes, options)
+}
+
 impl<R: Real> SceneBvh<R> {
     /// Builds the BVH over the primitives `bounded` of `prims` (BVH id `i` is `bounded[i]`) in
     /// `R`'s BVH scalar. The boxes are computed in parallel (on the current rayon pool); a
@@ -97,20 +112,8 @@ impl<R: Real> SceneBvh<R> {
                     .collect();
                 SceneBvh::Native(Bvh::build(&boxes, &options))
             }
-            BvhScalar::F32 => {
-                let boxes: Vec<Aabb<f32>> = bounded
-                    .par_iter()
-                    .map(|i| outward_bounds(shape(i)))
-                    .collect();
-                SceneBvh::F32(Bvh::build(&boxes, &options))
-            }
-            BvhScalar::F64 => {
-                let boxes: Vec<Aabb<f64>> = bounded
-                    .par_iter()
-                    .map(|i| outward_bounds(shape(i)))
-                    .collect();
-                SceneBvh::F64(Bvh::build(&boxes, &options))
-            }
+            BvhScalar::F32 => SceneBvh::F32(rounded(prims, bounded, &options)),
+            BvhScalar::F64 => SceneBvh::F64(rounded(prims, bounded, &options)),
         }
     }
 
