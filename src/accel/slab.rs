@@ -14,9 +14,9 @@ pub(super) struct RayCtx<R> {
     inv_d: Vec3<R>,
     /// Sign bits of `inv_d`: which slab plane is the near one, per axis.
     neg: [bool; 3],
-    /// `1 + 2γ(3)`.
+    /// `1 + 2γ(n)` (`n` = 3; 8 for a rounded ray: [`RayCtx::with_margin`]).
     s_up: R,
-    /// `1 − 2γ(3)`.
+    /// `1 − 2γ(n)`.
     s_down: R,
     inf: R,
     mode: BoxTest,
@@ -26,7 +26,16 @@ pub(super) struct RayCtx<R> {
 }
 
 impl<R: Real> RayCtx<R> {
+    /// The test of a ray of the BVH's own precision: the relative margins `2γ(3)`, for the slab
+    /// arithmetic's three roundings (Ize 2013).
     pub(super) fn new(ray: &Ray<R>, mode: BoxTest) -> Self {
+        RayCtx::with_margin(ray, mode, 3)
+    }
+
+    /// The test with the relative margins `2γ(n)`, `n` the roundings they must cover (3 for a ray
+    /// of the BVH's own precision; 8 for a rounded one, [`RayCtx::for_rounded`]), and no slack.
+    #[inline]
+    pub(super) fn with_margin(ray: &Ray<R>, mode: BoxTest, n: u32) -> Self {
         // The reciprocal direction, once per ray: the slab test then multiplies, never divides.
         let inv_d = ray.d.map(|c| R::one() / c);
         let neg = [
@@ -34,14 +43,14 @@ impl<R: Real> RayCtx<R> {
             inv_d.y.is_sign_negative(),
             inv_d.z.is_sign_negative(),
         ];
-        // Ize's factor, from γ(3) (never a decimal literal, see `robust_far_scale`).
-        let two_g3 = R::lit(2.0) * R::gamma(3);
+        // Ize's factor, from γ(n) (never a decimal literal, see `robust_far_scale`).
+        let two_gn = R::lit(2.0) * R::gamma(n);
         RayCtx {
             o: ray.o.clone(),
             inv_d,
             neg,
-            s_up: R::one() + &two_g3,
-            s_down: R::one() - two_g3,
+            s_up: R::one() + &two_gn,
+            s_down: R::one() - two_gn,
             inf: R::infinity(),
             mode,
             slack: Vec3::new(R::zero(), R::zero(), R::zero()),
@@ -52,12 +61,10 @@ impl<R: Real> RayCtx<R> {
     /// the ray's per-axis slack, and the relative margins `2γ(8)` instead of `2γ(3)` (the
     /// bound is derived in [`super::RoundedRay`]).
     pub(super) fn for_rounded(ray: &super::RoundedRay<R>) -> Self {
-        let mut ctx = RayCtx::new(&ray.ray, BoxTest::Robust);
-        let two_g8 = R::lit(2.0) * R::gamma(8);
-        ctx.s_up = R::one() + &two_g8;
-        ctx.s_down = R::one() - two_g8;
-        ctx.slack = ray.slack.clone();
-        ctx
+        RayCtx {
+            slack: ray.slack.clone(),
+            ..RayCtx::with_margin(&ray.ray, BoxTest::Robust, 8)
+        }
     }
 
     /// `x` moved up (towards +∞) by the relative margin (`2γ(3)`; `2γ(8)` for a rounded ray) in
