@@ -12,7 +12,7 @@
 
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use raycheck::accel::{BuildOptions, Bvh, BvhFloat, RoundedRay};
+use raycheck::accel::{rounded_outward, BuildOptions, Bvh, BvhFloat, RoundedRay};
 use raycheck::real::{BvhScalar, DoubleDouble, Mp};
 use raycheck::shapes::Aabb;
 use raycheck::testkit::queries::{random_in_ball, random_unit};
@@ -96,14 +96,6 @@ fn exact_entry<R: Real>(b: &Aabb<R>, ray: &Ray<R>) -> Option<Rational> {
     match t_far {
         Some(f) if t_near > f => None,
         _ => Some(t_near),
-    }
-}
-
-/// `b` rounded outward to `T`, as the scene builds its BVH boxes.
-fn outward<R: Real, T: BvhFloat>(b: &Aabb<R>) -> Aabb<T> {
-    Aabb {
-        min: b.min.map(T::below),
-        max: b.max.map(T::above),
     }
 }
 
@@ -193,7 +185,7 @@ fn dropped<R: Real, T: BvhFloat>(seed: u64, cases: usize, naive: bool) -> (usize
     let (mut missed, mut met) = (0, 0);
     for _ in 0..cases {
         let c = case::<R>(&mut rng);
-        let boxes: Vec<Aabb<T>> = c.boxes.iter().map(outward).collect();
+        let boxes: Vec<Aabb<T>> = c.boxes.iter().map(rounded_outward).collect();
         let bvh = Bvh::build(&boxes, &BuildOptions::default());
         for ray in &c.rays {
             let Some(mut rounded) = RoundedRay::<T>::new(ray) else {
@@ -247,7 +239,7 @@ fn rounded_traversal_visits_every_met_box<R: Real, T: BvhFloat>() {
     let (mut any_checked, mut closest_checked) = (0, 0);
     for _ in 0..8 {
         let c = case::<R>(&mut rng);
-        let boxes: Vec<Aabb<T>> = c.boxes.iter().map(outward).collect();
+        let boxes: Vec<Aabb<T>> = c.boxes.iter().map(rounded_outward).collect();
         let bvh = Bvh::build(&boxes, &BuildOptions::default());
         for ray in &c.rays {
             let rounded = RoundedRay::<T>::new(ray).expect("valid ray");
@@ -311,7 +303,7 @@ fn naive_rounding_is_caught_dropping_boxes<R: Real, T: BvhFloat>() {
 fn rays_beyond_the_float_visit_everything<R: Real, T: BvhFloat>() {
     let mut rng = SmallRng::seed_from_u64(13);
     let c = case::<R>(&mut rng);
-    let boxes: Vec<Aabb<T>> = c.boxes.iter().map(outward).collect();
+    let boxes: Vec<Aabb<T>> = c.boxes.iter().map(rounded_outward).collect();
     let bvh = Bvh::build(&boxes, &BuildOptions::default());
     // 2^200 exceeds f32's range; for f64 2^2000 (only the MPFR types hold it: double-double
     // and f64-range types are skipped).

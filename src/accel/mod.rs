@@ -101,4 +101,4 @@ mod slab;
 pub use crate::mesh::IndexedMesh;
 pub use bounds::{sphere_bounds, triangle_bounds};
 pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
-pub use rounded::{BvhFloat, RoundedRay};
+pub use rounded::{rounded_outward, BvhFloat, RoundedRay};

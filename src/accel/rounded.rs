@@ -8,6 +8,7 @@
 
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
+use crate::shapes::Aabb;
 
 /// A hardware float a BVH may be built in for a wider precision: `f32` or `f64`.
 pub trait BvhFloat: Real + Copy {
@@ -54,6 +55,17 @@ impl BvhFloat for f32 {
         } else {
             y
         }
+    }
+}
+
+/// The box `b` of precision `R` rounded outward to the BVH's float `T`: each lower corner
+/// coordinate rounded down, each upper one up, so the result contains `b` (the boxes a software
+/// precision's BVH is built over).
+#[must_use]
+pub fn rounded_outward<R: Real, T: BvhFloat>(b: &Aabb<R>) -> Aabb<T> {
+    Aabb {
+        min: b.min.map(T::below),
+        max: b.max.map(T::above),
     }
 }
 

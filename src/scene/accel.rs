@@ -11,7 +11,7 @@ use std::cmp::Ordering;
 use rayon::prelude::*;
 
 use super::runtime::{Prim, PrimId};
-use crate::accel::{BuildOptions, Bvh, BvhFloat, RoundedRay};
+use crate::accel::{rounded_outward, BuildOptions, Bvh, BvhFloat, RoundedRay};
 use crate::geometry::{Ray, Vec3};
 use crate::real::{BvhScalar, Real};
 use crate::shapes::{Aabb, Shape};
@@ -49,10 +49,10 @@ pub(super) fn prim_bounds<R: Real>(s: &Shape<R>) -> Option<Aabb<R>> {
     }
 }
 
-/// The box of a bounded primitive (every shape but a plane), rounded outward to `T`. A
-/// triangle's is taken from its rounded vertices directly (rounding is monotone, so the least
-/// rounded-down coordinate is the rounded-down least one: the same box, without building the
-/// box in `R` first).
+/// The box of a bounded primitive (every shape but a plane), rounded outward to `T`
+/// ([`rounded_outward`]). A triangle's is taken from its rounded vertices directly (rounding is
+/// monotone, so the least rounded-down coordinate is the rounded-down least one: the same box,
+/// without building the box in `R` first).
 fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
     if let Shape::Triangle(t) = s {
         let v = &t.v;
@@ -75,11 +75,7 @@ fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
             max: Vec3::new(hi(0), hi(1), hi(2)),
         };
     }
-    let b = prim_bounds(s).expect("every shape but a plane is bounded");
-    Aabb {
-        min: b.min.map(T::below),
-        max: b.max.map(T::above),
-    }
+    rounded_outward(&prim_bounds(s).expect("every shape but a plane is bounded"))
 }
 
 /// The BVH in the float `T` over the primitives `bounded` of `prims`, their boxes computed in
