@@ -140,6 +140,8 @@ fn print_table() {
 }
 
 fn main() {
+    // MPFR allocates as it does in the CLI (through the per-thread block cache).
+    raycheck::real::mp_alloc::install();
     let mut c = Criterion::default().configure_from_args();
     let sizes = sizes();
     for &n in &sizes {

@@ -100,6 +100,8 @@ fn bench_precision<R: Real>(c: &mut Criterion) {
 }
 
 fn main() {
+    // MPFR allocates as it does in the CLI (through the per-thread block cache).
+    raycheck::real::mp_alloc::install();
     let mut c = Criterion::default().configure_from_args();
     for p in precisions() {
         with_real!(p, R => bench_precision::<R>(&mut c));

@@ -153,6 +153,8 @@ fn bench_precision<R: Real>(c: &mut Criterion, pool: &rayon::ThreadPool) {
 }
 
 fn main() {
+    // MPFR allocates as it does in the CLI (through the per-thread block cache).
+    raycheck::real::mp_alloc::install();
     let mut c = Criterion::default().configure_from_args();
     // Threads 1: the figure is per-core throughput, comparable across machines with different
     // core counts (and less disturbed by the other jobs of a shared machine).
