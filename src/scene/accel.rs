@@ -124,23 +124,10 @@ impl<R: Real> SceneBvh<R> {
         t_max: &R,
         mut visit: impl FnMut(u32) -> Option<R>,
     ) {
-        // Each arm is guarded by the precision's constant `BVH_SCALAR` (the build matches on
-        // it, so the guard always holds): the arms `R` cannot build then compile away, and
-        // `visit` keeps a single call site, which is inlined into the traversal loop. Unguarded,
-        // an f32 scene's visitor was also called from the two rounded traversals and was left
-        // out of line (measured +1 % instructions on an f32 Cornell render, 1.192 G against
-        // 1.181 G).
         match self {
-            SceneBvh::Native(b) if matches!(R::BVH_SCALAR, BvhScalar::Native) => {
-                b.visit_candidates(ray, t_min, t_max, |i, _| visit(i));
-            }
-            SceneBvh::F32(b) if matches!(R::BVH_SCALAR, BvhScalar::F32) => {
-                visit_rounded(b, ray, t_min, t_max, visit);
-            }
-            SceneBvh::F64(b) if matches!(R::BVH_SCALAR, BvhScalar::F64) => {
-                visit_rounded(b, ray, t_min, t_max, visit);
-            }
-            _ => unreachable!("SceneBvh::build builds the variant of R::BVH_SCALAR"),
+            SceneBvh::Native(b) => b.visit_candidates(ray, t_min, t_max, |i, _| visit(i)),
+            SceneBvh::F32(b) => visit_rounded(b, ray, t_min, t_max, visit),
+            SceneBvh::F64(b) => visit_rounded(b, ray, t_min, t_max, visit),
         }
     }
 
@@ -154,18 +141,10 @@ impl<R: Real> SceneBvh<R> {
         t_max: &R,
         mut test: impl FnMut(u32) -> bool,
     ) -> Option<u32> {
-        // Guarded as in `visit`.
         match self {
-            SceneBvh::Native(b) if matches!(R::BVH_SCALAR, BvhScalar::Native) => {
-                b.any_hit(ray, t_min, t_max, |i, _| test(i))
-            }
-            SceneBvh::F32(b) if matches!(R::BVH_SCALAR, BvhScalar::F32) => {
-                any_rounded(b, ray, t_min, t_max, test)
-            }
-            SceneBvh::F64(b) if matches!(R::BVH_SCALAR, BvhScalar::F64) => {
-                any_rounded(b, ray, t_min, t_max, test)
-            }
-            _ => unreachable!("SceneBvh::build builds the variant of R::BVH_SCALAR"),
+            SceneBvh::Native(b) => b.any_hit(ray, t_min, t_max, |i, _| test(i)),
+            SceneBvh::F32(b) => any_rounded(b, ray, t_min, t_max, test),
+            SceneBvh::F64(b) => any_rounded(b, ray, t_min, t_max, test),
         }
     }
 }

@@ -353,6 +353,23 @@ impl<R: Real> Scene<R> {
                 best = Some(SceneHit { hit: h, prim: p });
             }
         }
+        // A hardware precision calls its own BVH's closest-hit query directly: through the
+        // generic visitor below the compiler stops inlining the primitive test into the
+        // traversal loop (measured +5 % instructions on an f32 Cornell render).
+        if let SceneBvh::Native(bvh) = &self.bvh {
+            let found = bvh.closest_hit(ray, t_min, &t_best, |i, t_far| {
+                let p = self.bounded[i as usize];
+                if Some(p) == skip {
+                    return None;
+                }
+                self.intersect_prim(p, ray, t_min, t_far)
+                    .map(|h| (h.t.clone(), (p, h)))
+            });
+            if let Some((_, (p, h))) = found {
+                best = Some(SceneHit { hit: h, prim: p });
+            }
+            return best;
+        }
         let start = t_best.clone();
         self.bvh.visit(ray, t_min, &start, |i| {
             let p = self.bounded[i as usize];
@@ -444,6 +461,12 @@ impl<R: Real> Scene<R> {
             if blocks(p) {
                 return true;
             }
+        }
+        // Directly for a hardware precision, as in `closest`.
+        if let SceneBvh::Native(bvh) = &self.bvh {
+            return bvh
+                .any_hit(ray, t_min, t_max, |i, _| blocks(self.bounded[i as usize]))
+                .is_some();
         }
         self.bvh
             .any(ray, t_min, t_max, |i| blocks(self.bounded[i as usize]))
