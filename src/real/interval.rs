@@ -223,6 +223,7 @@ impl<R: Real> Sub for &Interval<R> {
 
 impl<R: Real> Mul for &Interval<R> {
     type Output = Interval<R>;
+    #[inline]
     fn mul(self, o: Self) -> Interval<R> {
         // The extremes of a product of intervals are among the four endpoint products, in the
         // order lo·lo, lo·hi, hi·lo, hi·hi. A factor that is a single value (lo = hi: the
