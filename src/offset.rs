@@ -126,14 +126,14 @@ pub fn offset_error_bound<R: Real>(
 ) -> Vec3<R> {
     let d = n.abs().dot(p_error);
     let mut offset = n.scale(&d);
-    if n.dot(w) < R::zero() {
+    if n.dot(w).lt_zero() {
         offset = -offset;
     }
     let po = p + &offset;
     let bump = |x: &R, o: &R| {
-        if *o > R::zero() {
+        if o.gt_zero() {
             x.up_one_rounding()
-        } else if *o < R::zero() {
+        } else if o.lt_zero() {
             x.down_one_rounding()
         } else {
             x.clone()
@@ -152,7 +152,7 @@ pub fn offset_error_bound<R: Real>(
 /// `nᵢ·float_scale` instead. Constants: origin 1/32, float_scale 1/65536, int_scale 256.
 #[must_use]
 pub fn offset_int<R: Real>(p: &Vec3<R>, n: &Vec3<R>, w: &Vec3<R>) -> Vec3<R> {
-    let n = if n.dot(w) < R::zero() { -n } else { n.clone() };
+    let n = if n.dot(w).lt_zero() { -n } else { n.clone() };
     let origin = R::lit(1.0 / 32.0);
     let float_scale = R::lit(1.0 / 65536.0);
     let int_scale = R::lit(256.0);

@@ -346,6 +346,18 @@ pub trait Real:
     fn cmp_zero(&self) -> Option<std::cmp::Ordering> {
         self.partial_cmp(&Self::zero())
     }
+    /// `self > 0` (false for NaN), by [`Real::cmp_zero`].
+    #[must_use]
+    #[inline(always)]
+    fn gt_zero(&self) -> bool {
+        self.cmp_zero() == Some(std::cmp::Ordering::Greater)
+    }
+    /// `self < 0` (false for NaN), by [`Real::cmp_zero`].
+    #[must_use]
+    #[inline(always)]
+    fn lt_zero(&self) -> bool {
+        self.cmp_zero() == Some(std::cmp::Ordering::Less)
+    }
 }
 
 /// What a scene's BVH is built and traversed in for a precision ([`Real::BVH_SCALAR`]).

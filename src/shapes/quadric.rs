@@ -176,7 +176,7 @@ impl<R: Real> Quadric<R> {
         } else {
             // Discriminant and the stable pair of roots.
             let disc = b.sqr() - R::lit(4.0) * &a * &c;
-            if disc < R::zero() {
+            if disc.lt_zero() {
                 return None;
             }
             let sq = disc.sqrt();
@@ -320,8 +320,8 @@ impl<R: Real> Quadric<R> {
             let lo = t.clone() - &h;
             let hi = t.clone() + &h;
             let (fl, fh) = (self.f_enclosure(ray, &lo), self.f_enclosure(ray, &hi));
-            let change = (fl.lo > R::zero() && fh.hi < R::zero())
-                || (fl.hi < R::zero() && fh.lo > R::zero());
+            let change =
+                (fl.lo.gt_zero() && fh.hi.lt_zero()) || (fl.hi.lt_zero() && fh.lo.gt_zero());
             if change {
                 return Some((lo, hi));
             }
@@ -497,18 +497,17 @@ impl<R: Real> Quadric<R> {
             return Vec3::new(R::zero(), R::zero(), R::zero());
         }
         let gg = g.length_squared();
-        if gg.partial_cmp(&R::zero()) != Some(Ordering::Greater) || !gg.is_finite() {
+        if !gg.gt_zero() || !gg.is_finite() {
             return none;
         }
         // First-order distance along g, doubled: |Q(p)| / |g|² · g is the Newton step.
         let mut lam = R::lit(2.0) * at_p.max_abs() / &gg;
-        let up: [Ordering; 3] =
-            std::array::from_fn(|i| g[i].partial_cmp(&R::zero()).unwrap_or(Ordering::Equal));
+        let up: [Ordering; 3] = std::array::from_fn(|i| g[i].cmp_zero().unwrap_or(Ordering::Equal));
         let down = up.map(Ordering::reverse);
         // λ grows 16-fold up to 2⁸⁰ times its start: beyond that the computed point is not near
         // the surface in any useful sense.
         for _ in 0..20 {
-            if lam.partial_cmp(&R::zero()) != Some(Ordering::Greater) || !lam.is_finite() {
+            if !lam.gt_zero() || !lam.is_finite() {
                 break;
             }
             // The corners checked are those of exactly this `e`, however it rounded, so the
@@ -517,8 +516,8 @@ impl<R: Real> Quadric<R> {
             if e.is_finite() {
                 let fp = self.q_at_corner(p, &e, &up);
                 let fm = self.q_at_corner(p, &e, &down);
-                let pos = |i: &Interval<R>| i.lo > R::zero();
-                let neg = |i: &Interval<R>| i.hi < R::zero();
+                let pos = |i: &Interval<R>| i.lo.gt_zero();
+                let neg = |i: &Interval<R>| i.hi.lt_zero();
                 let proven = (pos(&at_p) && neg(&fm))
                     || (neg(&at_p) && pos(&fp))
                     || (pos(&fp) && neg(&fm))

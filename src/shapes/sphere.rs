@@ -78,7 +78,7 @@ impl<R: Real> Sphere<R> {
         let c = oc.length_squared() - self.radius.sqr();
         // The discriminant, as written on the slide.
         let disc = b.sqr() - R::lit(4.0) * &a * &c;
-        if disc < R::zero() {
+        if disc.lt_zero() {
             return None;
         }
         let sq = disc.sqrt();
@@ -121,7 +121,7 @@ impl<R: Real> Sphere<R> {
         let l = f.add_scaled(&ray.d, &(b_half.clone() / &a));
         let l_len = l.length();
         let disc = a.clone() * ((self.radius.clone() - &l_len) * (self.radius.clone() + &l_len));
-        if disc < R::zero() {
+        if disc.lt_zero() {
             return None;
         }
         // The stable root: q = b' + sign(b')·√Δ' never cancels; the roots are q/a and c/q.
@@ -236,10 +236,10 @@ impl<R: Real> Sphere<R> {
         let s = &b / &a;
         let l: [Interval<R>; 3] = std::array::from_fn(|i| &f[i] + &(&s * &d[i]));
         let disc = &a * &(&r2 - &sumsq(&l));
-        if disc.hi < R::zero() {
+        if disc.hi.lt_zero() {
             return ExactRoots::None;
         }
-        let exist = (disc.lo > R::zero()).then_some(true);
+        let exist = disc.lo.gt_zero().then_some(true);
         ordered_roots(&a, &b, &c, &disc, exist)
     }
 
