@@ -217,14 +217,10 @@ impl<R: Real> Triangle<R> {
 
     /// Woop, Benthin & Wald, "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013.
     fn intersect_watertight(&self, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
-        let s = Sheared::new(&self.v, ray);
-        let [u, v, w] = s.e.clone();
-        // Inside when the three edge functions share a sign (zero counts as either side, so
-        // points exactly on an edge or a vertex are hits).
+        // A candidate only when the three edge functions share a sign (zero counts as either
+        // side, so points exactly on an edge or a vertex are hits).
+        let s = Sheared::candidate(&self.v, ray)?;
         let zero = R::zero();
-        if (u < zero || v < zero || w < zero) && (u > zero || v > zero || w > zero) {
-            return None;
-        }
         if s.det.is_zero() {
             return None;
         }
@@ -240,9 +236,49 @@ impl<R: Real> Triangle<R> {
         if !greater(&t_signed, &(t_min.clone() * &det_abs)) {
             return None;
         }
+        self.watertight_hit(ray, t_min, t_max, &s)
+    }
+
+    /// The rest of [`Self::intersect_watertight`] for a candidate whose `T·sign(det)` passed the
+    /// lower range test (out of line: most tests end before it, and the dispatch they pass
+    /// through then keeps a small frame).
+    #[inline(never)]
+    fn watertight_hit(&self, ray: &Ray<R>, t_min: &R, t_max: &R, s: &Sheared<R>) -> Option<Hit<R>> {
         let inv_det = R::one() / &s.det;
         let mut t = s.tt.clone() * &inv_det;
         if !greater(&t, t_min) {
+            return None;
+        }
+        // The reported t is never (more than an ulp) before the ray enters the triangle's bounding
+        // box: it is raised to `floor` at the end. Why: the edge tests accept a ray that passes a
+        // rounding error beside the triangle (a silhouette vertex, a grazed edge: the false hits
+        // that make the test watertight), and for such a ray the plane's t is where it meets the
+        // plane *outside* the triangle — at grazing incidence, many ulps before the triangle's box
+        // (the miss distance divided by the sine of the angle). A BVH that has already found a hit
+        // at a t between the two then culls this triangle's box although this triangle reports the
+        // smaller t, and closest-hit no longer equals brute force (tests/bvh.rs, rays grazing a
+        // tessellated sphere at a vertex; the plane t is right, the BVH's contract needs every t at
+        // or after its box's entry, up to the traversal's margin). The entry is computed exactly as
+        // the traversal computes a box's entry (same slab formula, same reciprocal), so every
+        // enclosing node box's entry is ≤ it (the rounding is monotone in the box planes); the
+        // robust traversal's interval margin, 2γ(3) relative, covers the one ulp left below it. Why
+        // not the entry itself: on a flat box (a floor or a wall) the entry along the flat axis is
+        // the plane's t rounded twice, above the accurate t half the time; raising to it cost
+        // scenes/grazing_floor.toml 3 % of its median accuracy. For a true hit the exact t is at or
+        // after the exact entry, so this moves t at most to within γ(3) of a distance not above the
+        // exact t. (T/det, the depth of a convex combination of the vertices, also strayed, by an
+        // ulp or two.)
+        let entry = box_entry(&self.v, ray, s.kz, &s.sz);
+        let floor = if entry > R::zero() {
+            entry.next_down()
+        } else {
+            entry
+        };
+        // The reported t is at least `floor` whichever t it is, so a floor at or after t_max
+        // rejects here, exactly as the final range test would, before the conservative test and
+        // the accurate t are paid for (a closest-hit search meets such triangles in the leaves it
+        // opens once it has a hit).
+        if !greater(t_max, &floor) {
             return None;
         }
         // Conservative t > 0 test (pbrt-v4, after the Woop paper's error analysis): a hit counts
@@ -268,36 +304,17 @@ impl<R: Real> Triangle<R> {
         // as the watertight test made it. Only a plane t at or below t_min — which the
         // conservative test has just proven the exact t exceeds — keeps the sheared t (for a
         // lone query as for a narrowed one: t_min does not narrow).
-        let b = [u * &inv_det, v * &inv_det, w * &inv_det];
+        let [u, v, w] = &s.e;
+        let b = [
+            u.clone() * &inv_det,
+            v.clone() * &inv_det,
+            w.clone() * &inv_det,
+        ];
         if let Some(tp) = self.supporting_plane_t(ray, largest_weight(&b)) {
             if tp > *t_min {
                 t = tp;
             }
         }
-        // Never (more than an ulp) before the ray enters the triangle's bounding box. Why: the
-        // edge tests accept a ray that passes a rounding error beside the triangle (a silhouette
-        // vertex, a grazed edge: the false hits that make the test watertight), and for such a
-        // ray the plane's t is where it meets the plane *outside* the triangle — at grazing
-        // incidence, many ulps before the triangle's box (the miss distance divided by the sine
-        // of the angle). A BVH that has already found a hit at a t between the two then culls
-        // this triangle's box although this triangle reports the smaller t, and closest-hit no
-        // longer equals brute force (tests/bvh.rs, rays grazing a tessellated sphere at a vertex;
-        // the plane t is right, the BVH's contract needs every t at or after its box's entry, up
-        // to the traversal's margin). The entry is computed exactly as the traversal computes a
-        // box's entry (same slab formula, same reciprocal), so every enclosing node box's entry
-        // is ≤ it (the rounding is monotone in the box planes); the robust traversal's interval
-        // margin, 2γ(3) relative, covers the one ulp left below it. Why not the entry itself: on
-        // a flat box (a floor or a wall) the entry along the flat axis is the plane's t rounded
-        // twice, above the accurate t half the time; raising to it cost scenes/grazing_floor.toml
-        // 3 % of its median accuracy. For a true hit the exact t is at or after the exact entry,
-        // so this moves t at most to within γ(3) of a distance not above the exact t. (T/det, the
-        // depth of a convex combination of the vertices, also strayed, by an ulp or two.)
-        let entry = box_entry(&self.v, ray);
-        let floor = if entry > R::zero() {
-            entry.next_down()
-        } else {
-            entry
-        };
         if floor > t {
             t = floor;
         }
@@ -418,6 +435,9 @@ struct Sheared<R> {
     det: R,
     /// T = Σ eᵢ·zᵢ; t = T/det.
     tt: R,
+    /// The dominant axis of the direction and `sz = 1/d_kz`.
+    kz: usize,
+    sz: R,
 }
 
 /// `a > b`, false when either is NaN.
@@ -465,20 +485,25 @@ fn dot2<R: Real>(a: &Vec3<R>, c: &Vec3<R>) -> (R, R) {
 /// The distance at which the ray enters the triangle's bounding box, computed exactly as the
 /// BVH's traversal and [`super::Aabb::slabs`] compute a box's entry: per axis the near plane
 /// (by the sign bit of `1/dᵢ`) minus `oᵢ`, times `1/dᵢ`; the largest of the three, NaN ignored
-/// (origin on the plane of a zero direction component), `−∞` when all are.
-fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> R {
-    // The box as the BVH gets it (`accel::triangle_bounds`): exact per-axis min and max.
-    let lo = vs[0].min(&vs[1]).min(&vs[2]);
-    let hi = vs[0].max(&vs[1]).max(&vs[2]);
+/// (origin on the plane of a zero direction component), `−∞` when all are. `inv_kz` is
+/// `1/d_kz` for the axis `kz` (the shear's `sz`: the same division, not done twice).
+fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>, kz: usize, inv_kz: &R) -> R {
     let mut t_near = -R::infinity();
     for axis in [0, 1, 2] {
-        let inv = R::one() / &ray.d[axis];
-        let near = if inv.is_sign_negative() {
-            &hi[axis]
+        let inv = if axis == kz {
+            inv_kz.clone()
         } else {
-            &lo[axis]
+            R::one() / &ray.d[axis]
         };
-        let t0 = (near.clone() - &ray.o[axis]) * &inv;
+        // The near plane of the box as the BVH gets it (`accel::triangle_bounds`: exact
+        // per-axis min and max), only the one of the two the entry needs.
+        let [a, b, c] = [&vs[0][axis], &vs[1][axis], &vs[2][axis]];
+        let near = if inv.is_sign_negative() {
+            a.clone().max_of(b.clone()).max_of(c.clone())
+        } else {
+            a.clone().min_of(b.clone()).min_of(c.clone())
+        };
+        let t0 = (near - &ray.o[axis]) * &inv;
         if t0 > t_near {
             t_near = t0;
         }
@@ -486,31 +511,76 @@ fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> R {
     t_near
 }
 
+/// The edge functions `(u, v, w)` of the sheared vertices `(xᵢ, yᵢ)` computed in [`Real::Wide`]
+/// (each product exact, the difference rounded once, so the sign is exact) and rounded back to
+/// `R` (which keeps the sign). Out of line: it runs only when an edge function rounded to zero.
+#[cold]
+#[inline(never)]
+fn wide_edge_functions<R: Real>([ax, bx, cx]: [&R; 3], [ay, by, cy]: [&R; 3]) -> [R; 3] {
+    let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
+        let p1 = x1.to_wide() * &y1.to_wide();
+        let p2 = x2.to_wide() * &y2.to_wide();
+        R::from_wide(&(p1 - p2))
+    };
+    [ew(cx, by, cy, bx), ew(ax, cy, ay, cx), ew(bx, ay, by, ax)]
+}
+
 impl<R: Real> Sheared<R> {
+    /// Every quantity, whatever the signs of the edge functions (for the bounds).
     fn new(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> Self {
-        // Permute: kz is the dominant axis of d; swapping kx and ky when d_kz < 0 keeps the
-        // winding (and so the sign of the edge functions) independent of the ray's direction.
-        let kz = ray.d.max_abs_axis();
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if ray.d[kz] < R::zero() {
-            std::mem::swap(&mut kx, &mut ky);
+        match Self::build::<false>(vs, ray) {
+            Some(s) => s,
+            None => unreachable!("only the early-out build rejects"),
         }
-        let d = ray.d.permute(kx, ky, kz);
+    }
+
+    /// The watertight test's candidate: `None` when the edge functions do not share a sign (a
+    /// miss; zero counts as either side, so points exactly on an edge or a vertex are
+    /// candidates). The sheared depths and `T` are computed only for a candidate.
+    fn candidate(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> Option<Self> {
+        Self::build::<true>(vs, ray)
+    }
+
+    /// [`Self::new`] (`EARLY` false) or [`Self::candidate`] (`EARLY` true).
+    #[inline(always)]
+    fn build<const EARLY: bool>(vs: &[Vec3<R>; 3], ray: &Ray<R>) -> Option<Self> {
+        // Permute: kz is the dominant axis of d, kx and ky the next two cyclically, swapped when
+        // d_kz < 0, which keeps the winding (and so the sign of the edge functions) independent
+        // of the ray's direction. One branch picks one of the six permutations, each compiled
+        // with its axes known (indexing by a run-time axis costs a branch or a select per
+        // component: 12 of them, with the vertices').
+        let kz = ray.d.max_abs_axis();
+        match (kz, ray.d[kz] < R::zero()) {
+            (0, false) => Self::permuted::<1, 2, 0, EARLY>(vs, ray),
+            (0, true) => Self::permuted::<2, 1, 0, EARLY>(vs, ray),
+            (1, false) => Self::permuted::<2, 0, 1, EARLY>(vs, ray),
+            (1, true) => Self::permuted::<0, 2, 1, EARLY>(vs, ray),
+            (2, false) => Self::permuted::<0, 1, 2, EARLY>(vs, ray),
+            _ => Self::permuted::<1, 0, 2, EARLY>(vs, ray),
+        }
+    }
+
+    /// [`Self::build`] with the permutation `(KX, KY, KZ)`.
+    #[inline(always)]
+    fn permuted<const KX: usize, const KY: usize, const KZ: usize, const EARLY: bool>(
+        vs: &[Vec3<R>; 3],
+        ray: &Ray<R>,
+    ) -> Option<Self> {
+        let d = &ray.d;
         // Shear constants: the ray becomes the +z axis.
-        let sz = R::one() / &d.z;
-        let sx = d.x.clone() * &sz;
-        let sy = d.y.clone() * &sz;
-        // Translate the vertices to the ray origin and permute.
-        let a = (&vs[0] - &ray.o).permute(kx, ky, kz);
-        let b = (&vs[1] - &ray.o).permute(kx, ky, kz);
-        let c = (&vs[2] - &ray.o).permute(kx, ky, kz);
+        let sz = R::one() / d.get(KZ);
+        let sx = d.get(KX).clone() * &sz;
+        let sy = d.get(KY).clone() * &sz;
+        // Translate the vertices to the ray origin (their permuted components are read below).
+        let a = &vs[0] - &ray.o;
+        let b = &vs[1] - &ray.o;
+        let c = &vs[2] - &ray.o;
         // Shear x and y. A vertex shared by two triangles gets exactly the same sheared
         // coordinates in both, which is what makes the test watertight.
         let shear = |p: &Vec3<R>| {
             (
-                p.x.clone() - sx.clone() * &p.z,
-                p.y.clone() - sy.clone() * &p.z,
+                p.get(KX).clone() - sx.clone() * p.get(KZ),
+                p.get(KY).clone() - sy.clone() * p.get(KZ),
             )
         };
         let (ax, ay) = shear(&a);
@@ -523,36 +593,38 @@ impl<R: Real> Sheared<R> {
         // commute within a product. So the two triangles sharing an edge see exactly opposite
         // values. (Kahan's FMA-based difference_of_products rounds asymmetrically, c·d exactly
         // and a·b not, and would lose that property.)
-        let mut u = R::mul_sub_mul(&cx, &by, &cy, &bx);
-        let mut v = R::mul_sub_mul(&ax, &cy, &ay, &cx);
-        let mut w = R::mul_sub_mul(&bx, &ay, &by, &ax);
+        let mut e = [
+            R::mul_sub_mul(&cx, &by, &cy, &bx),
+            R::mul_sub_mul(&ax, &cy, &ay, &cx),
+            R::mul_sub_mul(&bx, &ay, &by, &ax),
+        ];
         // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
         // three in the wide type, where each product of two R values is exact and the difference
         // rounds once: the sign is then exact. Rounding back to R keeps the sign.
-        if u.is_zero() || v.is_zero() || w.is_zero() {
-            let ew = |x1: &R, y1: &R, x2: &R, y2: &R| {
-                let p1 = x1.to_wide() * &y1.to_wide();
-                let p2 = x2.to_wide() * &y2.to_wide();
-                R::from_wide(&(p1 - p2))
-            };
-            u = ew(&cx, &by, &cy, &bx);
-            v = ew(&ax, &cy, &ay, &cx);
-            w = ew(&bx, &ay, &by, &ax);
+        if e.iter().any(R::is_zero) {
+            e = wide_edge_functions([&ax, &bx, &cx], [&ay, &by, &cy]);
         }
-        let det = u.clone() + &v + &w;
+        let [u, v, w] = &e;
+        let zero = R::zero();
+        if EARLY && (*u < zero || *v < zero || *w < zero) && (*u > zero || *v > zero || *w > zero) {
+            return None;
+        }
+        let det = u.clone() + v + w;
         // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z.
-        let az = sz.clone() * &a.z;
-        let bz = sz.clone() * &b.z;
-        let cz = sz * &c.z;
+        let az = sz.clone() * a.get(KZ);
+        let bz = sz.clone() * b.get(KZ);
+        let cz = sz.clone() * c.get(KZ);
         let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
-        Sheared {
+        Some(Sheared {
             x: [ax, bx, cx],
             y: [ay, by, cy],
             z: [az, bz, cz],
-            e: [u, v, w],
+            e,
             det,
             tt,
-        }
+            kz: KZ,
+            sz,
+        })
     }
 
     /// Bound on the error of each edge function.
