@@ -27,8 +27,9 @@ const STEP: usize = 8;
 /// bits, 33 limbs with the header). Larger blocks go straight to `malloc`.
 const CLASSES: usize = 64;
 /// Blocks kept per size and thread. A thread that frees many more blocks than it allocates (the
-/// one that drops a scene built by the others) returns the surplus to `free`, so the cache holds
-/// at most `CLASSES · DEPTH` blocks, 8 MiB at the largest size, per thread.
+/// one that drops a scene built by the others) returns the surplus to `free`, so a thread's cache
+/// holds at most `DEPTH` blocks of each size: 0.5 MiB of the largest, about 16 MiB if every size
+/// were full (a render uses one or two sizes).
 const DEPTH: usize = 1024;
 
 /// One stack of free blocks per cached size.
