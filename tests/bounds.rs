@@ -281,7 +281,8 @@ fn same_bits<R: Real>(x: &R, y: &R) -> bool {
 }
 
 /// `Interval`'s product computes one or two endpoint products when a factor is a single value
-/// (`lo = hi`), four otherwise; it must equal the four-product hull bit for bit, signs of zeros
+/// (`lo = hi`), four otherwise (for the types with costly operations, MPFR and double-double;
+/// hardware floats always take four); it must equal the four-product hull bit for bit, signs of zeros
 /// included, also for the point `[−0, +0]`. Factors: a point (half of them, zeros of both signs
 /// among them) against a random interval, in both orders, and two points. The weak variant, the
 /// four products taken with lo·hi before lo·lo, differs on some of these factors (the sign of a

@@ -635,6 +635,7 @@ impl Real for DoubleDouble {
     const NAME: &'static str = "dd";
     const MANTISSA_BITS: u32 = 106;
     const ROUNDING: Rounding = Rounding::Bounded(DD_BOUNDS);
+    const COSTLY_OPS: bool = true;
     type Wide = Wider<DoubleDouble>;
 
     #[inline]

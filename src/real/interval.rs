@@ -232,7 +232,12 @@ impl<R: Real> Mul for &Interval<R> {
         // functions of the values up to the sign of a zero), and the hull keeps the first of
         // equal extremes, so dropping the repeats gives the same interval, bit for bit, with one
         // or two products instead of four (an MPFR product allocates). A NaN endpoint is never
-        // equal to itself, so it takes the four products and gives the entire line.
+        // equal to itself, so it takes the four products and gives the entire line. Hardware
+        // floats keep the plain four-product hull out of line: the branches and the moves cost
+        // them more than they save (measured: +8 % on an f32 path render of slide19_path).
+        if !R::COSTLY_OPS {
+            return four_product_hull(self, o);
+        }
         match (self.lo == self.hi, o.lo == o.hi) {
             (true, true) => product_hull([(&self.lo, &o.lo)]),
             (true, false) => product_hull([(&self.lo, &o.lo), (&self.lo, &o.hi)]),
@@ -243,6 +248,47 @@ impl<R: Real> Mul for &Interval<R> {
                 (&self.hi, &o.lo),
                 (&self.hi, &o.hi),
             ]),
+        }
+    }
+}
+
+/// The product by its definition (the four endpoint products, their hull copied out), for the
+/// hardware floats: the same result as [`product_hull`] of the four pairs.
+#[inline(never)]
+fn four_product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>) -> Interval<R> {
+    let p = [
+        a.lo.clone() * &b.lo,
+        a.lo.clone() * &b.hi,
+        a.hi.clone() * &b.lo,
+        a.hi.clone() * &b.hi,
+    ];
+    if p.iter().any(Real::is_nan) {
+        return Interval::entire();
+    }
+    // A product that rounded to zero from two non-zero factors underflowed.
+    let underflow = |x: &R, y: &R, p: &R| p.is_zero() && !x.is_zero() && !y.is_zero();
+    let underflowed = underflow(&a.lo, &b.lo, &p[0])
+        || underflow(&a.lo, &b.hi, &p[1])
+        || underflow(&a.hi, &b.lo, &p[2])
+        || underflow(&a.hi, &b.hi, &p[3]);
+    let (mut lo, mut hi) = (p[0].clone(), p[0].clone());
+    for x in &p[1..] {
+        if *x < lo {
+            lo = x.clone();
+        }
+        if *x > hi {
+            hi = x.clone();
+        }
+    }
+    if underflowed {
+        Interval {
+            lo: lo.down_one_rounding(),
+            hi: hi.up_one_rounding(),
+        }
+    } else {
+        Interval {
+            lo: down(lo),
+            hi: up(hi),
         }
     }
 }

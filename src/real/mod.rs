@@ -333,6 +333,11 @@ pub trait Real:
     fn sqr(&self) -> Self {
         self.clone() * self
     }
+    /// True when one arithmetic operation costs far more than a branch (software arithmetic:
+    /// MPFR, double-double), so that branches which skip operations pay off; for hardware floats
+    /// they cost more than the operations they skip.
+    const COSTLY_OPS: bool = false;
+
     /// True for `±0`.
     #[must_use]
     #[inline]

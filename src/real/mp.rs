@@ -332,6 +332,7 @@ macro_rules! mp_real_methods {
 impl<const BITS: u32> Real for Mp<BITS> {
     const NAME: &'static str = name_str(&Self::NAME_BYTES);
     const MANTISSA_BITS: u32 = BITS;
+    const COSTLY_OPS: bool = true;
     const BVH_SCALAR: BvhScalar = if BITS <= f32::MANTISSA_DIGITS {
         BvhScalar::F32
     } else {
@@ -345,6 +346,7 @@ impl<const BITS: u32> Real for Mp<BITS> {
 impl<T: Real> Real for Wider<T> {
     const NAME: &'static str = name_str(&Self::NAME_BYTES);
     const MANTISSA_BITS: u32 = Self::BITS;
+    const COSTLY_OPS: bool = true;
     type Wide = Wider<Self>;
 
     mp_real_methods!(Self::BITS, Self::wrap, Wider::<Self>::BITS, Wider::wrap);
