@@ -183,7 +183,11 @@ impl<R: Real> Vec3<R> {
     #[must_use]
     #[inline(always)]
     pub fn div_scalar(&self, s: &R) -> Self {
-        Vec3::new(self.x.clone() / s, self.y.clone() / s, self.z.clone() / s)
+        Vec3::new(
+            R::div_of(&self.x, s),
+            R::div_of(&self.y, s),
+            R::div_of(&self.z, s),
+        )
     }
     /// Componentwise absolute value.
     #[must_use]
@@ -221,10 +225,10 @@ impl<R: Real> Vec3<R> {
     #[must_use]
     #[inline(always)]
     pub fn max_abs_axis(&self) -> usize {
-        let a = self.abs();
-        if a.x >= a.y && a.x >= a.z {
+        // Compared by `Real::abs_ge`: for MPFR no absolute values are made.
+        if self.x.abs_ge(&self.y) && self.x.abs_ge(&self.z) {
             0
-        } else if a.y >= a.z {
+        } else if self.y.abs_ge(&self.z) {
             1
         } else {
             2
@@ -246,16 +250,20 @@ impl<R: Real> Vec3<R> {
     #[must_use]
     #[inline(always)]
     pub fn scale(&self, s: &R) -> Self {
-        Vec3::new(self.x.clone() * s, self.y.clone() * s, self.z.clone() * s)
+        Vec3::new(
+            R::mul_of(&self.x, s),
+            R::mul_of(&self.y, s),
+            R::mul_of(&self.z, s),
+        )
     }
     /// `self + d·t`, each component one multiply and one add (two roundings).
     #[must_use]
     #[inline(always)]
     pub fn add_scaled(&self, d: &Self, t: &R) -> Self {
         Vec3::new(
-            self.x.clone() + d.x.clone() * t,
-            self.y.clone() + d.y.clone() * t,
-            self.z.clone() + d.z.clone() * t,
+            R::mul_of(&d.x, t).add_to(&self.x),
+            R::mul_of(&d.y, t).add_to(&self.y),
+            R::mul_of(&d.z, t).add_to(&self.z),
         )
     }
     /// Applies `f` to each component.
@@ -283,9 +291,9 @@ impl<R: Real> Add for &Vec3<R> {
     #[inline(always)]
     fn add(self, o: Self) -> Vec3<R> {
         Vec3::new(
-            self.x.clone() + &o.x,
-            self.y.clone() + &o.y,
-            self.z.clone() + &o.z,
+            R::add_of(&self.x, &o.x),
+            R::add_of(&self.y, &o.y),
+            R::add_of(&self.z, &o.z),
         )
     }
 }
@@ -294,9 +302,9 @@ impl<R: Real> Sub for &Vec3<R> {
     #[inline(always)]
     fn sub(self, o: Self) -> Vec3<R> {
         Vec3::new(
-            self.x.clone() - &o.x,
-            self.y.clone() - &o.y,
-            self.z.clone() - &o.z,
+            R::sub_of(&self.x, &o.x),
+            R::sub_of(&self.y, &o.y),
+            R::sub_of(&self.z, &o.z),
         )
     }
 }
@@ -304,14 +312,16 @@ impl<R: Real> Add for Vec3<R> {
     type Output = Vec3<R>;
     #[inline(always)]
     fn add(self, o: Self) -> Vec3<R> {
-        &self + &o
+        // Into self's components (for MPFR no new values).
+        Vec3::new(self.x + &o.x, self.y + &o.y, self.z + &o.z)
     }
 }
 impl<R: Real> Sub for Vec3<R> {
     type Output = Vec3<R>;
     #[inline(always)]
     fn sub(self, o: Self) -> Vec3<R> {
-        &self - &o
+        // Into self's components (for MPFR no new values).
+        Vec3::new(self.x - &o.x, self.y - &o.y, self.z - &o.z)
     }
 }
 impl<R: Real> Mul<&R> for &Vec3<R> {

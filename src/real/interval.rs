@@ -80,8 +80,8 @@ impl<R: Real> Interval<R> {
     pub fn with_error(v: &R, err: &R) -> Self {
         let e = err.abs();
         Interval {
-            lo: down(v.clone() - &e),
-            hi: up(v.clone() + &e),
+            lo: down(R::sub_of(v, &e)),
+            hi: up(R::add_of(v, &e)),
         }
     }
     /// `(−∞, +∞)`: what an operation returns when it cannot bound its result (division by an
@@ -204,8 +204,8 @@ impl<R: Real> Add for &Interval<R> {
     #[inline(always)]
     fn add(self, o: Self) -> Interval<R> {
         Interval {
-            lo: down(self.lo.clone() + &o.lo),
-            hi: up(self.hi.clone() + &o.hi),
+            lo: down(R::add_of(&self.lo, &o.lo)),
+            hi: up(R::add_of(&self.hi, &o.hi)),
         }
     }
 }
@@ -215,8 +215,8 @@ impl<R: Real> Sub for &Interval<R> {
     #[inline(always)]
     fn sub(self, o: Self) -> Interval<R> {
         Interval {
-            lo: down(self.lo.clone() - &o.hi),
-            hi: up(self.hi.clone() - &o.lo),
+            lo: down(R::sub_of(&self.lo, &o.hi)),
+            hi: up(R::sub_of(&self.hi, &o.lo)),
         }
     }
 }
@@ -297,7 +297,7 @@ fn four_product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>) -> Interval<R> {
 /// when one is NaN.
 #[inline(always)]
 fn product_hull<R: Real, const N: usize>(factors: [(&R, &R); N]) -> Interval<R> {
-    let p = factors.map(|(x, y)| x.clone() * y);
+    let p = factors.map(|(x, y)| R::mul_of(x, y));
     if p.iter().any(Real::is_nan) {
         return Interval::entire();
     }
@@ -316,10 +316,10 @@ impl<R: Real> Div for &Interval<R> {
             return Interval::entire();
         }
         let q = [
-            self.lo.clone() / &o.lo,
-            self.lo.clone() / &o.hi,
-            self.hi.clone() / &o.lo,
-            self.hi.clone() / &o.hi,
+            R::div_of(&self.lo, &o.lo),
+            R::div_of(&self.lo, &o.hi),
+            R::div_of(&self.hi, &o.lo),
+            R::div_of(&self.hi, &o.hi),
         ];
         if q.iter().any(Real::is_nan) {
             return Interval::entire();
@@ -368,6 +368,30 @@ fn outward_hull<R: Real, const N: usize>(v: [R; N], underflowed: bool) -> Interv
     }
 }
 
+// A sum or difference of owned intervals is made in the left operand's endpoints (the same
+// operations as the borrowed form; for MPFR no new values).
+impl<R: Real> Add for Interval<R> {
+    type Output = Interval<R>;
+    #[inline(always)]
+    fn add(self, o: Self) -> Interval<R> {
+        Interval {
+            lo: down(self.lo + &o.lo),
+            hi: up(self.hi + &o.hi),
+        }
+    }
+}
+
+impl<R: Real> Sub for Interval<R> {
+    type Output = Interval<R>;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Interval<R> {
+        Interval {
+            lo: down(self.lo - &o.hi),
+            hi: up(self.hi - &o.lo),
+        }
+    }
+}
+
 macro_rules! by_value {
     ($tr:ident, $m:ident) => {
         impl<R: Real> $tr for Interval<R> {
@@ -378,7 +402,5 @@ macro_rules! by_value {
         }
     };
 }
-by_value!(Add, add);
-by_value!(Sub, sub);
 by_value!(Mul, mul);
 by_value!(Div, div);

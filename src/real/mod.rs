@@ -181,6 +181,50 @@ pub trait Real:
     /// double-double's is not fused).
     #[must_use]
     fn mul_add(&self, a: &Self, b: &Self) -> Self;
+    /// `a + b` from two borrowed values (the plain `a.clone() + b`).
+    ///
+    /// Why these four exist: generic code cannot write `&a + &b` (the trait bounds cannot name
+    /// operators on references), and `a.clone() + b` makes an MPFR value a copy of `a` and then
+    /// adds into it. A type whose values own memory overrides them to make the result in one
+    /// step (one correctly rounded operation into a fresh value: the same bits, no copy). For a
+    /// `Copy` float the default is the operator itself.
+    #[must_use]
+    #[inline(always)]
+    fn add_of(a: &Self, b: &Self) -> Self {
+        a.clone() + b
+    }
+    /// `a − b` from two borrowed values (see [`Real::add_of`]).
+    #[must_use]
+    #[inline(always)]
+    fn sub_of(a: &Self, b: &Self) -> Self {
+        a.clone() - b
+    }
+    /// `a · b` from two borrowed values (see [`Real::add_of`]).
+    #[must_use]
+    #[inline(always)]
+    fn mul_of(a: &Self, b: &Self) -> Self {
+        a.clone() * b
+    }
+    /// `a / b` from two borrowed values (see [`Real::add_of`]).
+    #[must_use]
+    #[inline(always)]
+    fn div_of(a: &Self, b: &Self) -> Self {
+        a.clone() / b
+    }
+    /// `a − self` for a `self` the caller no longer needs (the plain `a.clone() − self`): a type
+    /// whose values own memory computes it into `self`'s (no new value, no copy).
+    #[must_use]
+    #[inline(always)]
+    fn sub_from(self, a: &Self) -> Self {
+        a.clone() - self
+    }
+    /// `a + self` for a `self` the caller no longer needs (see [`Real::sub_from`]; the operands
+    /// stay in this order for a type whose sum might not commute bit for bit).
+    #[must_use]
+    #[inline(always)]
+    fn add_to(self, a: &Self) -> Self {
+        a.clone() + self
+    }
     /// `a·b − p` rounded once, for `p = fl(a·b)`: the product's rounding error that
     /// [`two_product`] recovers. By default the fused `a.mul_add(b, −p)`; a type may compute
     /// it another way that gives the same bits (`f32`: exactly in `f64`, no FMA needed).
@@ -311,7 +355,7 @@ pub trait Real:
     #[must_use]
     #[inline(always)]
     fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
-        a0.clone() * b0 + a1.clone() * b1 + a2.clone() * b2
+        Self::mul_of(a0, b0) + Self::mul_of(a1, b1) + Self::mul_of(a2, b2)
     }
     /// The difference of two products `a·b − c·d` (a component of
     /// [`Vec3::cross_naive`](crate::geometry::Vec3::cross_naive), a 2D edge function).
@@ -325,13 +369,26 @@ pub trait Real:
     #[must_use]
     #[inline(always)]
     fn mul_sub_mul(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
-        a.clone() * b - c.clone() * d
+        Self::mul_of(a, b) - Self::mul_of(c, d)
     }
     /// `self²`.
     #[must_use]
     #[inline(always)]
     fn sqr(&self) -> Self {
-        self.clone() * self
+        Self::mul_of(self, self)
+    }
+    /// `|self| ≥ |other|` (false when either is NaN), which a type whose values own memory
+    /// (MPFR) answers without making the two absolute values.
+    #[must_use]
+    #[inline(always)]
+    fn abs_ge(&self, other: &Self) -> bool {
+        self.abs() >= other.abs()
+    }
+    /// `|self| > |other|` (false when either is NaN; see [`Real::abs_ge`]).
+    #[must_use]
+    #[inline(always)]
+    fn abs_gt(&self, other: &Self) -> bool {
+        self.abs() > other.abs()
     }
     /// True when one arithmetic operation costs far more than a branch (software arithmetic:
     /// MPFR, double-double), so that branches which skip operations pay off; for hardware floats
@@ -444,7 +501,7 @@ pub fn difference_of_products<R: Real>(a: &R, b: &R, c: &R, d: &R) -> R {
         return R::mul_sub_mul(a, b, c, d);
     }
     // cd is the rounded product; the FMA recovers its rounding error exactly.
-    let cd = c.clone() * d;
+    let cd = R::mul_of(c, d);
     let err = (-c.clone()).mul_add(d, &cd);
     let dop = a.mul_add(b, &-cd);
     dop + err
@@ -470,13 +527,13 @@ pub const fn error_free<R: Real>() -> bool {
 #[must_use]
 #[inline]
 pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
-    let s = a.clone() + b;
+    let s = R::add_of(a, b);
     if !error_free::<R>() {
         return (s, R::zero());
     }
     // bb is the part of b that made it into s; the two differences recover what each lost.
-    let bb = s.clone() - a;
-    let e = (a.clone() - (s.clone() - &bb)) + (b.clone() - &bb);
+    let bb = R::sub_of(&s, a);
+    let e = R::sub_of(&s, &bb).sub_from(a) + R::sub_of(b, &bb);
     (s, e)
 }
 
@@ -487,7 +544,7 @@ pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
 #[must_use]
 #[inline]
 pub fn two_product<R: Real>(a: &R, b: &R) -> (R, R) {
-    let p = a.clone() * b;
+    let p = R::mul_of(a, b);
     if !error_free::<R>() {
         return (p, R::zero());
     }

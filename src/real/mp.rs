@@ -20,6 +20,7 @@ use std::marker::PhantomData;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use rug::float::{Round, Special};
+use rug::ops::SubFrom;
 use rug::{Float, Rational};
 
 use super::{BvhScalar, Real};
@@ -243,14 +244,52 @@ macro_rules! mp_real_methods {
         fn from_wide(w: &Self::Wide) -> Self {
             $wrap(Float::with_val($prec, &w.0))
         }
+        // The operations on borrowed values make the result in one step: rug's incomplete
+        // computation (`&a * &b`) assigned to a fresh value of the type's precision is one
+        // `mpfr_init2` and one correctly rounded operation, where `a.clone() * b` copies `a`
+        // first (the same rounding at the same precision, so the same bits).
+        #[inline]
+        fn add_of(a: &Self, b: &Self) -> Self {
+            $wrap(Float::with_val($prec, &a.0 + &b.0))
+        }
+        #[inline]
+        fn sub_of(a: &Self, b: &Self) -> Self {
+            $wrap(Float::with_val($prec, &a.0 - &b.0))
+        }
+        #[inline]
+        fn mul_of(a: &Self, b: &Self) -> Self {
+            $wrap(Float::with_val($prec, &a.0 * &b.0))
+        }
+        #[inline]
+        fn div_of(a: &Self, b: &Self) -> Self {
+            $wrap(Float::with_val($prec, &a.0 / &b.0))
+        }
+        #[inline]
+        fn sub_from(mut self, a: &Self) -> Self {
+            // mpfr_sub with the result in the right operand's memory.
+            self.0.sub_from(&a.0);
+            self
+        }
+        #[inline]
+        fn add_to(mut self, a: &Self) -> Self {
+            // MPFR's sum is the exact sum correctly rounded, the same for either order (signed
+            // zeros included), so it is made in `self`'s memory.
+            self.0 += &a.0;
+            self
+        }
         fn sqrt(&self) -> Self {
-            $wrap(self.0.clone().sqrt())
+            $wrap(Float::with_val($prec, self.0.sqrt_ref()))
         }
         fn abs(&self) -> Self {
             $wrap(self.0.clone().abs())
         }
         fn mul_add(&self, a: &Self, b: &Self) -> Self {
-            $wrap(self.0.clone().mul_add(&a.0, &b.0))
+            $wrap(Float::with_val($prec, self.0.mul_add_ref(&a.0, &b.0)))
+        }
+        fn product_error(a: &Self, b: &Self, p: &Self) -> Self {
+            // mpfr_fms, a·b − p rounded once: MPFR computes it as the fma of a, b and −p (the
+            // default's `mul_add(b, −p)`), with no negated copy of p.
+            $wrap(Float::with_val($prec, a.0.mul_sub_ref(&b.0, &p.0)))
         }
         fn next_up(&self) -> Self {
             let mut f = self.0.clone();
@@ -306,6 +345,15 @@ macro_rules! mp_real_methods {
         }
         fn cmp_zero(&self) -> Option<Ordering> {
             self.0.cmp0()
+        }
+        fn abs_ge(&self, other: &Self) -> bool {
+            matches!(
+                self.0.cmp_abs(&other.0),
+                Some(Ordering::Greater | Ordering::Equal)
+            )
+        }
+        fn abs_gt(&self, other: &Self) -> bool {
+            self.0.cmp_abs(&other.0) == Some(Ordering::Greater)
         }
         fn is_finite(&self) -> bool {
             self.0.is_finite()

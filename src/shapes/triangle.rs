@@ -220,7 +220,6 @@ impl<R: Real> Triangle<R> {
         // A candidate only when the three edge functions share a sign (zero counts as either
         // side, so points exactly on an edge or a vertex are hits).
         let s = Sheared::candidate(&self.v, ray)?;
-        let zero = R::zero();
         if s.det.is_zero() {
             return None;
         }
@@ -228,12 +227,12 @@ impl<R: Real> Triangle<R> {
         // to reject): t_min·|det| < T·sign(det). The upper end is tested on the reported t (the
         // plane's, below), so that a closest-hit search, which narrows t_max as it goes, sees
         // the same t as a lone query.
-        let (t_signed, det_abs) = if s.det < zero {
+        let (t_signed, det_abs) = if s.det.lt_zero() {
             (-s.tt.clone(), -s.det.clone())
         } else {
             (s.tt.clone(), s.det.clone())
         };
-        if !greater(&t_signed, &(t_min.clone() * &det_abs)) {
+        if !greater(&t_signed, &R::mul_of(t_min, &det_abs)) {
             return None;
         }
         self.watertight_hit(ray, t_min, t_max, &s)
@@ -245,7 +244,7 @@ impl<R: Real> Triangle<R> {
     #[inline(never)]
     fn watertight_hit(&self, ray: &Ray<R>, t_min: &R, t_max: &R, s: &Sheared<R>) -> Option<Hit<R>> {
         let inv_det = R::one() / &s.det;
-        let mut t = s.tt.clone() * &inv_det;
+        let mut t = R::mul_of(&s.tt, &inv_det);
         if !greater(&t, t_min) {
             return None;
         }
@@ -269,7 +268,7 @@ impl<R: Real> Triangle<R> {
         // exact t. (T/det, the depth of a convex combination of the vertices, also strayed, by an
         // ulp or two.)
         let entry = box_entry(&self.v, ray, s.kz, &s.sz);
-        let floor = if entry > R::zero() {
+        let floor = if entry.gt_zero() {
             entry.next_down()
         } else {
             entry
@@ -306,9 +305,9 @@ impl<R: Real> Triangle<R> {
         // lone query as for a narrowed one: t_min does not narrow).
         let [u, v, w] = &s.e;
         let b = [
-            u.clone() * &inv_det,
-            v.clone() * &inv_det,
-            w.clone() * &inv_det,
+            R::mul_of(u, &inv_det),
+            R::mul_of(v, &inv_det),
+            R::mul_of(w, &inv_det),
         ];
         if let Some(tp) = self.supporting_plane_t(ray, largest_weight(&b)) {
             if tp > *t_min {
@@ -363,7 +362,8 @@ impl<R: Real> Triangle<R> {
             let (p1, r1) = two_product(a, b);
             let (p2, r2) = two_product(c, d);
             let (h, l) = two_sum(&p1, &-p2);
-            let first_order = (a.clone() * fb + fa.clone() * b) - (c.clone() * fd + fc.clone() * d);
+            let first_order =
+                (R::mul_of(a, fb) + R::mul_of(fa, b)) - (R::mul_of(c, fd) + R::mul_of(fc, d));
             (h, l + (r1 - r2) + first_order)
         };
         let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
@@ -445,6 +445,25 @@ fn greater<R: Real>(a: &R, b: &R) -> bool {
     a > b
 }
 
+/// The one of `a`, `b` that `a.clone().min_of(b.clone())` returns, by reference (the same
+/// rule: `b` unless `a < b` or `b` is NaN).
+fn min_ref<'a, R: Real>(a: &'a R, b: &'a R) -> &'a R {
+    if a < b || b.is_nan() {
+        a
+    } else {
+        b
+    }
+}
+
+/// The one of `a`, `b` that `a.clone().max_of(b.clone())` returns, by reference.
+fn max_ref<'a, R: Real>(a: &'a R, b: &'a R) -> &'a R {
+    if a > b || b.is_nan() {
+        a
+    } else {
+        b
+    }
+}
+
 /// max(|a|, |b|, |c|).
 fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
     a.abs().max_of(b.abs()).max_of(c.abs())
@@ -454,7 +473,7 @@ fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
 fn largest_weight<R: Real>(b: &[R; 3]) -> usize {
     let mut k = 0;
     for i in 1..3 {
-        if b[i].abs() > b[k].abs() {
+        if b[i].abs_gt(&b[k]) {
             k = i;
         }
     }
@@ -490,20 +509,23 @@ fn dot2<R: Real>(a: &Vec3<R>, c: &Vec3<R>) -> (R, R) {
 fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>, kz: usize, inv_kz: &R) -> R {
     let mut t_near = -R::infinity();
     for axis in [0, 1, 2] {
+        let other;
         let inv = if axis == kz {
-            inv_kz.clone()
+            inv_kz
         } else {
-            R::one() / &ray.d[axis]
+            other = R::one() / &ray.d[axis];
+            &other
         };
         // The near plane of the box as the BVH gets it (`accel::triangle_bounds`: exact
-        // per-axis min and max), only the one of the two the entry needs.
+        // per-axis min and max), only the one of the two the entry needs; chosen by reference
+        // (the value `min_of`/`max_of` would return), so MPFR copies none of the three.
         let [a, b, c] = [&vs[0][axis], &vs[1][axis], &vs[2][axis]];
         let near = if inv.is_sign_negative() {
-            a.clone().max_of(b.clone()).max_of(c.clone())
+            max_ref(max_ref(a, b), c)
         } else {
-            a.clone().min_of(b.clone()).min_of(c.clone())
+            min_ref(min_ref(a, b), c)
         };
-        let t0 = (near - &ray.o[axis]) * &inv;
+        let t0 = R::sub_of(near, &ray.o[axis]) * inv;
         if t0 > t_near {
             t_near = t0;
         }
@@ -550,7 +572,7 @@ impl<R: Real> Sheared<R> {
         // with its axes known (indexing by a run-time axis costs a branch or a select per
         // component: 12 of them, with the vertices').
         let kz = ray.d.max_abs_axis();
-        match (kz, ray.d[kz] < R::zero()) {
+        match (kz, ray.d[kz].lt_zero()) {
             (0, false) => Self::permuted::<1, 2, 0, EARLY>(vs, ray),
             (0, true) => Self::permuted::<2, 1, 0, EARLY>(vs, ray),
             (1, false) => Self::permuted::<2, 0, 1, EARLY>(vs, ray),
@@ -569,8 +591,8 @@ impl<R: Real> Sheared<R> {
         let d = &ray.d;
         // Shear constants: the ray becomes the +z axis.
         let sz = R::one() / d.get(KZ);
-        let sx = d.get(KX).clone() * &sz;
-        let sy = d.get(KY).clone() * &sz;
+        let sx = R::mul_of(d.get(KX), &sz);
+        let sy = R::mul_of(d.get(KY), &sz);
         // Translate the vertices to the ray origin (their permuted components are read below).
         let a = &vs[0] - &ray.o;
         let b = &vs[1] - &ray.o;
@@ -579,8 +601,8 @@ impl<R: Real> Sheared<R> {
         // coordinates in both, which is what makes the test watertight.
         let shear = |p: &Vec3<R>| {
             (
-                p.get(KX).clone() - sx.clone() * p.get(KZ),
-                p.get(KY).clone() - sy.clone() * p.get(KZ),
+                R::mul_of(&sx, p.get(KZ)).sub_from(p.get(KX)),
+                R::mul_of(&sy, p.get(KZ)).sub_from(p.get(KY)),
             )
         };
         let (ax, ay) = shear(&a);
@@ -605,16 +627,18 @@ impl<R: Real> Sheared<R> {
             e = wide_edge_functions([&ax, &bx, &cx], [&ay, &by, &cy]);
         }
         let [u, v, w] = &e;
-        let zero = R::zero();
-        if EARLY && (*u < zero || *v < zero || *w < zero) && (*u > zero || *v > zero || *w > zero) {
+        if EARLY
+            && (u.lt_zero() || v.lt_zero() || w.lt_zero())
+            && (u.gt_zero() || v.gt_zero() || w.gt_zero())
+        {
             return None;
         }
-        let det = u.clone() + v + w;
+        let det = R::add_of(u, v) + w;
         // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z.
-        let az = sz.clone() * a.get(KZ);
-        let bz = sz.clone() * b.get(KZ);
-        let cz = sz.clone() * c.get(KZ);
-        let tt = u.clone() * &az + v.clone() * &bz + w.clone() * &cz;
+        let az = R::mul_of(&sz, a.get(KZ));
+        let bz = R::mul_of(&sz, b.get(KZ));
+        let cz = R::mul_of(&sz, c.get(KZ));
+        let tt = R::mul_of(u, &az) + R::mul_of(v, &bz) + R::mul_of(w, &cz);
         Some(Sheared {
             x: [ax, bx, cx],
             y: [ay, by, cy],
