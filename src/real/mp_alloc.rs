@@ -15,7 +15,7 @@
 //! before [`install`], freed on another thread than the one that made them, or freed after a
 //! thread's cache is gone are all handled by the same C library.
 
-use std::cell::RefCell;
+use std::cell::Cell;
 use std::ffi::c_void;
 use std::sync::Once;
 
@@ -32,27 +32,39 @@ const CLASSES: usize = 64;
 /// were full (a render uses one or two sizes).
 const DEPTH: usize = 1024;
 
-/// One stack of free blocks per cached size.
+/// One stack of free blocks per cached size, threaded through the blocks themselves: a cached
+/// block's first word holds the next cached block of its size (every block is at least one
+/// 8-byte word), so a push or a pop is two pointer moves and needs no memory of its own.
 struct Cache {
-    free: [Vec<*mut c_void>; CLASSES],
+    /// The top block of each size's stack (null when empty).
+    head: [Cell<*mut c_void>; CLASSES],
+    /// The number of blocks on each stack.
+    len: [Cell<u32>; CLASSES],
 }
 
 impl Drop for Cache {
     fn drop(&mut self) {
-        for stack in &mut self.free {
-            for p in stack.drain(..) {
-                // SAFETY: every cached block came from `malloc` and is owned by the cache.
-                unsafe { libc::free(p) };
+        for head in &self.head {
+            let mut p = head.replace(std::ptr::null_mut());
+            while !p.is_null() {
+                // SAFETY: every cached block came from `malloc`, is owned by the cache, and holds
+                // the next block of its stack in its first word.
+                unsafe {
+                    let next = p.cast::<*mut c_void>().read();
+                    libc::free(p);
+                    p = next;
+                }
             }
         }
     }
 }
 
 thread_local! {
-    static CACHE: RefCell<Cache> = const {
-        RefCell::new(Cache {
-            free: [const { Vec::new() }; CLASSES],
-        })
+    static CACHE: Cache = const {
+        Cache {
+            head: [const { Cell::new(std::ptr::null_mut()) }; CLASSES],
+            len: [const { Cell::new(0) }; CLASSES],
+        }
     };
 }
 
@@ -71,11 +83,18 @@ extern "C" fn allocate(size: usize) -> *mut c_void {
     if let Some(c) = class(size) {
         // `try_with` fails only while the thread is being torn down; then `malloc` serves.
         let cached = CACHE
-            .try_with(|cache| cache.borrow_mut().free[c].pop())
-            .ok()
-            .flatten();
-        if let Some(p) = cached {
-            return p;
+            .try_with(|cache| {
+                let p = cache.head[c].get();
+                if !p.is_null() {
+                    // SAFETY: a cached block holds the next block of its stack in its first word.
+                    cache.head[c].set(unsafe { p.cast::<*mut c_void>().read() });
+                    cache.len[c].set(cache.len[c].get() - 1);
+                }
+                p
+            })
+            .unwrap_or(std::ptr::null_mut());
+        if !cached.is_null() {
+            return cached;
         }
     }
     // SAFETY: plain `malloc`; a null result is handled below.
@@ -107,14 +126,15 @@ unsafe extern "C" fn free(ptr: *mut c_void, size: usize) {
     if let Some(c) = class(size) {
         let kept = CACHE
             .try_with(|cache| {
-                let mut cache = cache.borrow_mut();
-                let stack = &mut cache.free[c];
-                if stack.len() < DEPTH {
-                    stack.push(ptr);
-                    true
-                } else {
-                    false
+                let n = cache.len[c].get();
+                if n as usize >= DEPTH {
+                    return false;
                 }
+                // SAFETY: GMP no longer uses the block, which has room for one pointer.
+                unsafe { ptr.cast::<*mut c_void>().write(cache.head[c].get()) };
+                cache.head[c].set(ptr);
+                cache.len[c].set(n + 1);
+                true
             })
             .unwrap_or(false);
         if kept {
