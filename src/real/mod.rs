@@ -211,6 +211,13 @@ pub trait Real:
     fn div_of(a: &Self, b: &Self) -> Self {
         a.clone() / b
     }
+    /// `1/self`, correctly rounded (the plain `Self::one() / self`); MPFR divides its integer 1
+    /// without making a one.
+    #[must_use]
+    #[inline(always)]
+    fn recip(&self) -> Self {
+        Self::one() / self
+    }
     /// `a − self` for a `self` the caller no longer needs (the plain `a.clone() − self`): a type
     /// whose values own memory computes it into `self`'s (no new value, no copy).
     #[must_use]

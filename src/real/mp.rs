@@ -265,6 +265,22 @@ macro_rules! mp_real_methods {
             $wrap(Float::with_val($prec, &a.0 / &b.0))
         }
         #[inline]
+        fn recip(&self) -> Self {
+            // mpfr_ui_div: 1/x correctly rounded, as `one() / x` (signed zeros and ∞ alike).
+            $wrap(Float::with_val($prec, 1u32 / &self.0))
+        }
+        fn gamma(n: u32) -> Self {
+            // The default formula's value with two MPFR values instead of about ten: n·u =
+            // n·2^−p (exact: a shift) and 1 − n·u = (2^p − n)·2^−p (exact for n ≤ 2^(p−1),
+            // so for every n the bounds use) are what the default computes exactly, and the
+            // quotient is its one rounding (`gamma_is_the_formula` checks it).
+            let mut nu = Float::with_val($prec, n);
+            nu >>= $prec;
+            let den = Float::with_val($prec, 1u32 - &nu);
+            nu /= &den;
+            $wrap(nu)
+        }
+        #[inline]
         fn sub_from(mut self, a: &Self) -> Self {
             // mpfr_sub with the result in the right operand's memory.
             self.0.sub_from(&a.0);
@@ -398,4 +414,57 @@ impl<T: Real> Real for Wider<T> {
     type Wide = Wider<Self>;
 
     mp_real_methods!(Self::BITS, Self::wrap, Wider::<Self>::BITS, Wider::wrap);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`Real::gamma`]'s default formula, `n·u / (1 − n·u)` in the type.
+    fn gamma_formula<R: Real>(n: u32) -> R {
+        let nu = R::lit(f64::from(n)) * R::unit_roundoff();
+        nu.clone() / (R::one() - nu)
+    }
+
+    fn check_gamma<R: Real>() {
+        for n in (0..=64).chain([100, 1000, 1 << 16]) {
+            let (g, f) = (R::gamma(n), gamma_formula::<R>(n));
+            assert!(
+                g == f && g.is_sign_negative() == f.is_sign_negative(),
+                "{} γ({n})",
+                R::NAME
+            );
+        }
+    }
+
+    #[test]
+    fn gamma_is_the_formula() {
+        check_gamma::<Mp<24>>();
+        check_gamma::<Mp<53>>();
+        check_gamma::<Mp<64>>();
+        check_gamma::<Mp<256>>();
+        check_gamma::<Wider<Mp<53>>>();
+    }
+
+    #[test]
+    fn recip_is_one_over() {
+        for x in [
+            3.0,
+            -7.0,
+            0.1,
+            1e-300,
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ] {
+            let m = Mp::<53>::lit(x);
+            let (r, d) = (m.recip(), Mp::<53>::one() / &m);
+            assert!(
+                r == d && r.is_sign_negative() == d.is_sign_negative(),
+                "1/{x}"
+            );
+        }
+        assert!(Mp::<53>::lit(f64::NAN).recip().is_nan());
+    }
 }

@@ -61,7 +61,7 @@ impl<R: Real> Camera<R> {
         let w = R::lit(f64::from(self.width));
         let h = R::lit(f64::from(self.height));
         let two = R::lit(2.0);
-        let sx = (two.clone() * R::lit(px) / &w - R::one()) * &self.tan_half_fov;
+        let sx = (R::mul_of(&two, &R::lit(px)) / &w - R::one()) * &self.tan_half_fov;
         let sy = (R::one() - two * R::lit(py) / &h) * &self.tan_half_fov * &h / &w;
         let d = &(&self.forward + &self.right.scale(&sx)) + &self.up.scale(&sy);
         Ray::new(self.origin.clone(), d.normalize())

@@ -227,12 +227,15 @@ impl<R: Real> Triangle<R> {
         // to reject): t_min·|det| < T·sign(det). The upper end is tested on the reported t (the
         // plane's, below), so that a closest-hit search, which narrows t_max as it goes, sees
         // the same t as a lone query.
-        let (t_signed, det_abs) = if s.det.lt_zero() {
-            (-s.tt.clone(), -s.det.clone())
+        // Without negated copies: for det < 0, −T > fl(t_min·(−det)) = −fl(t_min·det) (rounding
+        // to nearest is odd) is T < fl(t_min·det), exactly, and false for NaN alike.
+        let bound = R::mul_of(t_min, &s.det);
+        let passes = if s.det.lt_zero() {
+            s.tt < bound
         } else {
-            (s.tt.clone(), s.det.clone())
+            greater(&s.tt, &bound)
         };
-        if !greater(&t_signed, &R::mul_of(t_min, &det_abs)) {
+        if !passes {
             return None;
         }
         self.watertight_hit(ray, t_min, t_max, &s)
@@ -243,7 +246,7 @@ impl<R: Real> Triangle<R> {
     /// through then keeps a small frame).
     #[inline(never)]
     fn watertight_hit(&self, ray: &Ray<R>, t_min: &R, t_max: &R, s: &Sheared<R>) -> Option<Hit<R>> {
-        let inv_det = R::one() / &s.det;
+        let inv_det = s.det.recip();
         let mut t = R::mul_of(&s.tt, &inv_det);
         if !greater(&t, t_min) {
             return None;
@@ -513,7 +516,7 @@ fn box_entry<R: Real>(vs: &[Vec3<R>; 3], ray: &Ray<R>, kz: usize, inv_kz: &R) ->
         let inv = if axis == kz {
             inv_kz
         } else {
-            other = R::one() / &ray.d[axis];
+            other = ray.d[axis].recip();
             &other
         };
         // The near plane of the box as the BVH gets it (`accel::triangle_bounds`: exact
@@ -590,7 +593,7 @@ impl<R: Real> Sheared<R> {
     ) -> Option<Self> {
         let d = &ray.d;
         // Shear constants: the ray becomes the +z axis.
-        let sz = R::one() / d.get(KZ);
+        let sz = d.get(KZ).recip();
         let sx = R::mul_of(d.get(KX), &sz);
         let sy = R::mul_of(d.get(KY), &sz);
         // Translate the vertices to the ray origin (their permuted components are read below).
@@ -675,7 +678,7 @@ impl<R: Real> Sheared<R> {
         if self.det.is_zero() {
             return None;
         }
-        let inv_det = R::one() / &self.det;
+        let inv_det = self.det.recip();
         Some(WatertightBounds {
             t: self.tt.clone() * &inv_det,
             delta_t: self.delta_t(&inv_det),
