@@ -469,7 +469,17 @@ fn max_ref<'a, R: Real>(a: &'a R, b: &'a R) -> &'a R {
 
 /// max(|a|, |b|, |c|).
 fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
-    a.abs().max_of(b.abs()).max_of(c.abs())
+    // The chain `|a|.max_of(|b|).max_of(|c|)` decided on the values themselves: `max_of` keeps
+    // `|x|` when `|x| > |y|` (`Real::abs_gt`) or `|y|` is NaN, so `larger` is its condition,
+    // and the absolute value of the one kept is what it returns. For MPFR one value is made
+    // instead of three.
+    let larger = |x: &'_ R, y: &'_ R| x.abs_gt(y) || y.is_nan();
+    let ab = if larger(a, b) { a } else { b };
+    if larger(ab, c) {
+        ab.abs()
+    } else {
+        c.abs()
+    }
 }
 
 /// The index of the largest |weight|: the vertex nearest the hit.
