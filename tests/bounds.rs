@@ -275,16 +275,46 @@ fn four_product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>, order: [usize; 4
     }
 }
 
+/// An interval with endpoints at the edges of the hardware floats' range (±0, ±∞, the largest
+/// finite value, the least normal, a subnormal, NaN) or random: what makes products overflow,
+/// underflow, or `0·∞`.
+fn edge_interval<R: Real>(rng: &mut impl Rng) -> Interval<R> {
+    Interval::new(edge_value::<R>(rng), edge_value::<R>(rng))
+}
+
+/// One endpoint of [`edge_interval`]: at an edge of the range 2 times in 3, else random.
+fn edge_value<R: Real>(rng: &mut impl Rng) -> R {
+    let single = R::MANTISSA_BITS <= 24;
+    let sign = if rng.random_bool(0.5) { -1.0 } else { 1.0 };
+    let (max, min_normal, subnormal) = if single {
+        (f64::from(f32::MAX), f64::from(f32::MIN_POSITIVE), 1e-40)
+    } else {
+        (f64::MAX, f64::MIN_POSITIVE, 1e-310)
+    };
+    match rng.random_range(0..9) {
+        0 => R::lit(sign * 0.0),
+        1 => R::lit(sign * f64::INFINITY),
+        2 => R::lit(sign * max),
+        3 => R::lit(sign * min_normal),
+        4 => R::lit(sign * subnormal),
+        5 => R::lit(f64::NAN),
+        _ => value::<R>(rng),
+    }
+}
+
 /// The same value and the same sign bit (tells `−0` from `+0`).
 fn same_bits<R: Real>(x: &R, y: &R) -> bool {
     (x == y && x.is_sign_negative() == y.is_sign_negative()) || (x.is_nan() && y.is_nan())
 }
 
 /// `Interval`'s product computes one or two endpoint products when a factor is a single value
-/// (`lo = hi`), four otherwise (for the types with costly operations, MPFR and double-double;
-/// hardware floats always take four); it must equal the four-product hull bit for bit, signs of zeros
-/// included, also for the point `[−0, +0]`. Factors: a point (half of them, zeros of both signs
-/// among them) against a random interval, in both orders, and two points. The weak variant, the
+/// (`lo = hi`), four otherwise (for the types with costly operations, MPFR and double-double);
+/// hardware floats always take four, in SSE2 lanes on x86-64 when no product is zero or NaN
+/// (`sse2` in `src/real/interval.rs`). It must equal the four-product hull bit for bit, signs of
+/// zeros included, also for the point `[−0, +0]`. Factors: a point (half of them, zeros of both
+/// signs among them) against a random interval, in both orders, two points, two random
+/// intervals, and two intervals with endpoints at the edges of the range (±0, ±∞, the largest
+/// finite value, the least normal, a subnormal, NaN: overflow, underflow, `0·∞`). The weak variant, the
 /// four products taken with lo·hi before lo·lo, differs on some of these factors (the sign of a
 /// zero endpoint), so the comparison can tell a hull that keeps another of equal extremes.
 fn interval_product_of_a_single_value_is_the_four_product_hull<R: Real>() {
@@ -296,11 +326,12 @@ fn interval_product_of_a_single_value_is_the_four_product_hull<R: Real>() {
             0 => Interval::new(-R::zero(), R::zero()),
             _ => Interval::point(value::<R>(rng)),
         };
-        let (a, b) = match i % 4 {
+        let (a, b) = match i % 5 {
             0 => (point_factor(&mut rng), interval::<R>(&mut rng)),
             1 => (interval::<R>(&mut rng), point_factor(&mut rng)),
             2 => (point_factor(&mut rng), point_factor(&mut rng)),
-            _ => (interval::<R>(&mut rng), interval::<R>(&mut rng)),
+            3 => (interval::<R>(&mut rng), interval::<R>(&mut rng)),
+            _ => (edge_interval::<R>(&mut rng), edge_interval::<R>(&mut rng)),
         };
         points += u64::from(a.lo == a.hi || b.lo == b.hi);
         let got = &a * &b;

@@ -236,6 +236,10 @@ impl<R: Real> Mul for &Interval<R> {
         // floats keep the plain four-product hull out of line: the branches and the moves cost
         // them more than they save (measured: +8 % on an f32 path render of slide19_path).
         if !R::COSTLY_OPS {
+            #[cfg(target_arch = "x86_64")]
+            if let Some(hull) = sse2::product_hull(self, o) {
+                return hull;
+            }
             return four_product_hull(self, o);
         }
         match (self.lo == self.hi, o.lo == o.hi) {
@@ -253,7 +257,8 @@ impl<R: Real> Mul for &Interval<R> {
 }
 
 /// The product by its definition (the four endpoint products, their hull copied out), for the
-/// hardware floats: the same result as [`product_hull`] of the four pairs.
+/// hardware floats: the same result as [`product_hull`] of the four pairs (and the case of it
+/// that [`sse2::product_hull`] leaves: a zero or NaN product).
 #[inline(never)]
 fn four_product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>) -> Interval<R> {
     let p = [
@@ -382,3 +387,116 @@ by_value!(Add, add);
 by_value!(Sub, sub);
 by_value!(Mul, mul);
 by_value!(Div, div);
+
+/// The hardware floats' interval product with the four endpoint products in SSE2 vector
+/// registers. SSE2 is part of the x86-64 baseline, so this needs no run-time CPU dispatch and
+/// gives the same bits on every x86-64 machine; its lanes are IEEE operations, each the scalar
+/// operation bit for bit (no fused multiply-add, no other rounding).
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    use std::any::Any;
+    use std::arch::x86_64::{
+        __m128, __m128d, _mm_cmpeq_pd, _mm_cmpeq_ps, _mm_cmpunord_pd, _mm_cmpunord_ps,
+        _mm_cvtsd_f64, _mm_cvtss_f32, _mm_max_pd, _mm_max_ps, _mm_min_pd, _mm_min_ps,
+        _mm_movemask_pd, _mm_movemask_ps, _mm_mul_pd, _mm_mul_ps, _mm_or_pd, _mm_or_ps,
+        _mm_set1_pd, _mm_set_pd, _mm_set_ps, _mm_setzero_pd, _mm_setzero_ps, _mm_shuffle_ps,
+        _mm_unpackhi_pd,
+    };
+
+    use super::Interval;
+    use crate::real::Real;
+
+    /// [`super::four_product_hull`] of `a` and `b` when `R` is `f32` or `f64` and no endpoint
+    /// product is zero or NaN; `None` otherwise (the caller then takes the scalar hull).
+    ///
+    /// Why the restriction makes it the same result, bit for bit: the scalar hull keeps the
+    /// first of equal extremes, and equal values have equal bits except `−0` and `+0`; with no
+    /// zero product the least and the greatest product are single bit patterns, which any order
+    /// of comparisons finds. No zero product also means no underflow to zero, and a non-zero
+    /// endpoint is always stepped outward, so the steps are the scalar hull's. A NaN product
+    /// (`0·∞`) gives the entire line, which the scalar hull decides. (Zeros are common, the
+    /// zero coefficients of a quadric, but handling them here measured more mispredicted
+    /// branches than the scalar call it saves.)
+    #[inline(always)]
+    pub(super) fn product_hull<R: Real>(a: &Interval<R>, b: &Interval<R>) -> Option<Interval<R>> {
+        // The type test is on `TypeId`s known at compile time: each instantiation keeps one arm.
+        let (a_any, b_any): (&dyn Any, &dyn Any) = (a, b);
+        let mut out: Option<Interval<R>> = None;
+        let slot: &mut dyn Any = &mut out;
+        if let (Some(a), Some(b), Some(slot)) = (
+            a_any.downcast_ref::<Interval<f32>>(),
+            b_any.downcast_ref::<Interval<f32>>(),
+            slot.downcast_mut::<Option<Interval<f32>>>(),
+        ) {
+            *slot = hull_f32(a, b);
+        } else if let (Some(a), Some(b), Some(slot)) = (
+            a_any.downcast_ref::<Interval<f64>>(),
+            b_any.downcast_ref::<Interval<f64>>(),
+            slot.downcast_mut::<Option<Interval<f64>>>(),
+        ) {
+            *slot = hull_f64(a, b);
+        }
+        out
+    }
+
+    /// The four products `lo·lo, lo·hi, hi·lo, hi·hi` in the lanes of one multiply, their least
+    /// and greatest by two steps of lane-wise min and max, each stepped one value outward.
+    #[inline(always)]
+    fn hull_f32(a: &Interval<f32>, b: &Interval<f32>) -> Option<Interval<f32>> {
+        // SAFETY: SSE and SSE2 are enabled on every x86-64 target (the architecture's
+        // baseline); these intrinsics only compute on registers.
+        unsafe {
+            // `_mm_set_ps` takes the lanes from the highest down: lanes 0..3 are
+            // (lo, lo, hi, hi) times (lo, hi, lo, hi).
+            let x: __m128 = _mm_set_ps(a.hi, a.hi, a.lo, a.lo);
+            let y: __m128 = _mm_set_ps(b.hi, b.lo, b.hi, b.lo);
+            let p = _mm_mul_ps(x, y);
+            // A zero or NaN product leaves it to the scalar hull (see `product_hull`).
+            let special = _mm_or_ps(_mm_cmpeq_ps(p, _mm_setzero_ps()), _mm_cmpunord_ps(p, p));
+            if _mm_movemask_ps(special) != 0 {
+                return None;
+            }
+            // Lanes (2, 3, 0, 1), then (1, 0, 3, 2) of that: after both steps every lane holds
+            // the least (greatest) of the four.
+            let swap_halves = |v: __m128| _mm_shuffle_ps::<0b01_00_11_10>(v, v);
+            let swap_pairs = |v: __m128| _mm_shuffle_ps::<0b10_11_00_01>(v, v);
+            let (lo, hi) = (_mm_min_ps(p, swap_halves(p)), _mm_max_ps(p, swap_halves(p)));
+            let (lo, hi) = (
+                _mm_min_ps(lo, swap_pairs(lo)),
+                _mm_max_ps(hi, swap_pairs(hi)),
+            );
+            Some(Interval {
+                lo: _mm_cvtss_f32(lo).into_down_one_rounding(),
+                hi: _mm_cvtss_f32(hi).into_up_one_rounding(),
+            })
+        }
+    }
+
+    /// [`hull_f32`] in two registers of two lanes: `a.lo·(lo, hi)` and `a.hi·(lo, hi)`.
+    #[inline(always)]
+    fn hull_f64(a: &Interval<f64>, b: &Interval<f64>) -> Option<Interval<f64>> {
+        // SAFETY: as in `hull_f32`.
+        unsafe {
+            let y: __m128d = _mm_set_pd(b.hi, b.lo);
+            let p01 = _mm_mul_pd(_mm_set1_pd(a.lo), y);
+            let p23 = _mm_mul_pd(_mm_set1_pd(a.hi), y);
+            let zero = _mm_setzero_pd();
+            let special = _mm_or_pd(
+                _mm_or_pd(_mm_cmpeq_pd(p01, zero), _mm_cmpunord_pd(p01, p01)),
+                _mm_or_pd(_mm_cmpeq_pd(p23, zero), _mm_cmpunord_pd(p23, p23)),
+            );
+            if _mm_movemask_pd(special) != 0 {
+                return None;
+            }
+            let (lo, hi) = (_mm_min_pd(p01, p23), _mm_max_pd(p01, p23));
+            let (lo, hi) = (
+                _mm_min_pd(lo, _mm_unpackhi_pd(lo, lo)),
+                _mm_max_pd(hi, _mm_unpackhi_pd(hi, hi)),
+            );
+            Some(Interval {
+                lo: _mm_cvtsd_f64(lo).into_down_one_rounding(),
+                hi: _mm_cvtsd_f64(hi).into_up_one_rounding(),
+            })
+        }
+    }
+}
