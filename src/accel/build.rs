@@ -3,7 +3,7 @@
 use crate::real::Real;
 use crate::shapes::Aabb;
 
-use super::bvh::{BuildOptions, Bvh, BvhStats, Node, MAX_DEPTH};
+use super::bvh::{BuildOptions, Bvh, BvhStats, Link, Node, Root, MAX_DEPTH};
 
 /// A primitive as the build sees it: its box approximated in `f64` and its id.
 #[derive(Clone, Copy, Debug)]
@@ -118,15 +118,9 @@ struct Builder<'a, R> {
 }
 
 impl<R: Real> Builder<'_, R> {
-    /// Builds the subtree over `prims[start..end]` at `depth`; returns its node index.
-    fn node(&mut self, start: usize, end: usize, depth: usize) -> usize {
-        let idx = self.nodes.len();
-        // Placeholder, overwritten once the children (and so the exact box) are known.
-        self.nodes.push(Node {
-            bounds: self.bounds[self.prims[start].id as usize].clone(),
-            offset: 0,
-            count: 0,
-        });
+    /// Builds the subtree over `prims[start..end]` at `depth`; returns its box (the exact union
+    /// of its primitives' boxes) and where it is.
+    fn node(&mut self, start: usize, end: usize, depth: usize) -> (Aabb<R>, Link) {
         match self.decide(start, end, depth) {
             Decision::Leaf => {
                 // Leaf box: the exact union of the primitives' boxes in R (selections only).
@@ -138,28 +132,36 @@ impl<R: Real> Builder<'_, R> {
                         max: b.max.max(&pb.max),
                     };
                 }
-                let n = &mut self.nodes[idx];
-                n.bounds = b;
-                n.offset = start as u32;
-                n.count = (end - start) as u32;
                 self.depth = self.depth.max(depth);
+                let link = Link {
+                    offset: start as u32,
+                    count: (end - start) as u32,
+                };
+                (b, link)
             }
             Decision::Split(mid) => {
-                let left = self.node(start, mid, depth + 1);
-                debug_assert_eq!(left, idx + 1);
-                let right = self.node(mid, end, depth + 1);
+                // Pre-order: the node's slot precedes its subtrees (a placeholder, overwritten
+                // once the children's boxes are known), so an interior first child is the next
+                // node in memory.
+                let idx = self.nodes.len();
+                let first = &self.bounds[self.prims[start].id as usize];
+                self.nodes
+                    .push(Node::pair(first, first, [Link::default(); 2]));
+                let (left, l_link) = self.node(start, mid, depth + 1);
+                let (right, r_link) = self.node(mid, end, depth + 1);
                 // Interior box: the exact union of the children's boxes.
-                let (l, r) = (&self.nodes[left].bounds, &self.nodes[right].bounds);
                 let b = Aabb {
-                    min: l.min.min(&r.min),
-                    max: l.max.max(&r.max),
+                    min: left.min.min(&right.min),
+                    max: left.max.max(&right.max),
                 };
-                let n = &mut self.nodes[idx];
-                n.bounds = b;
-                n.offset = right as u32;
+                self.nodes[idx] = Node::pair(&left, &right, [l_link, r_link]);
+                let link = Link {
+                    offset: idx as u32,
+                    count: 0,
+                };
+                (b, link)
             }
         }
-        idx
     }
 
     /// Leaf or split (partitioning `prims[start..end]` for a split).
@@ -326,6 +328,7 @@ fn partition<T>(v: &mut [T], left: impl Fn(&T) -> bool) -> usize {
 /// The SAH cost and shape figures of a finished tree.
 fn tree_stats<R: Real>(
     nodes: &[Node<R>],
+    root: Option<&Root<R>>,
     prims: usize,
     depth: usize,
     o: &BuildOptions,
@@ -339,24 +342,31 @@ fn tree_stats<R: Real>(
     };
     let mut stats = BvhStats {
         primitives: prims,
-        nodes: nodes.len(),
+        // Every interior node has two children: 2·interior + 1 nodes in all, leaves included.
+        nodes: 2 * nodes.len() + usize::from(root.is_some()),
         depth,
         ..BvhStats::default()
     };
-    let Some(root) = nodes.first() else {
+    let Some(root) = root else {
         return stats;
     };
     let root_area = area(&root.bounds);
     let norm = if root_area > 0.0 { root_area } else { 1.0 };
     let mut sah = 0.0;
-    for n in nodes {
-        let rel = area(&n.bounds) / norm;
-        if n.count > 0 {
+    // Summed in pre-order (node, first subtree, second subtree), the order of a tree stored one
+    // box per node, so the sum's roundings do not depend on the layout.
+    let mut stack = vec![(root.bounds.clone(), root.link)];
+    while let Some((b, link)) = stack.pop() {
+        let rel = area(&b) / norm;
+        if link.count > 0 {
             stats.leaves += 1;
-            stats.max_leaf_primitives = stats.max_leaf_primitives.max(n.count as usize);
-            sah += rel * o.intersection_cost * f64::from(n.count);
+            stats.max_leaf_primitives = stats.max_leaf_primitives.max(link.count as usize);
+            sah += rel * o.intersection_cost * f64::from(link.count);
         } else {
             sah += rel * o.traversal_cost;
+            let n = &nodes[link.offset as usize];
+            stack.push((n.child_box(1), n.links[1]));
+            stack.push((n.child_box(0), n.links[0]));
         }
     }
     stats.sah_cost = sah;
@@ -389,8 +399,8 @@ impl<R: Real> Bvh<R> {
         let mut builder = Builder {
             bounds,
             prims,
-            // A binary tree with ≥ 1 primitive per leaf has at most 2n − 1 nodes.
-            nodes: Vec::with_capacity((2 * bounds.len()).saturating_sub(1)),
+            // A binary tree with ≥ 1 primitive per leaf has at most n − 1 interior nodes.
+            nodes: Vec::with_capacity(bounds.len().saturating_sub(1)),
             max_leaf: options.max_leaf_size.clamp(1, usize::from(u16::MAX)),
             bins,
             c_trav: options.traversal_cost,
@@ -399,15 +409,17 @@ impl<R: Real> Bvh<R> {
             right_area: Vec::with_capacity(bins),
             depth: 0,
         };
-        if !bounds.is_empty() {
-            builder.node(0, bounds.len(), 0);
-        }
+        let root = (!bounds.is_empty()).then(|| {
+            let (bounds, link) = builder.node(0, bounds.len(), 0);
+            Root { bounds, link }
+        });
         let depth = builder.depth;
         let nodes = builder.nodes;
         let prims: Vec<u32> = builder.prims.iter().map(|p| p.id).collect();
-        let stats = tree_stats(&nodes, prims.len(), depth, options);
+        let stats = tree_stats(&nodes, root.as_ref(), prims.len(), depth, options);
         Bvh {
             nodes,
+            root,
             prims,
             stats,
         }

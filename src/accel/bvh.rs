@@ -2,7 +2,7 @@
 
 use super::rounded::{BvhFloat, RoundedKind, RoundedRay};
 use super::slab::RayCtx;
-use crate::geometry::Ray;
+use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 use crate::shapes::Aabb;
 
@@ -92,23 +92,81 @@ pub struct TraversalCounters {
     pub primitive_tests: u64,
 }
 
-/// One node of the flat, depth-first tree: a leaf when `count > 0`.
-#[derive(Clone, Debug)]
-pub(crate) struct Node<R> {
-    /// Exact union (in `R`) of the boxes below.
-    pub(crate) bounds: Aabb<R>,
-    /// Leaf: first index into `Bvh::prims`; interior: index of the second child (the first child
-    /// is the next node, depth-first layout).
+/// A reference to a child: a leaf's primitive range, or an interior node.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Link {
+    /// Leaf: first index into `Bvh::prims`; interior: index of the node in `Bvh::nodes`.
     pub(crate) offset: u32,
     /// Number of primitives of a leaf; 0 for an interior node.
     pub(crate) count: u32,
 }
 
+/// An interior node of the flat, depth-first (pre-order) tree: both children's boxes, and where
+/// the children are.
+///
+/// The boxes are stored by column: per axis `[min₀, min₁, max₀, max₁]` (child 0, child 1). One
+/// node fetch brings both children's tests (for `f32`, 48 bytes of boxes and 16 of links: one
+/// 64-byte cache line, hence the alignment), and the SSE2 pair test
+/// (`slab::RayCtx::enter_pair`) reads a column's near or far planes as one 8-byte load. A node's
+/// own box is stored in its parent (the root's in [`Bvh`]), so there are as many boxes as in a
+/// tree of one box per node: an `f32` interior node takes the 64 bytes of the two one-box nodes it
+/// replaces; an `f64` one 128 (112 padded to two cache lines, where two one-box nodes took 112).
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Node<R> {
+    /// Per axis `[min₀, min₁, max₀, max₁]`: each child's box is the exact union (in `R`) of the
+    /// boxes below it.
+    pub(crate) slabs: [[R; 4]; 3],
+    /// Child 0 (visited first on equal entries) and child 1.
+    pub(crate) links: [Link; 2],
+}
+
+impl<R: Real> Node<R> {
+    /// The node holding the boxes `b0`, `b1` of the children `links`.
+    pub(crate) fn pair(b0: &Aabb<R>, b1: &Aabb<R>, links: [Link; 2]) -> Self {
+        let column = |a: usize| {
+            [
+                b0.min[a].clone(),
+                b1.min[a].clone(),
+                b0.max[a].clone(),
+                b1.max[a].clone(),
+            ]
+        };
+        Node {
+            slabs: [column(0), column(1), column(2)],
+            links,
+        }
+    }
+
+    /// The box of child `c` (0 or 1).
+    pub(crate) fn child_box(&self, c: usize) -> Aabb<R> {
+        let s = &self.slabs;
+        Aabb {
+            min: Vec3::new(s[0][c].clone(), s[1][c].clone(), s[2][c].clone()),
+            max: Vec3::new(
+                s[0][2 + c].clone(),
+                s[1][2 + c].clone(),
+                s[2][2 + c].clone(),
+            ),
+        }
+    }
+}
+
+/// The root of a non-empty tree: its box and where it is (a leaf when the tree is one leaf).
+#[derive(Clone, Debug)]
+pub(crate) struct Root<R> {
+    /// Exact union (in `R`) of all input boxes.
+    pub(crate) bounds: Aabb<R>,
+    pub(crate) link: Link,
+}
+
 /// A bounding volume hierarchy over primitive boxes in `R`: flat nodes and a primitive order.
 #[derive(Clone, Debug)]
 pub struct Bvh<R> {
-    /// Depth-first nodes; node 0 is the root (empty for zero primitives).
+    /// Interior nodes, depth-first (pre-order): the root's first when the root is interior.
     pub(crate) nodes: Vec<Node<R>>,
+    /// `None` for zero primitives.
+    pub(crate) root: Option<Root<R>>,
     /// Primitive ids in leaf order; leaves refer to ranges of it.
     pub(crate) prims: Vec<u32>,
     pub(crate) stats: BvhStats,
@@ -148,7 +206,7 @@ impl<R: Real> Bvh<R> {
     /// The root box (the exact union of all input boxes), `None` when empty.
     #[must_use]
     pub fn bounds(&self) -> Option<&Aabb<R>> {
-        self.nodes.first().map(|n| &n.bounds)
+        self.root.as_ref().map(|r| &r.bounds)
     }
 
     /// Shape and quality figures of the tree.
@@ -193,46 +251,57 @@ impl<R: Real> Bvh<R> {
                 return Err(format!("primitive {p} missing or repeated"));
             }
         }
-        if self.nodes.is_empty() {
+        let Some(root) = &self.root else {
             return if bounds.is_empty() {
                 Ok(())
             } else {
                 Err("no nodes".into())
             };
-        }
+        };
         let contains = |outer: &Aabb<R>, inner: &Aabb<R>| {
             (0..3).all(|a| outer.min[a] <= inner.min[a] && inner.max[a] <= outer.max[a])
         };
-        // Depth-first walk with explicit depths.
-        let mut stack = vec![(0usize, 0usize)];
+        // Depth-first walk over (box, link, depth, parent node): a link's box is held by its
+        // parent (the root's by the BVH).
+        let mut stack = vec![(root.bounds.clone(), root.link, 0usize, None::<usize>)];
         let mut leaf_prims = 0usize;
-        while let Some((i, depth)) = stack.pop() {
+        while let Some((b, link, depth, parent)) = stack.pop() {
             if depth > MAX_DEPTH {
-                return Err(format!("node {i} at depth {depth} > {MAX_DEPTH}"));
+                return Err(format!("{link:?} at depth {depth} > {MAX_DEPTH}"));
             }
-            let n = &self.nodes[i];
-            if n.count > 0 {
-                let range = n.offset as usize..(n.offset + n.count) as usize;
+            let i = link.offset as usize;
+            if link.count > 0 {
+                let range = i..i + link.count as usize;
+                if range.end > self.prims.len() {
+                    return Err(format!(
+                        "leaf {link:?} beyond {} primitives",
+                        self.prims.len()
+                    ));
+                }
                 for &p in &self.prims[range] {
-                    if !contains(&n.bounds, &bounds[p as usize]) {
-                        return Err(format!("leaf {i} does not contain primitive {p}"));
+                    if !contains(&b, &bounds[p as usize]) {
+                        return Err(format!("leaf {link:?} does not contain primitive {p}"));
                     }
                 }
-                leaf_prims += n.count as usize;
+                leaf_prims += link.count as usize;
             } else {
-                let (a, b) = (i + 1, n.offset as usize);
-                if b <= a || b >= self.nodes.len() {
-                    return Err(format!("node {i} has bad children {a}, {b}"));
+                // Pre-order: a child follows its parent, so the walk cannot cycle.
+                if i >= self.nodes.len() || parent.is_some_and(|p| i <= p) {
+                    return Err(format!("node {parent:?} has bad child {i}"));
                 }
+                let n = &self.nodes[i];
+                let (b0, b1) = (n.child_box(0), n.child_box(1));
                 let union = Aabb {
-                    min: self.nodes[a].bounds.min.min(&self.nodes[b].bounds.min),
-                    max: self.nodes[a].bounds.max.max(&self.nodes[b].bounds.max),
+                    min: b0.min.min(&b1.min),
+                    max: b0.max.max(&b1.max),
                 };
-                if union != n.bounds {
-                    return Err(format!("node {i} is not the exact union of {a} and {b}"));
+                if union != b {
+                    return Err(format!(
+                        "node {i}'s box is not the exact union of its children's"
+                    ));
                 }
-                stack.push((a, depth + 1));
-                stack.push((b, depth + 1));
+                stack.push((b0, n.links[0], depth + 1, Some(i)));
+                stack.push((b1, n.links[1], depth + 1, Some(i)));
             }
         }
         if leaf_prims != self.prims.len() {
@@ -375,7 +444,7 @@ impl<R: Real> Bvh<R> {
         // Invalid queries miss without calling the test (NaN in the ray would otherwise make
         // every slab comparison fail, i.e. visit every node).
         let ordered = matches!(t_min.partial_cmp(t_max), Some(std::cmp::Ordering::Less));
-        if self.nodes.is_empty() || !ray.is_valid() || !ordered {
+        if self.root.is_none() || !ray.is_valid() || !ordered {
             return;
         }
         let ctx = RayCtx::new(ray, MODES[M]);
@@ -409,24 +478,24 @@ impl<R: Real> Bvh<R> {
         let mut t_cur = t_max.clone();
         let mut t_hi = ctx.raise(&t_cur);
 
+        let Some(root) = &self.root else {
+            return;
+        };
         counters.box_tests += 1;
-        if ctx
-            .enter::<SLACK>(&self.nodes[0].bounds, &t_lo, &t_hi)
-            .is_none()
-        {
+        if ctx.enter::<SLACK>(&root.bounds, &t_lo, &t_hi).is_none() {
             return;
         }
         // Fixed stack: at most one pending sibling per level, and the depth is ≤ MAX_DEPTH. The
         // entry distance is kept so a pending node is skipped once a closer hit is known.
-        let mut stack_node = [0u32; MAX_DEPTH];
+        let mut stack_link = [Link::default(); MAX_DEPTH];
         let mut stack_t: [Option<R>; MAX_DEPTH] = [const { None }; MAX_DEPTH];
         let mut sp = 0usize;
-        let mut node = 0usize;
+        // The node being visited, whose box the ray has met.
+        let mut link = root.link;
         loop {
-            let n = &self.nodes[node];
-            if n.count > 0 {
+            if link.count > 0 {
                 // Leaf: test its primitives.
-                let range = n.offset as usize..(n.offset + n.count) as usize;
+                let range = link.offset as usize..(link.offset + link.count) as usize;
                 for &prim in &self.prims[range] {
                     counters.primitive_tests += 1;
                     match visit(prim, &t_cur) {
@@ -439,27 +508,30 @@ impl<R: Real> Bvh<R> {
                     }
                 }
             } else {
-                // Interior: test both children, go to the nearer, push the farther.
-                let (a, b) = (node + 1, n.offset as usize);
+                // Interior: test both children (one node holds both boxes), go to the nearer
+                // (child 0 on equal entries), push the farther.
+                let n = &self.nodes[link.offset as usize];
                 counters.box_tests += 2;
-                let ta = ctx.enter::<SLACK>(&self.nodes[a].bounds, &t_lo, &t_hi);
-                let tb = ctx.enter::<SLACK>(&self.nodes[b].bounds, &t_lo, &t_hi);
+                let [ta, tb] = ctx.enter_pair::<SLACK>(n, &t_lo, &t_hi);
                 match (ta, tb) {
                     (Some(ta), Some(tb)) => {
-                        let (near, far, t_far_child) =
-                            if tb < ta { (b, a, ta) } else { (a, b, tb) };
-                        stack_node[sp] = far as u32;
+                        let (near, far, t_far_child) = if tb < ta {
+                            (n.links[1], n.links[0], ta)
+                        } else {
+                            (n.links[0], n.links[1], tb)
+                        };
+                        stack_link[sp] = far;
                         stack_t[sp] = Some(t_far_child);
                         sp += 1;
-                        node = near;
+                        link = near;
                         continue;
                     }
                     (Some(_), None) => {
-                        node = a;
+                        link = n.links[0];
                         continue;
                     }
                     (None, Some(_)) => {
-                        node = b;
+                        link = n.links[1];
                         continue;
                     }
                     (None, None) => {}
@@ -473,7 +545,7 @@ impl<R: Real> Bvh<R> {
                 sp -= 1;
                 if let Some(t_enter) = stack_t[sp].take() {
                     if t_enter <= t_hi {
-                        node = stack_node[sp] as usize;
+                        link = stack_link[sp];
                         break;
                     }
                 }
@@ -541,8 +613,7 @@ impl<T: BvhFloat> Bvh<T> {
         match ray.kind {
             RoundedKind::Exact => self.traverse_in::<0>(counters, &ray.ray, t_min, t_max, visit),
             RoundedKind::Widened => {
-                if self.nodes.is_empty()
-                    || t_min.partial_cmp(t_max) != Some(std::cmp::Ordering::Less)
+                if self.root.is_none() || t_min.partial_cmp(t_max) != Some(std::cmp::Ordering::Less)
                 {
                     return;
                 }

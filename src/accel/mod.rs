@@ -26,7 +26,17 @@
 //! Iterative, with a fixed stack of [`MAX_DEPTH`] entries (no allocation per ray, no clone cost
 //! for `f32`/`f64`: their clones are copies). At each interior node both children's boxes are
 //! tested and the one with the smaller entry distance is visited first (front to back); the other
-//! is pushed with its entry distance and skipped on pop if a closer hit was found meanwhile.
+//! is pushed with its entry distance and skipped on pop if a closer hit was found meanwhile (on
+//! equal entries the first child is visited first; the visiting order decides ties between equal
+//! `t`, so it is part of the results).
+//!
+//! An interior node holds both children's boxes, by column (per axis `[min₀, min₁, max₀, max₁]`;
+//! an `f32` node is one 64-byte cache line), so one node fetch serves both tests. For `f32` and
+//! `f64` on x86_64 the two tests run together in SSE2 (baseline instructions only: no run-time CPU
+//! dispatch, no FMA, so results never depend on the machine), bit for bit the generic test's
+//! decisions and entry distances (the unit tests of `slab::sse2` compare them on random and
+//! degenerate input); other precisions and other architectures run the generic test, which stays
+//! the definition.
 //!
 //! Box test ([`BoxTest::Robust`], the default): the slab test with the reciprocal direction
 //! computed once per ray and the exit distance widened by `1 + 2γ(3)` (Ize, JCGT 2013; pbrt-v4's

@@ -2,7 +2,10 @@
 //! robust margins that keep every box the exact ray meets (the module documentation of
 //! [`super`], "The traversal").
 
-use super::bvh::BoxTest;
+#[cfg(target_arch = "x86_64")]
+mod sse2;
+
+use super::bvh::{BoxTest, Node};
 use crate::geometry::{Ray, Vec3};
 use crate::real::Real;
 use crate::shapes::Aabb;
@@ -23,6 +26,10 @@ pub(super) struct RayCtx<R> {
     /// Per axis, the absolute widening of the slab distances of a rounded ray
     /// ([`super::RoundedRay`]); used only by the `SLACK` instantiation of [`RayCtx::enter`].
     slack: Vec3<R>,
+    /// The same constants in SSE2 lanes, for [`RayCtx::enter_pair`] in `f32` and `f64`
+    /// (unused for other precisions).
+    #[cfg(target_arch = "x86_64")]
+    wide: sse2::Wide,
 }
 
 impl<R: Real> RayCtx<R> {
@@ -54,7 +61,22 @@ impl<R: Real> RayCtx<R> {
             inf: R::infinity(),
             mode,
             slack: Vec3::new(R::zero(), R::zero(), R::zero()),
+            #[cfg(target_arch = "x86_64")]
+            wide: sse2::Wide::default(),
         }
+        .with_wide()
+    }
+
+    /// `self` with its SSE2 constants computed from the scalar ones (a no-op off x86_64).
+    #[inline]
+    fn with_wide(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let wide = sse2::Wide::of(&self);
+            RayCtx { wide, ..self }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self
     }
 
     /// The robust test of a ray rounded from a wider precision: its slab distances widened by
@@ -65,6 +87,7 @@ impl<R: Real> RayCtx<R> {
             slack: ray.slack.clone(),
             ..RayCtx::with_margin(&ray.ray, BoxTest::Robust, 8)
         }
+        .with_wide()
     }
 
     /// `x` moved up (towards +∞) by the relative margin (`2γ(3)`; `2γ(8)` for a rounded ray) in
@@ -97,16 +120,59 @@ impl<R: Real> RayCtx<R> {
     /// near slab distance is lowered and each far one raised by the axis's slack.
     #[inline]
     pub(super) fn enter<const SLACK: bool>(&self, b: &Aabb<R>, t_lo: &R, t_hi: &R) -> Option<R> {
+        self.enter_planes::<SLACK>(|a| (&b.min[a], &b.max[a]), t_lo, t_hi)
+    }
+
+    /// Both children's tests of an interior node: `[enter(box₀), enter(box₁)]`, bit for bit (the
+    /// same decisions and entry distances), in SSE2 for `f32` and `f64` on x86_64.
+    #[inline(always)]
+    pub(super) fn enter_pair<const SLACK: bool>(
+        &self,
+        n: &Node<R>,
+        t_lo: &R,
+        t_hi: &R,
+    ) -> [Option<R>; 2] {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(pair) = sse2::enter_pair::<R, SLACK>(self, n, t_lo, t_hi) {
+            return pair;
+        }
+        self.enter_pair_generic::<SLACK>(n, t_lo, t_hi)
+    }
+
+    /// [`RayCtx::enter_pair`] by definition: [`RayCtx::enter`]'s arithmetic on each child's box,
+    /// read from the node's columns (every precision; the SSE2 test is checked against it).
+    #[inline(always)]
+    pub(super) fn enter_pair_generic<const SLACK: bool>(
+        &self,
+        n: &Node<R>,
+        t_lo: &R,
+        t_hi: &R,
+    ) -> [Option<R>; 2] {
+        let s = &n.slabs;
+        [
+            self.enter_planes::<SLACK>(|a| (&s[a][0], &s[a][2]), t_lo, t_hi),
+            self.enter_planes::<SLACK>(|a| (&s[a][1], &s[a][3]), t_lo, t_hi),
+        ]
+    }
+
+    /// [`RayCtx::enter`] of the box whose lower and upper planes on axis `a` are `planes(a)`.
+    #[inline(always)]
+    fn enter_planes<'b, const SLACK: bool>(
+        &self,
+        planes: impl Fn(usize) -> (&'b R, &'b R),
+        t_lo: &R,
+        t_hi: &R,
+    ) -> Option<R>
+    where
+        R: 'b,
+    {
         // Slab distances: for each axis the near plane (chosen by the sign bit of 1/d, so that ±0
         // behave alike) and the far plane, t = (plane − o)·(1/d): three roundings each.
         let mut t_near = t_lo.clone();
         let mut t_far = self.inf.clone();
         for axis in 0..3 {
-            let (near_b, far_b) = if self.neg[axis] {
-                (&b.max[axis], &b.min[axis])
-            } else {
-                (&b.min[axis], &b.max[axis])
-            };
+            let (lo, hi) = planes(axis);
+            let (near_b, far_b) = if self.neg[axis] { (hi, lo) } else { (lo, hi) };
             let mut t0 = (near_b.clone() - &self.o[axis]) * &self.inv_d[axis];
             let mut t1 = (far_b.clone() - &self.o[axis]) * &self.inv_d[axis];
             if SLACK {
