@@ -1,5 +1,7 @@
 //! The BVH's types and its conservative traversal (the build is in `build.rs`).
 
+use std::mem::MaybeUninit;
+
 use super::rounded::{BvhFloat, RoundedKind, RoundedRay};
 use super::slab::RayCtx;
 use crate::geometry::{Ray, Vec3};
@@ -487,7 +489,9 @@ impl<R: Real> Bvh<R> {
         }
         // Fixed stack: at most one pending sibling per level, and the depth is ≤ MAX_DEPTH. The
         // entry distance is kept so a pending node is skipped once a closer hit is known.
-        let mut stack_link = [Link::default(); MAX_DEPTH];
+        // The links uninitialised: the stack is below every ray, and zeroing it (with the entry
+        // distances, 1 KiB for f32) was measured to cost a `memset` call a ray.
+        let mut stack_link = [MaybeUninit::<Link>::uninit(); MAX_DEPTH];
         let mut stack_t: [Option<R>; MAX_DEPTH] = [const { None }; MAX_DEPTH];
         let mut sp = 0usize;
         // The node being visited, whose box the ray has met.
@@ -520,7 +524,7 @@ impl<R: Real> Bvh<R> {
                         } else {
                             (n.links[0], n.links[1], tb)
                         };
-                        stack_link[sp] = far;
+                        stack_link[sp] = MaybeUninit::new(far);
                         stack_t[sp] = Some(t_far_child);
                         sp += 1;
                         link = near;
@@ -545,7 +549,9 @@ impl<R: Real> Bvh<R> {
                 sp -= 1;
                 if let Some(t_enter) = stack_t[sp].take() {
                     if t_enter <= t_hi {
-                        link = stack_link[sp];
+                        // SAFETY: entries below the stack pointer were written by the push
+                        // that raised it past them (the entry distance is `Some` only then).
+                        link = unsafe { stack_link[sp].assume_init() };
                         break;
                     }
                 }

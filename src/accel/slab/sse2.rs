@@ -77,7 +77,8 @@ fn exit_factors<R: Real>(c: &RayCtx<R>) -> (R, R) {
 
 /// The lane of the near planes of each axis (see [`Wide::near`]).
 fn near_lanes<R: Real>(c: &RayCtx<R>) -> [usize; 3] {
-    c.neg.map(|neg| if neg { 2 } else { 0 })
+    let lane = |neg: bool| if neg { 2 } else { 0 };
+    [lane(c.neg[0]), lane(c.neg[1]), lane(c.neg[2])]
 }
 
 impl Wide {
@@ -100,10 +101,17 @@ impl Wide {
                 let i = c.inv_d[a];
                 _mm_setr_ps(i, i, -i, -i)
             };
+            // Written out per axis: `array::map` was measured not to be inlined (≈100
+            // instructions a ray).
+            let (o, slack) = (&c.o, &c.slack);
             Wide {
-                o: [0, 1, 2].map(|a| _mm_set1_ps(c.o[a])),
+                o: [_mm_set1_ps(o.x), _mm_set1_ps(o.y), _mm_set1_ps(o.z)],
                 inv: [inv(0), inv(1), inv(2)],
-                slack: [0, 1, 2].map(|a| _mm_set1_ps(c.slack[a])),
+                slack: [
+                    _mm_set1_ps(slack.x),
+                    _mm_set1_ps(slack.y),
+                    _mm_set1_ps(slack.z),
+                ],
                 near: near_lanes(c),
                 s_neg: _mm_set1_ps(s_neg),
                 s_pos: _mm_set1_ps(s_pos),
@@ -111,10 +119,11 @@ impl Wide {
         } else if let Some(c) = any.downcast_ref::<RayCtx<f64>>() {
             let (s_neg, s_pos) = exit_factors(c);
             let splat = |x: f64| _mm_castpd_ps(_mm_set1_pd(x));
+            let (o, inv, slack) = (&c.o, &c.inv_d, &c.slack);
             Wide {
-                o: [0, 1, 2].map(|a| splat(c.o[a])),
-                inv: [0, 1, 2].map(|a| splat(c.inv_d[a])),
-                slack: [0, 1, 2].map(|a| splat(c.slack[a])),
+                o: [splat(o.x), splat(o.y), splat(o.z)],
+                inv: [splat(inv.x), splat(inv.y), splat(inv.z)],
+                slack: [splat(slack.x), splat(slack.y), splat(slack.z)],
                 near: near_lanes(c),
                 s_neg: splat(s_neg),
                 s_pos: splat(s_pos),
