@@ -83,6 +83,7 @@ fn near_lanes<R: Real>(c: &RayCtx<R>) -> [usize; 3] {
 
 impl Wide {
     /// The constants of `c` for an `f32` or `f64` context; zeros (never read) for another `R`.
+    #[inline]
     pub(super) fn of<R: Real>(c: &RayCtx<R>) -> Self {
         // SAFETY: SSE2 is in the x86_64 baseline (every x86_64 CPU has it, the build enables
         // it); these intrinsics only fill registers.
@@ -93,6 +94,9 @@ impl Wide {
     ///
     /// # Safety
     /// The CPU has SSE2 (always, on x86_64).
+    // Inlined: out of line, the call and the constants' trip through memory were measured at
+    // 27 M instructions of an f32 Cornell render (200×150).
+    #[inline]
     unsafe fn of_unchecked<R: Real>(c: &RayCtx<R>) -> Self {
         let any = c as &dyn Any;
         if let Some(c) = any.downcast_ref::<RayCtx<f32>>() {
