@@ -831,6 +831,56 @@ fn quadric_normal_with_underflowing_gradient_is_unit() {
     check_bytes("quadric", &raw, &scratch());
 }
 
+/// Found by the `quadric` target (f32) in a fresh-clone CI run (`crash-57e12367…`, kept as
+/// `fuzz/corpus/quadric/regression-discriminant-overflow`): `−5.5·10¹⁸x² + 5.4·10⁻²⁰y² +
+/// 1.6·10⁻²³ = 0` and a ray from (0, 1, −0) along (−5.1·10⁹, −62.7, −5.5·10¹⁷). The exact roots
+/// are ±1.94·10⁻²⁹, but in f32 `4a` overflows (a ≈ −1.44·10³⁸), so the discriminant and q are
+/// +∞ and the roots came out as −∞ and c/q = 0: a hit at the ray's origin, 1.9·10⁻²⁹ from the
+/// nearest exact root. Fixed in `Quadric::intersect`: a non-finite q goes to the exact answer.
+#[test]
+fn quadric_discriminant_overflow_takes_the_exact_root() {
+    use raycheck::geometry::{Ray, Vec3};
+    use raycheck::shapes::{Aabb, Quadric, QuadricMethod};
+    let q = Quadric::<f32>::from_parts(
+        [
+            -5.534_023e18,
+            5.422_163e-20,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            1.588_186_7e-23,
+        ],
+        Vec3::new(0.0, 0.0, 0.0),
+        Aabb {
+            min: Vec3::new(-6.600_021e-8, -61.741_177, -26_214.4),
+            max: Vec3::new(6.600_021e-8, 61.741_177, 26_214.4),
+        },
+    );
+    let ray = Ray::new(
+        Vec3::new(0.0, 1.0, -0.0),
+        Vec3::new(-5_105_807_000.0, -62.741_177, -5.512_008e17),
+    );
+    for m in [QuadricMethod::World, QuadricMethod::Object] {
+        let h = q
+            .intersect(m, &ray, &f32::NEG_INFINITY, &f32::INFINITY)
+            .expect("the exact root is in range and in the box");
+        let rel =
+            (f64::from(h.t) + 1.938_942_927_663_668_7e-29).abs() / 1.938_942_927_663_668_7e-29;
+        assert!(
+            rel < 1e-6,
+            "{m:?}: t = {} (the exact nearest root is −1.94e-29)",
+            h.t
+        );
+    }
+    let raw =
+        std::fs::read(repo().join("fuzz/corpus/quadric/regression-discriminant-overflow")).unwrap();
+    check_bytes("quadric", &raw, &scratch());
+}
+
 /// Found by the `triangle` target (Mp<64>) in a CI run (`crash-c7d01444…`, kept as
 /// `fuzz/corpus/triangle/regression-mp-magnitude-overflow`): a ray from `o` ≈ 8·10³⁴ aimed at a
 /// vertex ≈ 3.9·10²⁰² with another vertex at 1.4·10²⁷⁷. `v₀ − o` rounds `o` away, so the

@@ -5,7 +5,10 @@
 //! correctly rounded operation lies within half an ulp of the rounded one, so one step is always
 //! enough. A type whose operations are not correctly rounded (double-double) steps past its
 //! stated error bound instead ([`Real::down_one_rounding`], which is `next_down` for the others). This is the same generic code for every `R`, which keeps `Interval<f32>` and
-//! `Interval<Mp<24>>` bit-identical as the rest of the crate is.
+//! `Interval<Mp<24>>` bit-identical as the rest of the crate is. The one exception is a
+//! kernel, not a different rule: on x86-64 the `f32`/`f64` product takes its four endpoint
+//! products in SSE2 lanes (`sse2`), bit for bit the generic hull (`tests/bounds.rs` compares
+//! them, edge values included).
 
 use std::fmt;
 use std::ops::{Add, Div, Mul, Neg, Sub};

@@ -185,6 +185,12 @@ impl<R: Real> Quadric<R> {
             } else {
                 -(b + &sq) * R::lit(0.5)
             };
+            // An overflowed discriminant or q (|4a|, |4ac| or b² beyond the type's range: huge
+            // coefficients or directions) makes the computed roots meaningless: q = ±∞ gives
+            // c/q = 0, a false root at the ray's origin. The exact answer decides instead.
+            if !q.is_finite() {
+                return self.exact_hit(m, ray, t_min, t_max);
+            }
             if q.is_zero() {
                 (R::zero(), R::zero())
             } else {
