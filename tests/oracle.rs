@@ -940,3 +940,36 @@ fn mpfr_path_reports_undecided_ties() {
         "only {undecided} of {seen} ties undecided at 8 bits"
     );
 }
+
+/// Regression (a panic at 37a516b): `raycheck render scenes/slide19.toml --integrator whitted
+/// --precision mp:24 --spp 4 --width 80 --height 60` spawned a shadow ray whose origin had a
+/// coordinate one step from zero, which was MPFR's own `nextabove(0)` = 2^(−2³⁰), and the exact
+/// quadric solve (the certified quadric's undecided case) refused an input of a billion bits
+/// ("inputs of 1073741872 bits"). Minimal: a ray from a point one step off zero in `x`, in
+/// `Mp<24>`, solved exactly against the unit sphere as a quadric; the answer is the one the same
+/// ray from `x = 0` has, to far below f64's resolution.
+#[test]
+fn step_from_zero_reaches_the_exact_quadric_solve() {
+    type M = Mp<24>;
+    let sphere = |c: f64| {
+        let mut coef: [M; 10] = std::array::from_fn(|_| M::zero());
+        coef[0] = M::one();
+        coef[1] = M::one();
+        coef[2] = M::one();
+        coef[9] = M::lit(c);
+        let bounds = Aabb::new(
+            Vec3::new(M::lit(-2.0), M::lit(-2.0), M::lit(-2.0)),
+            Vec3::new(M::lit(2.0), M::lit(2.0), M::lit(2.0)),
+        )
+        .unwrap();
+        Shape::from(Quadric::new(coef, bounds).unwrap())
+    };
+    let s = sphere(-1.0);
+    let d = Vec3::new(M::zero(), M::zero(), M::lit(-1.0));
+    let from = |x: M| Ray::new(Vec3::new(x, M::lit(0.5), M::lit(3.0)), d.clone());
+    let tiny = M::zero().next_up();
+    let e = exact_hit(&s, &from(tiny), &M::zero(), &M::infinity()).expect("a hit");
+    let e0 = exact_hit(&s, &from(M::zero()), &M::zero(), &M::infinity()).expect("a hit");
+    assert_eq!(e.t.round::<f64>(), e0.t.round::<f64>());
+    assert!((e.t.round::<f64>() - (3.0 - 0.75f64.sqrt())).abs() < 1e-15);
+}

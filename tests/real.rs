@@ -54,6 +54,32 @@ fn stepping<R: Real>() {
     // Across a binade boundary, ulp halves below the power of two.
     let two = R::lit(2.0);
     assert_eq!(two.ulp(), two.next_down().ulp() * R::lit(2.0));
+    zero_steps::<R>();
+}
+
+/// A step from zero gives the least positive (negative) value of the type, one step back
+/// returns to zero, and the value is one the exact oracle can take: its rational has at most a
+/// few tens of thousands of bits (MPFR's own `nextabove(0)`, `2^(−2³⁰)`, has a billion; see
+/// `step_from_zero_reaches_the_exact_quadric_solve`).
+fn zero_steps<R: Real>() {
+    let (zero, up, down) = (R::zero(), R::zero().next_up(), R::zero().next_down());
+    assert!(up > zero && down < zero, "{}", R::NAME);
+    assert_eq!(up.next_down(), zero, "{}", R::NAME);
+    assert_eq!(down.next_up(), zero, "{}", R::NAME);
+    assert_eq!(down, -up.clone(), "{}", R::NAME);
+    assert_eq!(zero.ulp(), up, "{}", R::NAME);
+    assert_eq!(zero.step_ulps(3).step_ulps(-3), zero, "{}", R::NAME);
+    assert_eq!(zero.clone().into_up_one_rounding(), zero.up_one_rounding());
+    assert!(zero.up_one_rounding() > zero && zero.down_one_rounding() < zero);
+    let bits = up.to_rational().unwrap().denom().significant_bits();
+    assert!(
+        bits <= 1 << 15,
+        "{}: a step from zero has a {bits}-bit denominator",
+        R::NAME
+    );
+    // Just above the least step the walk is the type's own: no value is skipped or repeated.
+    let second = up.next_up();
+    assert!(second > up && second.next_down() == up, "{}", R::NAME);
 }
 
 fn conversions<R: Real>() {

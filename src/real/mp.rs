@@ -4,6 +4,8 @@
 //! `Mp` of different precisions cannot be mixed by accident. Every operation rounds to nearest
 //! (ties to even) at `BITS` bits, exactly like IEEE hardware does at 24 or 53 bits; MPFR's exponent
 //! range is far wider, so `Mp<24>` and `f32` agree bit for bit only away from overflow and subnormals.
+//! A step from zero is the one place where `Mp` sets its own floor instead of MPFR's
+//! (`next_up(0)` is `2^(−16382 − (BITS − 1))`, see `least_step_exp`).
 //!
 //! [`Real`] is implemented for every width (one generic impl); the harness and the CLI offer the
 //! widths of [`precision_list!`](crate::precision_list) ([`Precision::MP_WIDTHS`]). The fallback
@@ -44,6 +46,64 @@ pub const fn wide_bits(bits: u32) -> u32 {
     } else {
         need.next_power_of_two()
     }
+}
+
+/// The exponent of the least positive value a step from zero gives, for a `prec`-bit value:
+/// `2^(−16382 − (prec − 1))`, the least subnormal of an IEEE binary format with `prec` bits of
+/// significand and the exponent range of binary128 and x87 extended (`emin = −16382`).
+///
+/// Why a floor: MPFR's own exponent range reaches down to about `2^(−2³⁰)`, so `mpfr_nextabove(0)`
+/// is a value whose exact rational has a billion bits, which no exact oracle can take (a shadow
+/// ray offset from a hit point with a zero coordinate once carried one into the exact quadric
+/// solve, which then refused it). A step from zero is only ever a bound just above (below) zero,
+/// and any positive (negative) value is one: MPFR never rounds a non-zero result to zero inside
+/// its range, so a computed zero is exact, and the floor keeps every step's rational within a
+/// few thousand bits at the widths we offer. Values below the floor that arithmetic itself makes
+/// (products of tiny values) keep MPFR's native steps.
+const fn least_step_exp(prec: u32) -> i32 {
+    -16382 - (prec as i32 - 1)
+}
+
+/// `+2^least_step_exp(prec)` (or its negation), the value a step from zero gives.
+fn least_step(prec: u32, negative: bool) -> Float {
+    let mut f = Float::with_val(prec, if negative { -1 } else { 1 });
+    f <<= least_step_exp(prec);
+    f
+}
+
+/// The next value above `f`: MPFR's `nextabove`, except that a zero steps to the floor
+/// `+2^least_step_exp` and the negated floor steps back to (negative) zero, as IEEE's least
+/// subnormal does, so that `next_down(next_up(0)) == 0`.
+fn step_up(f: &mut Float) {
+    let prec = f.prec();
+    if f.is_zero() {
+        *f = least_step(prec, false);
+    } else if is_least_step(f, true) {
+        *f = Float::with_val(prec, Special::NegZero);
+    } else {
+        f.next_up();
+    }
+}
+
+/// The next value below `f`: the mirror of [`step_up`].
+fn step_down(f: &mut Float) {
+    let prec = f.prec();
+    if f.is_zero() {
+        *f = least_step(prec, true);
+    } else if is_least_step(f, false) {
+        *f = Float::with_val(prec, Special::Zero);
+    } else {
+        f.next_down();
+    }
+}
+
+/// Whether `f` is the floor value `±2^least_step_exp` of its precision (the sign by `negative`);
+/// the exponent test first, so that only values in the floor's binade build the floor to compare.
+fn is_least_step(f: &Float, negative: bool) -> bool {
+    // MPFR's exponent: f = m·2^e with 1/2 ≤ |m| < 1, so 2^k has e = k + 1.
+    f.get_exp() == Some(least_step_exp(f.prec()) + 1)
+        && f.is_sign_negative() == negative
+        && *f == least_step(f.prec(), negative)
 }
 
 /// `"mp"` and the decimal digits of `bits` in a fixed buffer, and the used length: a trait
@@ -309,12 +369,12 @@ macro_rules! mp_real_methods {
         }
         fn next_up(&self) -> Self {
             let mut f = self.0.clone();
-            f.next_up();
+            step_up(&mut f);
             $wrap(f)
         }
         fn next_down(&self) -> Self {
             let mut f = self.0.clone();
-            f.next_down();
+            step_down(&mut f);
             $wrap(f)
         }
         fn ulp(&self) -> Self {
@@ -329,7 +389,7 @@ macro_rules! mp_real_methods {
                     u <<= e - $prec as i32;
                     $wrap(u)
                 }
-                None => Self::zero().next_up(),
+                None => $wrap(least_step($prec, false)),
             }
         }
         fn step_ulps(&self, k: i64) -> Self {
@@ -338,22 +398,22 @@ macro_rules! mp_real_methods {
             let mut f = self.0.clone();
             if k >= 0 {
                 for _ in 0..k {
-                    f.next_up();
+                    step_up(&mut f);
                 }
             } else {
                 for _ in 0..k.unsigned_abs() {
-                    f.next_down();
+                    step_down(&mut f);
                 }
             }
             $wrap(f)
         }
         fn into_down_one_rounding(mut self) -> Self {
             // Correctly rounded: one step down, as `down_one_rounding` (`next_down`) takes.
-            self.0.next_down();
+            step_down(&mut self.0);
             self
         }
         fn into_up_one_rounding(mut self) -> Self {
-            self.0.next_up();
+            step_up(&mut self.0);
             self
         }
         fn is_zero(&self) -> bool {
