@@ -123,7 +123,7 @@ fn print_table() {
     for (n, cols) in &rows {
         let cell = |p: &str| cols.get(p).map_or("—".to_string(), |x| format!("{x:.0}"));
         let per_log = cols.get("f32").map_or("—".to_string(), |x| {
-            format!("{:.1}", x / (*n as f64).log2())
+            format!("{:.1}", x / libm::log2(*n as f64))
         });
         let ratio = match (cols.get("adaptive"), cols.get("f32")) {
             (Some(a), Some(f)) => format!("{:.2}", a / f),

@@ -87,7 +87,7 @@ fn main() {
             b.build.as_secs_f64() * 1e3,
             ns(a),
             ns(b),
-            ns(a) / (a.triangles as f64).log2(),
+            ns(a) / libm::log2(a.triangles as f64),
             a.box_tests_per_ray,
             a.primitive_tests_per_ray,
             a.hit_rate * 100.0,

@@ -98,7 +98,9 @@ fn main() {
     let verts: Vec<[f64; 3]> = verts
         .iter()
         .map(|v| {
-            let r = 1.0 + 0.15 * (3.0 * v[0]).sin() * (2.0 * v[1]).cos() + 0.1 * (4.0 * v[2]).sin();
+            let r = 1.0
+                + 0.15 * libm::sin(3.0 * v[0]) * libm::cos(2.0 * v[1])
+                + 0.1 * libm::sin(4.0 * v[2]);
             [v[0] * r, v[1] * r, v[2] * r]
         })
         .collect();

@@ -140,7 +140,7 @@ impl IndexedMesh {
         // At the poles (θ = 0 or π, φ = 0) the displacement is `amplitude·sin(·)·0 = ±0`, so the
         // poles sit at exactly `radius`.
         Self::sphere_with_radii(center, rings, segments, |theta, phi| {
-            radius * (1.0 + amplitude * (frequency * theta).sin() * (frequency * phi).sin())
+            radius * (1.0 + amplitude * libm::sin(frequency * theta) * libm::sin(frequency * phi))
         })
     }
 
@@ -170,9 +170,9 @@ impl IndexedMesh {
                 let phi = 2.0 * PI * j as f64 / segments as f64;
                 let r = radius(theta, phi);
                 vertices.push([
-                    center[0] + r * theta.sin() * phi.cos(),
-                    center[1] + r * theta.sin() * phi.sin(),
-                    center[2] + r * theta.cos(),
+                    center[0] + r * libm::sin(theta) * libm::cos(phi),
+                    center[1] + r * libm::sin(theta) * libm::sin(phi),
+                    center[2] + r * libm::cos(theta),
                 ]);
             }
         }

@@ -129,7 +129,7 @@ pub fn pinhole_rays<R: Real>(
     let f = unit(sub(target, eye));
     let r = unit(cross(f, up));
     let u = cross(r, f);
-    let half = (fov_deg.to_radians() * 0.5).tan();
+    let half = libm::tan(fov_deg.to_radians() * 0.5);
     let aspect = height as f64 / width as f64;
     let mut rays = Vec::with_capacity(width * height);
     for y in 0..height {

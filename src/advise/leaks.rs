@@ -141,7 +141,7 @@ fn winding(vertices: &[[f64; 3]], faces: &[[u32; 3]], p: [f64; 3]) -> f64 {
         // The solid angle's tangent half-angle formula: det / (products of lengths and dots).
         let num = dot(a, cross(b, c));
         let den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
-        sum += 2.0 * num.atan2(den);
+        sum += 2.0 * libm::atan2(num, den);
     }
     sum / (4.0 * std::f64::consts::PI)
 }

@@ -6,7 +6,7 @@
 /// The linear scale factor of an exposure of `stops` photographic stops: `2^stops`.
 #[must_use]
 pub fn exposure_scale(stops: f32) -> f32 {
-    stops.exp2()
+    libm::exp2f(stops)
 }
 
 /// The sRGB opto-electronic transfer function (IEC 61966-2-1) of a linear value in `[0, 1]`:
@@ -24,7 +24,7 @@ pub fn srgb_encode(linear: f32) -> f32 {
     let e = if v <= 0.003_130_8 {
         12.92 * v
     } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
+        1.055 * libm::pow(v, 1.0 / 2.4) - 0.055
     };
     #[allow(clippy::cast_possible_truncation)]
     let e = e as f32;
@@ -45,7 +45,7 @@ pub fn srgb_decode(encoded: f32) -> f32 {
     let v = if e <= 0.040_45 {
         e / 12.92
     } else {
-        ((e + 0.055) / 1.055).powf(2.4)
+        libm::pow((e + 0.055) / 1.055, 2.4)
     };
     #[allow(clippy::cast_possible_truncation)]
     let v = v as f32;

@@ -140,7 +140,7 @@ pub fn angle_degrees(a: [f64; 3], b: [f64; 3]) -> f64 {
     if zero(a) || zero(b) || !sin.is_finite() || !cos.is_finite() {
         return f64::NAN;
     }
-    sin.atan2(cos).to_degrees()
+    libm::atan2(sin, cos).to_degrees()
 }
 
 /// Geometric agreement of a test AOV image with a reference.

@@ -148,7 +148,7 @@ pub fn idiff(
     let psnr_db = if rms_error == 0.0 {
         f64::INFINITY
     } else {
-        20.0 * (max_value / rms_error).log10()
+        20.0 * libm::log10(max_value / rms_error)
     };
     #[allow(clippy::cast_precision_loss)]
     let (fail_count, warn_count) = (fail_pixels as f64, warn_pixels as f64);

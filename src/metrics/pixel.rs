@@ -87,7 +87,7 @@ pub fn psnr(mse: f64, peak: f64) -> f64 {
     if mse == 0.0 {
         f64::INFINITY
     } else {
-        10.0 * (peak * peak / mse).log10()
+        10.0 * libm::log10(peak * peak / mse)
     }
 }
 

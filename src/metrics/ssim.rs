@@ -24,7 +24,7 @@ fn gaussian_kernel(radius: usize, sigma: f64) -> Vec<f64> {
     let w: Vec<f64> = (0..=2 * radius)
         .map(|i| {
             let k = i as f64 - radius as f64;
-            (-k * k / (2.0 * sigma * sigma)).exp()
+            libm::exp(-k * k / (2.0 * sigma * sigma))
         })
         .collect();
     let s: f64 = w.iter().sum();

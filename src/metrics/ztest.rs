@@ -52,7 +52,7 @@ pub fn two_sided_p(z: f64) -> f64 {
 pub fn sidak_alpha(alpha: f64, n: usize) -> f64 {
     #[allow(clippy::cast_precision_loss)]
     let n = n.max(1) as f64;
-    -((-alpha).ln_1p() / n).exp_m1()
+    -libm::expm1(libm::log1p(-alpha) / n)
 }
 
 /// The z statistic of one value: `z = (a − b) / √max(var_a + var_b, floor)`; negative

@@ -201,7 +201,7 @@ mod tests {
         let mut xs: Vec<f64> = (0..5000u64)
             .map(|i| {
                 let u = (i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
-                2f64.powf(40.0 * u - 20.0)
+                libm::exp2(40.0 * u - 20.0)
             })
             .collect();
         xs.extend([0.0; 50]);

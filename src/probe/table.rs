@@ -207,7 +207,7 @@ impl Extra for ProbeExtra {
             let dirs: Vec<([f64; 3], Option<f64>)> = (0..REHIT_DIRECTIONS)
                 .map(|k| {
                     let w = random_unit(&mut rng);
-                    let to = (k % 2 == 1).then(|| 10f64.powf(rng.random_range(-2.0..2.0)));
+                    let to = (k % 2 == 1).then(|| libm::pow(10.0, rng.random_range(-2.0..2.0)));
                     (w, to)
                 })
                 .collect();

@@ -236,8 +236,9 @@ impl<R: Real> Mul for &Interval<R> {
         // equal extremes, so dropping the repeats gives the same interval, bit for bit, with one
         // or two products instead of four (an MPFR product allocates). A NaN endpoint is never
         // equal to itself, so it takes the four products and gives the entire line. Hardware
-        // floats keep the plain four-product hull out of line: the branches and the moves cost
-        // them more than they save (measured: +8 % on an f32 path render of slide19_path).
+        // floats skip the repeat tests, whose branches and moves cost them more than they save
+        // (measured: +8 % on an f32 path render of slide19_path): on x86-64 they take the SSE2
+        // kernel, which declines only zero or NaN products, and otherwise the four-product hull.
         if !R::COSTLY_OPS {
             #[cfg(target_arch = "x86_64")]
             if let Some(hull) = sse2::product_hull(self, o) {

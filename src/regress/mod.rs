@@ -166,7 +166,7 @@ impl Perturbation {
                 let up = glam::DVec3::from_array(c.up).normalize();
                 let f = (t - o).normalize();
                 let right = f.cross(up).normalize();
-                let pixel_angle = 2.0 * (c.fov.to_radians() * 0.5).tan() / f64::from(c.width);
+                let pixel_angle = 2.0 * libm::tan(c.fov.to_radians() * 0.5) / f64::from(c.width);
                 let nt = o + (f + right * pixel_angle * px).normalize() * (t - o).length();
                 c.target = nt.to_array();
             }

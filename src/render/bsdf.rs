@@ -93,7 +93,7 @@ pub fn phong_normalisation(exponent: f64) -> f64 {
 /// so `k = (n+2)(n+4) / (8π(2^(−n/2) + n))`.
 #[must_use]
 pub fn blinn_phong_normalisation(exponent: f64) -> f64 {
-    (exponent + 2.0) * (exponent + 4.0) / (8.0 * PI * ((-exponent / 2.0).exp2() + exponent))
+    (exponent + 2.0) * (exponent + 4.0) / (8.0 * PI * (libm::exp2(-exponent / 2.0) + exponent))
 }
 
 /// The BRDF `f(wo, wi)` (no cosine) of a smooth material for unit `n`, `wo`, `wi` on the same
@@ -114,7 +114,9 @@ pub fn brdf(m: &Material, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
             let r = 2.0 * wi.dot(n) * n - wi;
             let c = r.dot(wo).max(0.0);
             DVec3::from_array(*albedo) * FRAC_1_PI
-                + DVec3::from_array(*specular) * phong_normalisation(*exponent) * c.powf(*exponent)
+                + DVec3::from_array(*specular)
+                    * phong_normalisation(*exponent)
+                    * libm::pow(c, *exponent)
         }
         Material::BlinnPhong {
             albedo,
@@ -127,7 +129,7 @@ pub fn brdf(m: &Material, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
             DVec3::from_array(*albedo) * FRAC_1_PI
                 + DVec3::from_array(*specular)
                     * blinn_phong_normalisation(*exponent)
-                    * c.powf(*exponent)
+                    * libm::pow(c, *exponent)
         }
         Material::Mirror { .. } | Material::Glass { .. } => DVec3::ZERO,
     }
@@ -177,8 +179,8 @@ pub fn sample<R: Real>(
             let (t, b) = basis(n);
             let z = (1.0 - u1).max(0.0).sqrt();
             let wi = t
-                .scale(&R::lit(r * phi.cos()))
-                .add_scaled(&b, &R::lit(r * phi.sin()))
+                .scale(&R::lit(r * libm::cos(phi)))
+                .add_scaled(&b, &R::lit(r * libm::sin(phi)))
                 .add_scaled(n, &R::lit(z))
                 .normalize();
             let (f, pdf) = eval(m, n.to_dvec3(), wo.to_dvec3(), wi.to_dvec3());

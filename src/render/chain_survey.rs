@@ -221,7 +221,7 @@ pub fn sci(x: Option<f64>) -> String {
 #[must_use]
 pub fn bits_lost(x: Option<f64>, bits: u32) -> String {
     match x {
-        Some(v) if v > 0.0 => format!("{:.1}", v.log2() + f64::from(bits)),
+        Some(v) if v > 0.0 => format!("{:.1}", libm::log2(v) + f64::from(bits)),
         Some(_) => "0".into(),
         None => "—".into(),
     }

@@ -47,5 +47,5 @@ pub fn basis<R: Real>(n: &Vec3<R>) -> (Vec3<R>, Vec3<R>) {
 /// (the one transcendental step of sampling), so `f64`; callers make the geometry from it in `R`.
 pub(crate) fn unit_circle(u: f64) -> (f64, f64) {
     let phi = std::f64::consts::TAU * u;
-    (phi.cos(), phi.sin())
+    (libm::cos(phi), libm::sin(phi))
 }

@@ -157,7 +157,7 @@ pub fn log2_fit(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     let pts: Vec<(f64, f64)> = points
         .iter()
         .filter(|(x, y)| *x > 0.0 && x.is_finite() && y.is_finite())
-        .map(|&(x, y)| (x.log2(), y))
+        .map(|&(x, y)| (libm::log2(x), y))
         .collect();
     let n = pts.len() as f64;
     if pts.len() < 2 {
@@ -189,7 +189,7 @@ mod tests {
     fn log_fit_recovers_a_logarithmic_law_and_rejects_a_linear_one() {
         let log_law: Vec<(f64, f64)> = [1e3, 1e4, 1e5, 1e6]
             .iter()
-            .map(|&x: &f64| (x, 5.0 + 2.0 * x.log2()))
+            .map(|&x: &f64| (x, 5.0 + 2.0 * libm::log2(x)))
             .collect();
         let (a, b, r2) = log2_fit(&log_law).unwrap();
         assert!((a - 5.0).abs() < 1e-9 && (b - 2.0).abs() < 1e-9 && (r2 - 1.0).abs() < 1e-12);

@@ -95,7 +95,7 @@ pub fn tick(v: f64) -> String {
             None => s,
         }
     } else {
-        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        let digits = (2 - libm::log10(a).floor() as i32).max(0) as usize;
         let s = format!("{v:.digits$}");
         if s.contains('.') {
             s.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -118,9 +118,9 @@ fn axis_range(values: &[f64], log: bool) -> (f64, f64) {
     }
     if log {
         // Whole decades around the data (a single decade widened to two).
-        let (a, b) = (lo.log10().floor(), hi.log10().ceil());
+        let (a, b) = (libm::log10(lo).floor(), libm::log10(hi).ceil());
         let b = if b <= a { a + 1.0 } else { b };
-        return (10f64.powf(a), 10f64.powf(b));
+        return (libm::pow(10.0, a), libm::pow(10.0, b));
     }
     if lo >= 0.0 && lo <= 0.5 * hi {
         lo = 0.0;

@@ -42,7 +42,7 @@ impl<R: Real> Camera<R> {
         let forward = (&target - &origin).normalize();
         let right = forward.cross(&up).normalize();
         let up = right.cross(&forward);
-        let tan_half_fov = R::lit((spec.fov.to_radians() * 0.5).tan());
+        let tan_half_fov = R::lit(libm::tan(spec.fov.to_radians() * 0.5));
         Camera {
             origin,
             forward,

@@ -198,7 +198,7 @@ fn grazing_ray<R: Real>(
     let unit_n = scale(nrm, 1.0 / norm(nrm));
     let w: f64 = rng.random_range(0.6..0.9);
     let on_face = add(scale(pc, w), scale(add(pa, pb), 0.5 * (1.0 - w)));
-    let depth = size * 10f64.powf(rng.random_range(-6.0..-2.0));
+    let depth = size * libm::pow(10.0, rng.random_range(-6.0..-2.0));
     let o = Vec3::<R>::from_f64(sub(on_face, scale(unit_n, depth)));
     if !inside_exact(verts, faces, &o) {
         return None;

@@ -48,7 +48,7 @@ pub fn random_in_ball(rng: &mut impl Rng) -> [f64; 3] {
 
 /// A log-uniform magnitude `10^U(lo, hi)` (pbrt's `10^U(−8, 8)` style).
 pub fn log_uniform(rng: &mut impl Rng, lo: f64, hi: f64) -> f64 {
-    10f64.powf(rng.random_range(lo..hi))
+    libm::pow(10.0, rng.random_range(lo..hi))
 }
 
 /// The hard triangle cases of the survey and the suites (issue 10): where the watertight test's
@@ -242,8 +242,8 @@ pub fn triangle_case_query(case: TriangleCase, rng: &mut impl Rng) -> (Shape<f64
         let eye = &eye_on_plane + &n.scale(&h);
         let phi = rng.random_range(0.0..std::f64::consts::TAU);
         let dist = size * log_uniform(rng, -3.0, -0.5);
-        let target =
-            &eye_on_plane + &(&u.scale(&(dist * phi.cos())) + &w.scale(&(dist * phi.sin())));
+        let target = &eye_on_plane
+            + &(&u.scale(&(dist * libm::cos(phi))) + &w.scale(&(dist * libm::sin(phi))));
         let d = &target - &eye;
         if d.is_zero() {
             continue;
@@ -503,7 +503,7 @@ pub fn grazing_query(
     angle: f64,
     rng: &mut impl Rng,
 ) -> (Shape<f64>, Ray<f64>) {
-    let (sin, cos) = angle.sin_cos();
+    let (sin, cos) = (libm::sin(angle), libm::cos(angle));
     let (shape, p, dir) = loop {
         let (shape, p, n) = grazing_target(kind, offset, rng);
         // The unit direction from a random tangent.

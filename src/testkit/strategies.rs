@@ -145,7 +145,7 @@ pub fn rng(seed: u64) -> SmallRng {
 
 /// `10^U(lo, hi)`: pbrt-v4's `pExp`.
 pub fn pexp(lo: f64, hi: f64) -> impl Strategy<Value = f64> + Clone {
-    (lo..hi).prop_map(|e| 10f64.powf(e))
+    (lo..hi).prop_map(|e| libm::pow(10.0, e))
 }
 
 /// `±10^U(lo, hi)`, either sign.
@@ -166,7 +166,7 @@ pub fn pexp_point(lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> + Clone {
 pub fn unit_vector() -> impl Strategy<Value = [f64; 3]> + Clone {
     (-1.0f64..=1.0, 0.0f64..std::f64::consts::TAU).prop_map(|(z, phi)| {
         let s = (1.0 - z * z).max(0.0).sqrt();
-        [s * phi.cos(), s * phi.sin(), z]
+        [s * libm::cos(phi), s * libm::sin(phi), z]
     })
 }
 
@@ -177,10 +177,10 @@ pub fn rotation() -> impl Strategy<Value = Rotation> + Clone {
         let tau = std::f64::consts::TAU;
         let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
         rotation_from_quaternion([
-            a * (tau * u2).sin(),
-            a * (tau * u2).cos(),
-            b * (tau * u3).sin(),
-            b * (tau * u3).cos(),
+            a * libm::sin(tau * u2),
+            a * libm::cos(tau * u2),
+            b * libm::sin(tau * u3),
+            b * libm::cos(tau * u3),
         ])
     })
 }

@@ -192,7 +192,7 @@ fn fmt_rate(part: u64, whole: u64) -> String {
 /// measured rate.
 fn zero_floor(n: u64) -> f64 {
     let smallest = 1.0 / n.max(1) as f64;
-    10f64.powf(smallest.log10().floor() - 1.0)
+    libm::pow(10.0, libm::log10(smallest).floor() - 1.0)
 }
 
 #[cfg(test)]

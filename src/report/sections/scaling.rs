@@ -98,7 +98,7 @@ fn sig(x: f64, digits: i32) -> String {
     if x == 0.0 {
         return "0".to_string();
     }
-    let mag = x.abs().log10().floor() as i32;
+    let mag = libm::log10(x.abs()).floor() as i32;
     if !(-4..9).contains(&mag) {
         return format!("{x:.*e}", (digits - 1).max(0) as usize);
     }
@@ -225,7 +225,7 @@ fn trace_part(trace: &[Estimate], s: &mut Section) -> Result<Vec<LogFit>, Report
                 style: SeriesStyle::Front,
                 points: v
                     .iter()
-                    .map(|(n, _)| [*n as f64, a + b * (*n as f64).log2()])
+                    .map(|(n, _)| [*n as f64, a + b * libm::log2(*n as f64)])
                     .collect(),
                 labels: Vec::new(),
             });

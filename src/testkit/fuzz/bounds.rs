@@ -20,7 +20,7 @@ pub fn normal_window<R: Real>() -> (f64, f64) {
     if !max.is_finite() {
         return (0.0, f64::INFINITY);
     }
-    let emax = max.log2().ceil() as i32; // 128 for f32, 1024 for f64
+    let emax = libm::log2(max).ceil() as i32; // 128 for f32, 1024 for f64
     let lo = 2f64.powi((2 - emax) / 2 + (R::MANTISSA_BITS / 2) as i32 + 4);
     let hi = 2f64.powi(emax / 2 - 1);
     (lo, hi)
@@ -125,7 +125,7 @@ pub(crate) fn min_normal<R: Real>() -> f64 {
     if !max.is_finite() {
         return 0.0;
     }
-    pow2(2 - max.log2().ceil() as i32)
+    pow2(2 - libm::log2(max).ceil() as i32)
 }
 
 /// The working precision for differences of exact values (far below any bound of `R`).

@@ -58,7 +58,7 @@ fn write_trace(dir: &Path, f64_law: impl Fn(f64) -> f64) {
             "f32",
             &n.to_string(),
             RAYS,
-            t(20.0 + 6.0 * x.log2()),
+            t(20.0 + 6.0 * libm::log2(x)),
         );
         bench(dir, TRACE_GROUP, "f64", &n.to_string(), RAYS, t(f64_law(x)));
     }
@@ -68,7 +68,7 @@ fn write_trace(dir: &Path, f64_law: impl Fn(f64) -> f64) {
 #[test]
 fn fits_the_logarithm_and_fills_the_tables() {
     let dir = temp_dir("good");
-    write_trace(&dir, |x| 25.0 + 8.0 * x.log2());
+    write_trace(&dir, |x| 25.0 + 8.0 * libm::log2(x));
     for (n, ms) in [(960u64, 0.2), (998_000, 400.0)] {
         bench(&dir, BUILD_GROUP, "f32", &n.to_string(), n, ms * 1e6);
     }
@@ -128,7 +128,7 @@ fn fits_the_logarithm_and_fills_the_tables() {
     );
     assert_eq!(s.charts[0].series[1].style, SeriesStyle::Front);
     let fit_end = s.charts[0].series[1].points[3];
-    assert!((fit_end[1] - (20.0 + 6.0 * 998_000f64.log2())).abs() < 1e-6);
+    assert!((fit_end[1] - (20.0 + 6.0 * libm::log2(998_000.0))).abs() < 1e-6);
 
     // The fit table, in the one list's order.
     let t = &s.tables[0];
