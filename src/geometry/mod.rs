@@ -179,6 +179,14 @@ impl<R: Real> Vec3<R> {
         let l = self.length();
         self.div_scalar(&l)
     }
+    /// [`Vec3::normalize`] of a vector the caller no longer needs: the same length and the
+    /// same three quotients, divided in place (for MPFR no new components).
+    #[must_use]
+    #[inline]
+    pub fn into_normalized(self) -> Self {
+        let l = self.length();
+        Vec3::new(self.x / &l, self.y / &l, self.z / &l)
+    }
     /// Each component divided by `s`.
     #[must_use]
     #[inline(always)]

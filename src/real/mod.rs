@@ -232,6 +232,39 @@ pub trait Real:
     fn add_to(self, a: &Self) -> Self {
         a.clone() + self
     }
+    /// `a · self` for a `self` the caller no longer needs (the plain `a.clone() · self`): a type
+    /// whose values own memory computes it into `self`'s (see [`Real::add_to`]).
+    #[must_use]
+    #[inline(always)]
+    fn mul_to(self, a: &Self) -> Self {
+        a.clone() * self
+    }
+    /// `self ← self − a·b`, two roundings (the product, then the difference): the plain
+    /// `Self::mul_of(a, b).sub_from(self)`, not a fused operation. `scratch` is any value of the
+    /// type, overwritten: a type whose values own memory rounds the product into it (at its
+    /// precision, which is the type's) and subtracts it in place, so no value is made; one
+    /// scratch serves a whole sequence of such steps. The default ignores it.
+    #[inline(always)]
+    fn sub_product_assign(&mut self, a: &Self, b: &Self, scratch: &mut Self) {
+        let _ = scratch;
+        *self = Self::mul_of(a, b).sub_from(self);
+    }
+    /// `self ← self + a·b`, two roundings: the plain `self + Self::mul_of(a, b)` (operands in this
+    /// order; see [`Real::sub_product_assign`] for `scratch`).
+    #[inline(always)]
+    fn add_product_assign(&mut self, a: &Self, b: &Self, scratch: &mut Self) {
+        let _ = scratch;
+        *self = Self::mul_of(a, b).add_to(self);
+    }
+    /// [`Real::mul_sub_mul`] (`a·b − c·d`) with a scratch value for the second product (see
+    /// [`Real::sub_product_assign`]): by default `mul_sub_mul` itself, so a type with its own
+    /// kernel (double-double) keeps it; MPFR rounds `c·d` into `scratch` and makes one value.
+    #[must_use]
+    #[inline(always)]
+    fn mul_sub_mul_with(a: &Self, b: &Self, c: &Self, d: &Self, scratch: &mut Self) -> Self {
+        let _ = scratch;
+        Self::mul_sub_mul(a, b, c, d)
+    }
     /// `a·b − p` rounded once, for `p = fl(a·b)`: the product's rounding error that
     /// [`two_product`] recovers. By default the fused `a.mul_add(b, −p)`; a type may compute
     /// it another way that gives the same bits (`f32`: exactly in `f64`, no FMA needed).
@@ -540,7 +573,10 @@ pub fn two_sum<R: Real>(a: &R, b: &R) -> (R, R) {
     }
     // bb is the part of b that made it into s; the two differences recover what each lost.
     let bb = R::sub_of(&s, a);
-    let e = R::sub_of(&s, &bb).sub_from(a) + R::sub_of(b, &bb);
+    // a − (s − bb), then b − bb made in bb's own value (`sub_from`: the same rounding as
+    // `sub_of(b, &bb)`, one MPFR value fewer).
+    let ea = R::sub_of(&s, &bb).sub_from(a);
+    let e = ea + bb.sub_from(b);
     (s, e)
 }
 

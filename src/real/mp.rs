@@ -23,7 +23,7 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 
 use rug::float::{Round, Special};
 use rug::ops::SubFrom;
-use rug::{Float, Rational};
+use rug::{Assign, Float, Rational};
 
 use super::{BvhScalar, Real};
 
@@ -326,17 +326,32 @@ macro_rules! mp_real_methods {
         }
         #[inline]
         fn recip(&self) -> Self {
-            // mpfr_ui_div: 1/x correctly rounded, as `one() / x` (signed zeros and ∞ alike).
-            $wrap(Float::with_val($prec, 1u32 / &self.0))
+            // `one() / x`, a one made by mpfr_set_ui and divided in place: 1/x correctly rounded
+            // (signed zeros and ∞ alike). Not mpfr_ui_div, which builds its own temporary one
+            // and costs more than the two steps (about 490 instructions against 230 at 53 bits).
+            let mut r = Float::with_val($prec, 1u32);
+            r /= &self.0;
+            $wrap(r)
+        }
+        fn zero() -> Self {
+            // +0, as `lit(0.0)`, set without converting a double (mpfr_set_zero).
+            $wrap(Float::with_val($prec, Special::Zero))
+        }
+        fn one() -> Self {
+            // 1, as `lit(1.0)`, from the integer (mpfr_set_ui, cheaper than mpfr_set_d).
+            $wrap(Float::with_val($prec, 1u32))
         }
         fn gamma(n: u32) -> Self {
             // The default formula's value with two MPFR values instead of about ten: n·u =
             // n·2^−p (exact: a shift) and 1 − n·u = (2^p − n)·2^−p (exact for n ≤ 2^(p−1),
             // so for every n the bounds use) are what the default computes exactly, and the
             // quotient is its one rounding (`gamma_is_the_formula` checks it).
+            // (1 − n·u as a one minus n·u, mpfr_set_ui and mpfr_sub: exact either way, and
+            // cheaper than mpfr_ui_sub's temporary.)
             let mut nu = Float::with_val($prec, n);
             nu >>= $prec;
-            let den = Float::with_val($prec, 1u32 - &nu);
+            let mut den = Float::with_val($prec, 1u32);
+            den -= &nu;
             nu /= &den;
             $wrap(nu)
         }
@@ -352,6 +367,48 @@ macro_rules! mp_real_methods {
             // zeros included), so it is made in `self`'s memory.
             self.0 += &a.0;
             self
+        }
+        #[inline]
+        fn mul_to(mut self, a: &Self) -> Self {
+            // MPFR's product is the exact product correctly rounded, the same for either order
+            // (signs included), so it is made in `self`'s memory.
+            self.0 *= &a.0;
+            self
+        }
+        #[inline]
+        fn sub_product_assign(&mut self, a: &Self, b: &Self, scratch: &mut Self) {
+            // The product rounded into the scratch (assign rounds at the target's precision,
+            // the type's: every value of the type has it), then one mpfr_sub in place: the two
+            // roundings of the plain expression, no value made.
+            scratch.0.assign(&a.0 * &b.0);
+            self.0 -= &scratch.0;
+        }
+        #[inline]
+        fn add_product_assign(&mut self, a: &Self, b: &Self, scratch: &mut Self) {
+            // As `sub_product_assign`; MPFR's sum commutes exactly (see `add_to`).
+            scratch.0.assign(&a.0 * &b.0);
+            self.0 += &scratch.0;
+        }
+        #[inline]
+        fn mul_sub_mul_with(a: &Self, b: &Self, c: &Self, d: &Self, scratch: &mut Self) -> Self {
+            // fl(fl(a·b) − fl(c·d)), the default's three roundings: a·b into the one new value,
+            // c·d into the scratch.
+            let mut r = Float::with_val($prec, &a.0 * &b.0);
+            scratch.0.assign(&c.0 * &d.0);
+            r -= &scratch.0;
+            $wrap(r)
+        }
+        #[inline]
+        fn dot3(a0: &Self, b0: &Self, a1: &Self, b1: &Self, a2: &Self, b2: &Self) -> Self {
+            // The default's five roundings in its order, fl(fl(a₀·b₀ + a₁·b₁) + a₂·b₂), with two
+            // values instead of three: the third product is rounded into the second's value
+            // once that has been added.
+            let mut r = Float::with_val($prec, &a0.0 * &b0.0);
+            let mut p = Float::with_val($prec, &a1.0 * &b1.0);
+            r += &p;
+            p.assign(&a2.0 * &b2.0);
+            r += &p;
+            $wrap(r)
         }
         fn sqrt(&self) -> Self {
             $wrap(Float::with_val($prec, self.0.sqrt_ref()))

@@ -30,6 +30,10 @@ pub struct Camera<R> {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// The per-ray constants `w`, `h`, `2` and `1` in `R`, rounded once by [`Camera::new`] rather
+    /// than per ray (the same `R::lit` values: for MPFR, four values fewer per ray). `w` and `h`
+    /// are `width` and `height` as built: a camera of another size is built anew.
+    consts: [R; 4],
 }
 
 impl<R: Real> Camera<R> {
@@ -51,6 +55,12 @@ impl<R: Real> Camera<R> {
             tan_half_fov,
             width: spec.width,
             height: spec.height,
+            consts: [
+                R::lit(f64::from(spec.width)),
+                R::lit(f64::from(spec.height)),
+                R::lit(2.0),
+                R::one(),
+            ],
         }
     }
 
@@ -58,13 +68,19 @@ impl<R: Real> Camera<R> {
     /// centre of pixel `(x, y)`), with a unit direction, so `t` is a distance.
     #[must_use]
     pub fn ray(&self, px: f64, py: f64) -> Ray<R> {
-        let w = R::lit(f64::from(self.width));
-        let h = R::lit(f64::from(self.height));
-        let two = R::lit(2.0);
-        let sx = (R::mul_of(&two, &R::lit(px)) / &w - R::one()) * &self.tan_half_fov;
-        let sy = (R::one() - two * R::lit(py) / &h) * &self.tan_half_fov * &h / &w;
-        let d = &(&self.forward + &self.right.scale(&sx)) + &self.up.scale(&sy);
-        Ray::new(self.origin.clone(), d.normalize())
+        let [w, h, two, one] = &self.consts;
+        // sx = (2·px/w − 1)·tan, sy = (1 − 2·py/h)·tan·h/w, left to right as written (the
+        // in-place steps are the same roundings: `sub_from` is `1 − q`).
+        let sx = (R::mul_of(two, &R::lit(px)) / w - one) * &self.tan_half_fov;
+        let sy = (R::mul_of(two, &R::lit(py)) / h).sub_from(one) * &self.tan_half_fov * h / w;
+        // d = (f + r·sx) + u·sy: each product rounded, then the sums left to right, made in
+        // d's own components (`add_scaled`, then `add_product_assign` with one scratch value).
+        let mut d = self.forward.add_scaled(&self.right, &sx);
+        let mut scratch = R::zero();
+        d.x.add_product_assign(&self.up.x, &sy, &mut scratch);
+        d.y.add_product_assign(&self.up.y, &sy, &mut scratch);
+        d.z.add_product_assign(&self.up.z, &sy, &mut scratch);
+        Ray::new(self.origin.clone(), d.into_normalized())
     }
 
     /// The ray through the centre of pixel `(x, y)`.

@@ -155,7 +155,8 @@ impl<R: Real> Aabb<R> {
         if !ray.is_valid() {
             return None;
         }
-        let inv_d = ray.d.map(|c| R::one() / c);
+        // 1/dᵢ by `recip` (the same quotient; MPFR divides its integer 1, no one made).
+        let inv_d = ray.d.map(R::recip);
         let span = self.slabs(&ray.o, &inv_d, m)?;
         let (t, axis, entering) = if span.t_near > *t_min && span.t_near < *t_max {
             (span.t_near, span.near_axis?, true)

@@ -606,32 +606,44 @@ impl<R: Real> Sheared<R> {
         let sz = d.get(KZ).recip();
         let sx = R::mul_of(d.get(KX), &sz);
         let sy = R::mul_of(d.get(KY), &sz);
-        // Translate the vertices to the ray origin (their permuted components are read below).
-        let a = &vs[0] - &ray.o;
-        let b = &vs[1] - &ray.o;
-        let c = &vs[2] - &ray.o;
-        // Shear x and y. A vertex shared by two triangles gets exactly the same sheared
-        // coordinates in both, which is what makes the test watertight.
-        let shear = |p: &Vec3<R>| {
-            (
-                R::mul_of(&sx, p.get(KZ)).sub_from(p.get(KX)),
-                R::mul_of(&sy, p.get(KZ)).sub_from(p.get(KY)),
-            )
+        // One scratch value for the products below that are subtracted or added at once
+        // (`Real::sub_product_assign`): an MPFR type rounds them into it instead of making a
+        // value per product (24 values per test before, 16 now); a float ignores it.
+        let mut scratch = R::zero();
+        // Translate the vertices to the ray origin: each permuted component p_k − o_k, the
+        // rounded differences of `&v − &o`, taken one by one so that the sheared x and y below
+        // are made in the translated x and y themselves.
+        let o = &ray.o;
+        let translate = |p: &Vec3<R>| {
+            [
+                R::sub_of(p.get(KX), o.get(KX)),
+                R::sub_of(p.get(KY), o.get(KY)),
+                R::sub_of(p.get(KZ), o.get(KZ)),
+            ]
         };
-        let (ax, ay) = shear(&a);
-        let (bx, by) = shear(&b);
-        let (cx, cy) = shear(&c);
+        // Shear x and y: x − sx·z and y − sy·z (the product rounded, then the difference, in
+        // place). A vertex shared by two triangles gets exactly the same sheared coordinates in
+        // both, which is what makes the test watertight.
+        let mut shear = |[mut x, mut y, z]: [R; 3]| {
+            x.sub_product_assign(&sx, &z, &mut scratch);
+            y.sub_product_assign(&sy, &z, &mut scratch);
+            (x, y, z)
+        };
+        let (ax, ay, a_z) = shear(translate(&vs[0]));
+        let (bx, by, b_z) = shear(translate(&vs[1]));
+        let (cx, cy, c_z) = shear(translate(&vs[2]));
         // 2D edge functions, Real::mul_sub_mul: plain products, as in the paper, where
         // fl(x·y − z·w) is exactly −fl(z·w − x·y); double-double's fused kernel is odd under
         // swapping its two products too (mul_sub_mul_dw: an error-free TwoSum of the leading
         // products, their error terms subtracted in f64, all of it negated exactly), and both
         // commute within a product. So the two triangles sharing an edge see exactly opposite
         // values. (Kahan's FMA-based difference_of_products rounds asymmetrically, c·d exactly
-        // and a·b not, and would lose that property.)
+        // and a·b not, and would lose that property.) `mul_sub_mul_with` is `mul_sub_mul` with
+        // the second product in the scratch.
         let mut e = [
-            R::mul_sub_mul(&cx, &by, &cy, &bx),
-            R::mul_sub_mul(&ax, &cy, &ay, &cx),
-            R::mul_sub_mul(&bx, &ay, &by, &ax),
+            R::mul_sub_mul_with(&cx, &by, &cy, &bx, &mut scratch),
+            R::mul_sub_mul_with(&ax, &cy, &ay, &cx, &mut scratch),
+            R::mul_sub_mul_with(&bx, &ay, &by, &ax, &mut scratch),
         ];
         // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
         // three in the wide type, where each product of two R values is exact and the difference
@@ -647,11 +659,14 @@ impl<R: Real> Sheared<R> {
             return None;
         }
         let det = R::add_of(u, v) + w;
-        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z.
-        let az = R::mul_of(&sz, a.get(KZ));
-        let bz = R::mul_of(&sz, b.get(KZ));
-        let cz = R::mul_of(&sz, c.get(KZ));
-        let tt = R::mul_of(u, &az) + R::mul_of(v, &bz) + R::mul_of(w, &cz);
+        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z (made in the translated
+        // z, which is not needed any more), summed left to right in place.
+        let az = a_z.mul_to(&sz);
+        let bz = b_z.mul_to(&sz);
+        let cz = c_z.mul_to(&sz);
+        let mut tt = R::mul_of(u, &az);
+        tt.add_product_assign(v, &bz, &mut scratch);
+        tt.add_product_assign(w, &cz, &mut scratch);
         Some(Sheared {
             x: [ax, bx, cx],
             y: [ay, by, cy],
