@@ -239,6 +239,14 @@ pub trait Real:
     fn mul_to(self, a: &Self) -> Self {
         a.clone() * self
     }
+    /// `self + |y|` for a `self` the caller no longer needs (the plain `self + y.abs()`, one
+    /// rounding): a type whose values own memory adds or subtracts `y` by its sign bit instead
+    /// of making `|y|`.
+    #[must_use]
+    #[inline(always)]
+    fn add_abs(self, y: &Self) -> Self {
+        self + y.abs()
+    }
     /// `self ← self − a·b`, two roundings (the product, then the difference): the plain
     /// `Self::mul_of(a, b).sub_from(self)`, not a fused operation. `scratch` is any value of the
     /// type, overwritten: a type whose values own memory rounds the product into it (at its

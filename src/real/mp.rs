@@ -16,6 +16,7 @@
 //!
 //! [`Precision::MP_WIDTHS`]: super::Precision::MP_WIDTHS
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::fmt;
 use std::marker::PhantomData;
@@ -104,6 +105,46 @@ fn is_least_step(f: &Float, negative: bool) -> bool {
     f.get_exp() == Some(least_step_exp(f.prec()) + 1)
         && f.is_sign_negative() == negative
         && *f == least_step(f.prec(), negative)
+}
+
+/// [`Real::gamma`] at `prec` bits: the default formula's value with two MPFR values instead of
+/// about ten. n·u = n·2^−p (exact: a shift) and 1 − n·u = (2^p − n)·2^−p (exact for n ≤ 2^(p−1),
+/// so for every n the bounds use) are what the default computes exactly, and the quotient is its
+/// one rounding (`gamma_is_the_formula` checks it). 1 − n·u is a one minus n·u (mpfr_set_ui and
+/// mpfr_sub: exact either way, and cheaper than mpfr_ui_sub's temporary).
+fn gamma_value(prec: u32, n: u32) -> Float {
+    let mut nu = Float::with_val(prec, n);
+    nu >>= prec;
+    let mut den = Float::with_val(prec, 1u32);
+    den -= &nu;
+    nu /= &den;
+    nu
+}
+
+/// The most `(precision, n)` pairs [`cached_gamma`] keeps per thread (the bounds name a handful
+/// of `n` at one or two precisions; beyond this it computes without keeping).
+const GAMMA_CACHE_LEN: usize = 32;
+
+thread_local! {
+    /// The γ(n) values this thread has computed, by precision and `n`.
+    static GAMMAS: RefCell<Vec<(u32, u32, Float)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// [`gamma_value`]`(prec, n)`, from this thread's cache when it has been computed before.
+fn cached_gamma(prec: u32, n: u32) -> Float {
+    let cached = GAMMAS.try_with(|cache| {
+        let mut cache = cache.borrow_mut();
+        if let Some((_, _, g)) = cache.iter().find(|(p, m, _)| *p == prec && *m == n) {
+            return g.clone();
+        }
+        let g = gamma_value(prec, n);
+        if cache.len() < GAMMA_CACHE_LEN {
+            cache.push((prec, n, g.clone()));
+        }
+        g
+    });
+    // `try_with` fails only while the thread is being torn down.
+    cached.unwrap_or_else(|_| gamma_value(prec, n))
 }
 
 /// `"mp"` and the decimal digits of `bits` in a fixed buffer, and the used length: a trait
@@ -342,18 +383,10 @@ macro_rules! mp_real_methods {
             $wrap(Float::with_val($prec, 1u32))
         }
         fn gamma(n: u32) -> Self {
-            // The default formula's value with two MPFR values instead of about ten: n·u =
-            // n·2^−p (exact: a shift) and 1 − n·u = (2^p − n)·2^−p (exact for n ≤ 2^(p−1),
-            // so for every n the bounds use) are what the default computes exactly, and the
-            // quotient is its one rounding (`gamma_is_the_formula` checks it).
-            // (1 − n·u as a one minus n·u, mpfr_set_ui and mpfr_sub: exact either way, and
-            // cheaper than mpfr_ui_sub's temporary.)
-            let mut nu = Float::with_val($prec, n);
-            nu >>= $prec;
-            let mut den = Float::with_val($prec, 1u32);
-            den -= &nu;
-            nu /= &den;
-            $wrap(nu)
+            // γ(n) is a constant of the precision, asked for several times per intersection
+            // (each error bound names a few): computed once per thread and copied afterwards
+            // (a copy costs a fifth of the computation). The value is `gamma_value`'s.
+            $wrap(cached_gamma($prec, n))
         }
         #[inline]
         fn sub_from(mut self, a: &Self) -> Self {
@@ -373,6 +406,20 @@ macro_rules! mp_real_methods {
             // MPFR's product is the exact product correctly rounded, the same for either order
             // (signs included), so it is made in `self`'s memory.
             self.0 *= &a.0;
+            self
+        }
+        #[inline]
+        fn add_abs(mut self, y: &Self) -> Self {
+            // x + |y| is x − y for a y with the sign bit set: the same exact sum, so the same
+            // rounding (for y = −0, x − (−0) is x + (+0), MPFR's rule as IEEE's). NaN takes the
+            // plain way, so that the NaN it gives is the plain expression's.
+            if y.0.is_nan() {
+                self.0 += &*y.0.as_abs();
+            } else if y.0.is_sign_negative() {
+                self.0 -= &y.0;
+            } else {
+                self.0 += &y.0;
+            }
             self
         }
         #[inline]

@@ -100,11 +100,21 @@ impl<R: Real> Triangle<R> {
         let [v0, v1, v2] = &self.v;
         // The products bᵢ·vᵢ once, for both the point and its bound (the same values).
         let [s0, s1, s2] = [v0.scale(&b[0]), v1.scale(&b[1]), v2.scale(&b[2])];
-        let p = &(&s0 + &s1) + &s2;
+        // p = (s0 + s1) + s2, the second sum made in the first's value.
+        let p = Vec3::new(
+            R::add_of(&s0.x, &s1.x) + &s2.x,
+            R::add_of(&s0.y, &s1.y) + &s2.y,
+            R::add_of(&s0.z, &s1.z) + &s2.z,
+        );
         // pbrt-v4: each component of Σ bᵢ·vᵢ is three products and two sums, γ(7) with slack.
+        // The bound γ(7)·((|s0| + |s1|) + |s2|), made in |s0|'s values (`add_abs`: no |sᵢ| made).
         let g7 = R::gamma(7);
-        let mag = &(&s0.abs() + &s1.abs()) + &s2.abs();
-        let p_error = mag.scale(&g7);
+        let m = s0.abs();
+        let p_error = Vec3::new(
+            m.x.add_abs(&s1.x).add_abs(&s2.x) * &g7,
+            m.y.add_abs(&s1.y).add_abs(&s2.y) * &g7,
+            m.z.add_abs(&s1.z).add_abs(&s2.z) * &g7,
+        );
         let n = super::unit_normal(&self.unnormalised_normal());
         Hit {
             t,
