@@ -371,13 +371,19 @@ impl<R: Real> Triangle<R> {
         // n = h + (l + r1 − r2) exactly; the edges' remainders add the first-order terms
         // a·fb + fa·b − c·fd − fc·d (each about u·|n|; their own rounding is u²·|n|), and the
         // product of two remainders (u²·|n|) is dropped.
-        let component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
+        // (The first-order sums a·fb + fa·b and c·fd + fc·d add their second product through
+        // one scratch value shared by the three components: `add_product_assign`, the same two
+        // roundings as the plain sum.)
+        let mut scratch = R::zero();
+        let mut component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
             let (p1, r1) = two_product(a, b);
             let (p2, r2) = two_product(c, d);
             let (h, l) = two_sum(&p1, &-p2);
-            let first_order =
-                (R::mul_of(a, fb) + R::mul_of(fa, b)) - (R::mul_of(c, fd) + R::mul_of(fc, d));
-            (h, l + (r1 - r2) + first_order)
+            let mut first_ab = R::mul_of(a, fb);
+            first_ab.add_product_assign(fa, b, &mut scratch);
+            let mut first_cd = R::mul_of(c, fd);
+            first_cd.add_product_assign(fc, d, &mut scratch);
+            (h, l + (r1 - r2) + (first_ab - first_cd))
         };
         let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
         let (ny, ly) = component(&s1.z, &s2.x, &s1.x, &s2.z, &f1.z, &f2.x, &f1.x, &f2.z);
