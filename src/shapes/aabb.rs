@@ -103,9 +103,8 @@ impl<R: Real> Aabb<R> {
             } else {
                 (&self.min[axis], &self.max[axis])
             };
-            // (b − oᵢ)·(1/dᵢ): the difference made directly (`sub_of`, no copy of the plane).
-            let t0 = R::sub_of(near_b, &o[axis]) * inv;
-            let t1 = R::sub_of(far_b, &o[axis]) * inv;
+            let t0 = (near_b.clone() - &o[axis]) * inv;
+            let t1 = (far_b.clone() - &o[axis]) * inv;
             // NaN (origin on the plane, d_i = 0) fails both comparisons and is ignored.
             if t0 > t_near {
                 t_near = t0;
