@@ -100,11 +100,21 @@ impl<R: Real> Triangle<R> {
         let [v0, v1, v2] = &self.v;
         // The products bᵢ·vᵢ once, for both the point and its bound (the same values).
         let [s0, s1, s2] = [v0.scale(&b[0]), v1.scale(&b[1]), v2.scale(&b[2])];
-        let p = &(&s0 + &s1) + &s2;
+        // p = (s0 + s1) + s2, the second sum made in the first's value.
+        let p = Vec3::new(
+            R::add_of(&s0.x, &s1.x) + &s2.x,
+            R::add_of(&s0.y, &s1.y) + &s2.y,
+            R::add_of(&s0.z, &s1.z) + &s2.z,
+        );
         // pbrt-v4: each component of Σ bᵢ·vᵢ is three products and two sums, γ(7) with slack.
+        // The bound γ(7)·((|s0| + |s1|) + |s2|), made in |s0|'s values (`add_abs`: no |sᵢ| made).
         let g7 = R::gamma(7);
-        let mag = &(&s0.abs() + &s1.abs()) + &s2.abs();
-        let p_error = mag.scale(&g7);
+        let m = s0.abs();
+        let p_error = Vec3::new(
+            m.x.add_abs(&s1.x).add_abs(&s2.x) * &g7,
+            m.y.add_abs(&s1.y).add_abs(&s2.y) * &g7,
+            m.z.add_abs(&s1.z).add_abs(&s2.z) * &g7,
+        );
         let n = super::unit_normal(&self.unnormalised_normal());
         Hit {
             t,
@@ -361,13 +371,19 @@ impl<R: Real> Triangle<R> {
         // n = h + (l + r1 − r2) exactly; the edges' remainders add the first-order terms
         // a·fb + fa·b − c·fd − fc·d (each about u·|n|; their own rounding is u²·|n|), and the
         // product of two remainders (u²·|n|) is dropped.
-        let component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
+        // (The first-order sums a·fb + fa·b and c·fd + fc·d add their second product through
+        // one scratch value shared by the three components: `add_product_assign`, the same two
+        // roundings as the plain sum.)
+        let mut scratch = R::zero();
+        let mut component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
             let (p1, r1) = two_product(a, b);
             let (p2, r2) = two_product(c, d);
             let (h, l) = two_sum(&p1, &-p2);
-            let first_order =
-                (R::mul_of(a, fb) + R::mul_of(fa, b)) - (R::mul_of(c, fd) + R::mul_of(fc, d));
-            (h, l + (r1 - r2) + first_order)
+            let mut first_ab = R::mul_of(a, fb);
+            first_ab.add_product_assign(fa, b, &mut scratch);
+            let mut first_cd = R::mul_of(c, fd);
+            first_cd.add_product_assign(fc, d, &mut scratch);
+            (h, l + (r1 - r2) + (first_ab - first_cd))
         };
         let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
         let (ny, ly) = component(&s1.z, &s2.x, &s1.x, &s2.z, &f1.z, &f2.x, &f1.x, &f2.z);
@@ -606,32 +622,44 @@ impl<R: Real> Sheared<R> {
         let sz = d.get(KZ).recip();
         let sx = R::mul_of(d.get(KX), &sz);
         let sy = R::mul_of(d.get(KY), &sz);
-        // Translate the vertices to the ray origin (their permuted components are read below).
-        let a = &vs[0] - &ray.o;
-        let b = &vs[1] - &ray.o;
-        let c = &vs[2] - &ray.o;
-        // Shear x and y. A vertex shared by two triangles gets exactly the same sheared
-        // coordinates in both, which is what makes the test watertight.
-        let shear = |p: &Vec3<R>| {
-            (
-                R::mul_of(&sx, p.get(KZ)).sub_from(p.get(KX)),
-                R::mul_of(&sy, p.get(KZ)).sub_from(p.get(KY)),
-            )
+        // One scratch value for the products below that are subtracted or added at once
+        // (`Real::sub_product_assign`): an MPFR type rounds them into it instead of making a
+        // value per product (24 values per test before, 16 now); a float ignores it.
+        let mut scratch = R::zero();
+        // Translate the vertices to the ray origin: each permuted component p_k − o_k, the
+        // rounded differences of `&v − &o`, taken one by one so that the sheared x and y below
+        // are made in the translated x and y themselves.
+        let o = &ray.o;
+        let translate = |p: &Vec3<R>| {
+            [
+                R::sub_of(p.get(KX), o.get(KX)),
+                R::sub_of(p.get(KY), o.get(KY)),
+                R::sub_of(p.get(KZ), o.get(KZ)),
+            ]
         };
-        let (ax, ay) = shear(&a);
-        let (bx, by) = shear(&b);
-        let (cx, cy) = shear(&c);
+        // Shear x and y: x − sx·z and y − sy·z (the product rounded, then the difference, in
+        // place). A vertex shared by two triangles gets exactly the same sheared coordinates in
+        // both, which is what makes the test watertight.
+        let mut shear = |[mut x, mut y, z]: [R; 3]| {
+            x.sub_product_assign(&sx, &z, &mut scratch);
+            y.sub_product_assign(&sy, &z, &mut scratch);
+            (x, y, z)
+        };
+        let (ax, ay, a_z) = shear(translate(&vs[0]));
+        let (bx, by, b_z) = shear(translate(&vs[1]));
+        let (cx, cy, c_z) = shear(translate(&vs[2]));
         // 2D edge functions, Real::mul_sub_mul: plain products, as in the paper, where
         // fl(x·y − z·w) is exactly −fl(z·w − x·y); double-double's fused kernel is odd under
         // swapping its two products too (mul_sub_mul_dw: an error-free TwoSum of the leading
         // products, their error terms subtracted in f64, all of it negated exactly), and both
         // commute within a product. So the two triangles sharing an edge see exactly opposite
         // values. (Kahan's FMA-based difference_of_products rounds asymmetrically, c·d exactly
-        // and a·b not, and would lose that property.)
+        // and a·b not, and would lose that property.) `mul_sub_mul_with` is `mul_sub_mul` with
+        // the second product in the scratch.
         let mut e = [
-            R::mul_sub_mul(&cx, &by, &cy, &bx),
-            R::mul_sub_mul(&ax, &cy, &ay, &cx),
-            R::mul_sub_mul(&bx, &ay, &by, &ax),
+            R::mul_sub_mul_with(&cx, &by, &cy, &bx, &mut scratch),
+            R::mul_sub_mul_with(&ax, &cy, &ay, &cx, &mut scratch),
+            R::mul_sub_mul_with(&bx, &ay, &by, &ax, &mut scratch),
         ];
         // Fallback: an edge function that is exactly 0 may be a rounded non-zero value, so redo all
         // three in the wide type, where each product of two R values is exact and the difference
@@ -647,11 +675,14 @@ impl<R: Real> Sheared<R> {
             return None;
         }
         let det = R::add_of(u, v) + w;
-        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z.
-        let az = R::mul_of(&sz, a.get(KZ));
-        let bz = R::mul_of(&sz, b.get(KZ));
-        let cz = R::mul_of(&sz, c.get(KZ));
-        let tt = R::mul_of(u, &az) + R::mul_of(v, &bz) + R::mul_of(w, &cz);
+        // Scaled hit distance: T = Σ eᵢ·zᵢ with the sheared z = sz·p_z (made in the translated
+        // z, which is not needed any more), summed left to right in place.
+        let az = a_z.mul_to(&sz);
+        let bz = b_z.mul_to(&sz);
+        let cz = c_z.mul_to(&sz);
+        let mut tt = R::mul_of(u, &az);
+        tt.add_product_assign(v, &bz, &mut scratch);
+        tt.add_product_assign(w, &cz, &mut scratch);
         Some(Sheared {
             x: [ax, bx, cx],
             y: [ay, by, cy],
