@@ -103,3 +103,31 @@ fn wrong_fov_axis_is_detected() {
         .to_f64();
     assert!((right[0] - wrong[0]).abs() > 1e-3);
 }
+
+/// A camera whose public `width`/`height` change after it is built gives the rays of a camera
+/// built at the new size, bit for bit (its per-ray constants are rounded for the size it was
+/// built with and must not go stale), in f32 and in MPFR.
+fn resized_camera_is_a_new_camera<R: Real>() {
+    let spec = |width, height| CameraSpec {
+        origin: [0.3, 1.1, 4.7],
+        target: [0.0, 0.4, 0.0],
+        up: [0.0, 1.0, 0.0],
+        fov: 37.0,
+        width,
+        height,
+    };
+    let mut cam = Camera::<R>::new(&spec(40, 30));
+    cam.width = 97;
+    cam.height = 61;
+    let fresh = Camera::<R>::new(&spec(97, 61));
+    for (x, y) in [(0, 0), (96, 60), (13, 47), (50, 2)] {
+        let (a, b) = (cam.pixel_center_ray(x, y), fresh.pixel_center_ray(x, y));
+        assert!(a.d == b.d && a.o == b.o, "{} ({x}, {y})", R::NAME);
+    }
+}
+
+#[test]
+fn resized_camera_is_a_new_camera_f32_mp53() {
+    resized_camera_is_a_new_camera::<f32>();
+    resized_camera_is_a_new_camera::<Mp<53>>();
+}

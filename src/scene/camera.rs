@@ -31,9 +31,11 @@ pub struct Camera<R> {
     /// Height in pixels.
     pub height: u32,
     /// The per-ray constants `w`, `h`, `2` and `1` in `R`, rounded once by [`Camera::new`] rather
-    /// than per ray (the same `R::lit` values: for MPFR, four values fewer per ray). `w` and `h`
-    /// are `width` and `height` as built: a camera of another size is built anew.
+    /// than per ray (the same `R::lit` values: for MPFR, four values fewer per ray), and the
+    /// `(width, height)` they were made for: `ray` rounds `w` and `h` afresh if a caller has
+    /// changed the public fields since.
     consts: [R; 4],
+    consts_size: (u32, u32),
 }
 
 impl<R: Real> Camera<R> {
@@ -61,6 +63,7 @@ impl<R: Real> Camera<R> {
                 R::lit(2.0),
                 R::one(),
             ],
+            consts_size: (spec.width, spec.height),
         }
     }
 
@@ -69,6 +72,16 @@ impl<R: Real> Camera<R> {
     #[must_use]
     pub fn ray(&self, px: f64, py: f64) -> Ray<R> {
         let [w, h, two, one] = &self.consts;
+        let resized;
+        let (w, h) = if self.consts_size == (self.width, self.height) {
+            (w, h)
+        } else {
+            resized = [
+                R::lit(f64::from(self.width)),
+                R::lit(f64::from(self.height)),
+            ];
+            (&resized[0], &resized[1])
+        };
         // sx = (2·px/w − 1)·tan, sy = (1 − 2·py/h)·tan·h/w, left to right as written (the
         // in-place steps are the same roundings: `sub_from` is `1 − q`).
         let sx = (R::mul_of(two, &R::lit(px)) / w - one) * &self.tan_half_fov;
