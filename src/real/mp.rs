@@ -58,9 +58,10 @@ pub const fn wide_bits(bits: u32) -> u32 {
 /// ray offset from a hit point with a zero coordinate once carried one into the exact quadric
 /// solve, which then refused it). A step from zero is only ever a bound just above (below) zero,
 /// and any positive (negative) value is one: MPFR never rounds a non-zero result to zero inside
-/// its range, so a computed zero is exact, and the floor keeps every step's rational within a
-/// few thousand bits at the widths we offer. Values below the floor that arithmetic itself makes
-/// (products of tiny values) keep MPFR's native steps.
+/// its range, so a computed zero is exact, and the floor keeps a step's rational within about
+/// 18 000 bits at the widths in use (`Mp<1024>`: a denominator of 2^17405; its 2048-bit fallback:
+/// 2^18429), which the exact oracle takes in stride. Values below the floor that arithmetic
+/// itself makes (products of tiny values) keep MPFR's native steps.
 const fn least_step_exp(prec: u32) -> i32 {
     -16382 - (prec as i32 - 1)
 }
