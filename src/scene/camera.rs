@@ -30,12 +30,10 @@ pub struct Camera<R> {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// The per-ray constants `w`, `h`, `2` and `1` in `R`, rounded once by [`Camera::new`] rather
-    /// than per ray (the same `R::lit` values: for MPFR, four values fewer per ray), and the
-    /// `(width, height)` they were made for: `ray` rounds `w` and `h` afresh if a caller has
-    /// changed the public fields since.
-    consts: [R; 4],
-    consts_size: (u32, u32),
+    /// The per-ray constants `2` and `1` in `R`, rounded once by [`Camera::new`] rather than per
+    /// ray (the same `R::lit` values: for MPFR, two values fewer per ray). `w` and `h` are
+    /// rounded per ray from the public `width` and `height`, which a caller may change.
+    consts: [R; 2],
 }
 
 impl<R: Real> Camera<R> {
@@ -57,13 +55,7 @@ impl<R: Real> Camera<R> {
             tan_half_fov,
             width: spec.width,
             height: spec.height,
-            consts: [
-                R::lit(f64::from(spec.width)),
-                R::lit(f64::from(spec.height)),
-                R::lit(2.0),
-                R::one(),
-            ],
-            consts_size: (spec.width, spec.height),
+            consts: [R::lit(2.0), R::one()],
         }
     }
 
@@ -71,17 +63,11 @@ impl<R: Real> Camera<R> {
     /// centre of pixel `(x, y)`), with a unit direction, so `t` is a distance.
     #[must_use]
     pub fn ray(&self, px: f64, py: f64) -> Ray<R> {
-        let [w, h, two, one] = &self.consts;
-        let resized;
-        let (w, h) = if self.consts_size == (self.width, self.height) {
-            (w, h)
-        } else {
-            resized = [
-                R::lit(f64::from(self.width)),
-                R::lit(f64::from(self.height)),
-            ];
-            (&resized[0], &resized[1])
-        };
+        let [two, one] = &self.consts;
+        let (w, h) = (
+            &R::lit(f64::from(self.width)),
+            &R::lit(f64::from(self.height)),
+        );
         // sx = (2·px/w − 1)·tan, sy = (1 − 2·py/h)·tan·h/w, left to right as written (the
         // in-place steps are the same roundings: `sub_from` is `1 − q`).
         let sx = (R::mul_of(two, &R::lit(px)) / w - one) * &self.tan_half_fov;
