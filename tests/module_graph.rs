@@ -6,32 +6,14 @@
 //! prints it layer by layer (the lowest layer first), which is how docs/architecture.md's module
 //! graph is kept honest.
 
+mod support;
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use support::{code_of, rust_files};
 
 type Graph = BTreeMap<String, BTreeSet<String>>;
-
-/// Every `.rs` file below `dir`.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.expect("directory entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
-
-/// The code of a line: what stands before a `//` comment (doc comments included). A `//` inside a
-/// string literal would cut a line short, which can only hide an edge in a string, never invent one.
-fn code_of(line: &str) -> &str {
-    line.split("//").next().unwrap_or("")
-}
 
 /// The modules named by `crate::name` paths in `text`, including those inside a `use crate::{…}`
 /// group (every identifier directly after `{` or `,` at the group's top level).

@@ -15,7 +15,11 @@
 //! `to_radians`, MPFR's functions — are not in the list.) The tests themselves may: they
 //! compare with tolerances and do not decide a verdict.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
+
+use support::{code_of, rust_files};
 
 /// The standard library's `f32`/`f64` methods that go to the platform's libm.
 const PLATFORM_LIBM: &[&str] = &[
@@ -24,28 +28,12 @@ const PLATFORM_LIBM: &[&str] = &[
     "powf", "cbrt", "hypot",
 ];
 
-/// Every `.rs` file below `dir`.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.expect("directory entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
-
 /// The calls of [`PLATFORM_LIBM`] methods in `text` (a method call `.name(` or a path call
 /// `f64::name(` / `f32::name(` in code, not in a `//` comment), as `line: text`.
 fn platform_calls(text: &str) -> Vec<String> {
     let mut found = Vec::new();
     for (i, line) in text.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("");
+        let code = code_of(line);
         for name in PLATFORM_LIBM {
             // The pattern ends in the parenthesis, so a longer name (`.cosine(`, `.sin_ref(`)
             // is not matched, and neither is a call of the `libm` crate (`libm::sin(`).

@@ -237,3 +237,27 @@ pub fn assert_scope(title: &str, name: &str, counts: &[ScopeCount], minima: &[Sc
         short.join("\n")
     );
 }
+
+/// Every `.rs` file below `dir`, in sorted order (the source-reading tests: module_graph.rs,
+/// portable_math.rs).
+pub fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("directory entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The code of a line: what stands before a `//` comment (doc comments included). A `//` inside a
+/// string literal would cut a line short, which can only hide a match in a string, never invent
+/// one.
+pub fn code_of(line: &str) -> &str {
+    line.split("//").next().unwrap_or("")
+}
