@@ -353,6 +353,50 @@ fn interval_product_of_a_single_value_is_the_four_product_hull<R: Real>() {
     );
 }
 
+/// `Interval::product_of(x, y)`, the enclosure of the product of two values that the plane and
+/// disc hit bounds use, is the product of the two point intervals bit for bit (signs of zeros
+/// included), and so the four-product hull of `[x, x]·[y, y]`: values from the random mix and
+/// from the edges of the range (±0, ±∞, the largest finite value, the least normal, a
+/// subnormal, NaN: overflow, underflow, `0·∞`). The weak variant, the rounded product not
+/// stepped outward, differs (so the comparison can fail).
+fn interval_product_of_two_values_is_the_point_product<R: Real>() {
+    let mut rng = st::rng(st::name_seed("interval_product_of_values"));
+    let trials = st::scaled(if is_mpfr::<R>() { 20_000 } else { 100_000 });
+    let mut weak_differs = 0u64;
+    for i in 0..trials {
+        let pick = |rng: &mut rand::rngs::SmallRng| {
+            if i % 2 == 0 {
+                value::<R>(rng)
+            } else {
+                edge_value::<R>(rng)
+            }
+        };
+        let (x, y) = (pick(&mut rng), pick(&mut rng));
+        let (px, py) = (Interval::point(x.clone()), Interval::point(y.clone()));
+        let got = Interval::product_of(&x, &y);
+        for (want, what) in [
+            (&px * &py, "the point product"),
+            (
+                four_product_hull(&px, &py, [0, 1, 2, 3]),
+                "the four-product hull",
+            ),
+        ] {
+            assert!(
+                same_bits(&got.lo, &want.lo) && same_bits(&got.hi, &want.hi),
+                "{}: product_of({x:?}, {y:?}) = {got:?}, {what} is {want:?}",
+                R::NAME
+            );
+        }
+        let plain = x.clone() * &y;
+        weak_differs += u64::from(!(same_bits(&plain, &got.lo) && same_bits(&plain, &got.hi)));
+    }
+    assert!(
+        weak_differs > 0,
+        "{}: the comparison never told the unstepped product apart",
+        R::NAME
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Hit-point error bounds
 // ---------------------------------------------------------------------------------------------
@@ -1599,6 +1643,7 @@ per_precision!(
     interval_edge_cases,
     interval_division_underflow_from_a_numerator_containing_zero,
     interval_product_of_a_single_value_is_the_four_product_hull,
+    interval_product_of_two_values_is_the_point_product,
     hit_point_bounds_contain_the_surface,
     zero_error_bound_is_reported,
     halved_hit_bound_is_reported,

@@ -338,6 +338,15 @@ pub(crate) fn interval_dot<R: Real>(a: &[Interval<R>; 3], b: &[Interval<R>; 3]) 
     &(&(&a[0] * &b[0]) + &(&a[1] * &b[1])) + &(&a[2] * &b[2])
 }
 
+/// `a·b` of two exactly known vectors, enclosed: [`interval_dot`] of their point intervals, bit
+/// for bit (each product by [`Interval::product_of`]: one product, not four).
+#[must_use]
+#[inline]
+pub(crate) fn interval_dot_of_points<R: Real>(a: &Vec3<R>, b: &Vec3<R>) -> Interval<R> {
+    let p = |i: usize| Interval::product_of(&a[i], &b[i]);
+    &(&p(0) + &p(1)) + &p(2)
+}
+
 /// A-posteriori bound for a point `p` near the plane `n·x = dist` (`dist` given as an enclosure): encloses the residual
 /// `r = n·p − dist` in interval arithmetic; the point `p − r·n/|n|²` lies exactly on the plane, so
 /// `|r|·|n_i| / |n|²` bounds each component's distance to it.
@@ -348,7 +357,7 @@ pub(crate) fn plane_residual_bound<R: Real>(
     dist: &Interval<R>,
 ) -> Vec3<R> {
     let ni = interval_vec(n);
-    let r = &interval_dot(&interval_vec(p), &ni) - dist;
+    let r = &interval_dot_of_points(p, n) - dist;
     let nn = &(&ni[0].sqr() + &ni[1].sqr()) + &ni[2].sqr();
     let scale = &r.abs() / &nn;
     let s = scale.hi;

@@ -21,7 +21,8 @@ use crate::real::{Real, Tracked};
 use crate::real::Interval;
 
 use super::{
-    in_range, interval_dot, interval_vec, plane_residual_bound, plane_t_enclosure, Hit, ShapeError,
+    in_range, interval_dot_of_points, interval_vec, plane_residual_bound, plane_t_enclosure, Hit,
+    ShapeError,
 };
 
 /// The plane `n·(x − point) = 0` with `n` a unit normal as rounded in `R`.
@@ -155,7 +156,7 @@ pub(crate) fn intersect_plane<R: Real>(
     }
     // The bound is against the represented plane n·x = n·q, with n·q enclosed (not the rounded
     // Hesse distance, which is that formulation's approximation of it).
-    let dist = interval_dot(&interval_vec(n), &interval_vec(q));
+    let dist = interval_dot_of_points(n, q);
     let p_error = plane_residual_bound(&p, n, &dist);
     Some(Hit {
         t,
