@@ -357,8 +357,9 @@ fn interval_product_of_a_single_value_is_the_four_product_hull<R: Real>() {
 /// disc hit bounds use, is the product of the two point intervals bit for bit (signs of zeros
 /// included), and so the four-product hull of `[x, x]·[y, y]`: values from the random mix and
 /// from the edges of the range (±0, ±∞, the largest finite value, the least normal, a
-/// subnormal, NaN: overflow, underflow, `0·∞`). The weak variant, the rounded product not
-/// stepped outward, differs (so the comparison can fail).
+/// subnormal, NaN: overflow, underflow, `0·∞`); and `Interval::scaled(x, v)`, a value times an
+/// interval (the quadric's terms), is the four-product hull of `[x, x]·v`. The weak variant,
+/// the rounded product not stepped outward, differs (so the comparison can fail).
 fn interval_product_of_two_values_is_the_point_product<R: Real>() {
     let mut rng = st::rng(st::name_seed("interval_product_of_values"));
     let trials = st::scaled(if is_mpfr::<R>() { 20_000 } else { 100_000 });
@@ -389,6 +390,20 @@ fn interval_product_of_two_values_is_the_point_product<R: Real>() {
         }
         let plain = x.clone() * &y;
         weak_differs += u64::from(!(same_bits(&plain, &got.lo) && same_bits(&plain, &got.hi)));
+        // `Interval::scaled(k, v)`, a value times an interval (the quadric's coefficients), is
+        // the point interval's product bit for bit: random intervals and edge intervals.
+        let v = if i % 2 == 0 {
+            interval::<R>(&mut rng)
+        } else {
+            edge_interval::<R>(&mut rng)
+        };
+        let got = Interval::scaled(&x, &v);
+        let want = four_product_hull(&px, &v, [0, 1, 2, 3]);
+        assert!(
+            same_bits(&got.lo, &want.lo) && same_bits(&got.hi, &want.hi),
+            "{}: scaled({x:?}, {v:?}) = {got:?}, the four-product hull is {want:?}",
+            R::NAME
+        );
     }
     assert!(
         weak_differs > 0,

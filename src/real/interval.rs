@@ -147,6 +147,15 @@ impl<R: Real> Interval<R> {
     pub fn product_of(a: &R, b: &R) -> Self {
         product_hull([(a, b)])
     }
+    /// The enclosure of `k·x` for a value `k`: `&Interval::point(k) * x` bit for bit, with the
+    /// two products `k·lo`, `k·hi` (the four endpoint products repeat them, see the `Mul` impl)
+    /// and no point interval made (for MPFR no copy of `k`). A zero `k`, the zero coefficients
+    /// of a quadric, would send a hardware float's product to the four-product hull.
+    #[must_use]
+    #[inline(always)]
+    pub fn scaled(k: &R, x: &Interval<R>) -> Self {
+        product_hull([(k, &x.lo), (k, &x.hi)])
+    }
     /// The square, tighter than `self * self` when the interval straddles 0.
     #[must_use]
     #[inline(always)]

@@ -462,12 +462,14 @@ impl<R: Real> Quadric<R> {
 
     /// `Q` over the local interval box `x`, term by term in interval arithmetic.
     fn eval_interval(&self, x: &[Interval<R>; 3]) -> Interval<R> {
-        let k = self.coef.clone().map(Interval::point);
+        // Each coefficient is a value: `Interval::scaled` is its point interval's product, bit
+        // for bit, with two products instead of four and no copy of the coefficient.
+        let k = |i: usize, v: &Interval<R>| Interval::scaled(&self.coef[i], v);
         let [x, y, z] = x;
-        let quad = &(&(&k[0] * &x.sqr()) + &(&k[1] * &y.sqr())) + &(&k[2] * &z.sqr());
-        let mixed = &(&(&k[3] * &(x * y)) + &(&k[4] * &(x * z))) + &(&k[5] * &(y * z));
-        let lin = &(&(&k[6] * x) + &(&k[7] * y)) + &(&k[8] * z);
-        &(&(&quad + &mixed) + &lin) + &k[9]
+        let quad = &(&k(0, &x.sqr()) + &k(1, &y.sqr())) + &k(2, &z.sqr());
+        let mixed = &(&k(3, &(x * y)) + &k(4, &(x * z))) + &k(5, &(y * z));
+        let lin = &(&k(6, x) + &k(7, y)) + &k(8, z);
+        &(&(&quad + &mixed) + &lin) + &Interval::point(self.coef[9].clone())
     }
 
     /// The enclosure of the exact `Q` at the exact world point `p + s∘e` (`s` a sign per axis).
