@@ -4,6 +4,7 @@ same scenes. Prints ONE JSON document (stdout, or --out FILE); everything else g
 
     reference/.venv/bin/python reference/peers.py [--out FILE] [--quick] [--repeats N]
         [--only embree_rays,embree_leaks,precisions,memory,mitsuba] [--break-watertight]
+        [--memory-meshes LEVELxCOPIES,...]
 
 Run from anywhere; it works in the repository root. Expects the release `raycheck` binary (under
 `$CARGO_TARGET_DIR`, default `target/`) and the
@@ -36,7 +37,8 @@ Sections (the schema the report reads):
   memory        peak RSS (the child's own, from wait4) and scene build time (the summary line's
                 `build`) of f64 and mp:256 on one large mesh (`examples/make_mesh.rs` level 8:
                 the 1.31M-triangle blob; --quick level 5, 20480 triangles), aov 64x64,
-                --threads 2, interleaved, best of --repeats (the least peak and the least build).
+                --threads 2, interleaved, best of --repeats (the least peak and the least build);
+                one row per --memory-meshes entry (9x2: two level-9 blobs, 10.5M triangles).
   mitsuba       `raycheck render --precision f32` against reference/time_mitsuba.py in each
                 variant, same scene, integrator, spp and threads; wall time of the render alone
                 (raycheck: its summary line, pixel loop after the BVH build; Mitsuba: mi.render +
@@ -305,15 +307,29 @@ def precisions(run: Runner, quick: bool, repeats: int, tmp: Path) -> list[dict]:
     return rows
 
 
-def memory(run: Runner, quick: bool, repeats: int, tmp: Path) -> list[dict]:
-    level = 5 if quick else 8
-    obj = tmp / f"blob{level}.obj"
-    run.run(example("make_mesh", [obj, level]))
-    triangles = sum(1 for ln in obj.open() if ln.startswith("f "))
-    scene = tmp / "memory.toml"
-    scene.write_text(f"""[camera]
-origin = [0.0, 0.4, 3.2]
-target = [0.0, 0.0, 0.0]
+def memory(run: Runner, meshes: list[tuple[int, int]], repeats: int, tmp: Path) -> list[dict]:
+    """One row per (level, copies): `copies` translated copies of the level-`level` blob in one
+    scene (so 9x2 is 10.5M triangles)."""
+    rows = []
+    for level, copies in meshes:
+        obj = tmp / f"blob{level}.obj"
+        if not obj.exists():
+            run.run(example("make_mesh", [obj, level]))
+        triangles = copies * sum(1 for ln in obj.open() if ln.startswith("f "))
+        # The copies side by side along x, 2.5 apart (the blob's radius is about 1); the camera
+        # backs off with the row's width so that every copy is in view.
+        centre = 1.25 * (copies - 1)
+        shapes = "".join(f"""
+[[shapes]]
+type = "mesh"
+file = "{obj}"
+translate = [{2.5 * k}, 0.0, 0.0]
+material = "clay"
+""" for k in range(copies))
+        scene = tmp / f"memory_{level}x{copies}.toml"
+        scene.write_text(f"""[camera]
+origin = [{centre}, 0.4, {3.2 * copies}]
+target = [{centre}, 0.0, 0.0]
 up = [0.0, 1.0, 0.0]
 fov = 40
 width = 64
@@ -322,23 +338,31 @@ height = 64
 [materials.clay]
 type = "diffuse"
 albedo = [0.7, 0.55, 0.4]
+{shapes}""")
+        best = {p: (float("inf"), float("inf")) for p in ("f64", "mp:256")}
+        for _ in range(repeats):
+            for p in best:
+                _, build, rss = raycheck_measured(run, [scene, "--integrator", "aov", "--precision", p,
+                                                        "--threads", 2, "-o", tmp / "m.npz"])
+                best[p] = (min(best[p][0], rss), min(best[p][1], build))
+        log(f"memory, {triangles} triangles: f64 {best['f64'][0]:.0f} MB / {best['f64'][1]:.2f} s build, "
+            f"mp:256 {best['mp:256'][0]:.0f} MB / {best['mp:256'][1]:.2f} s build")
+        name = f"blob level {level}" + (f" x{copies}" if copies > 1 else "")
+        rows.append({"mesh": name, "triangles": triangles, "width": 64, "height": 64, "threads": 2,
+                     "f64_rss_mb": round(best["f64"][0], 1), "mp256_rss_mb": round(best["mp:256"][0], 1),
+                     "f64_build_s": round(best["f64"][1], 4), "mp256_build_s": round(best["mp:256"][1], 4)})
+    return rows
 
-[[shapes]]
-type = "mesh"
-file = "{obj}"
-material = "clay"
-""")
-    best = {p: (float("inf"), float("inf")) for p in ("f64", "mp:256")}
-    for _ in range(repeats):
-        for p in best:
-            _, build, rss = raycheck_measured(run, [scene, "--integrator", "aov", "--precision", p,
-                                                    "--threads", 2, "-o", tmp / "m.npz"])
-            best[p] = (min(best[p][0], rss), min(best[p][1], build))
-    log(f"memory, {triangles} triangles: f64 {best['f64'][0]:.0f} MB / {best['f64'][1]:.2f} s build, "
-        f"mp:256 {best['mp:256'][0]:.0f} MB / {best['mp:256'][1]:.2f} s build")
-    return [{"mesh": f"blob level {level}", "triangles": triangles, "width": 64, "height": 64, "threads": 2,
-             "f64_rss_mb": round(best["f64"][0], 1), "mp256_rss_mb": round(best["mp:256"][0], 1),
-             "f64_build_s": round(best["f64"][1], 4), "mp256_build_s": round(best["mp:256"][1], 4)}]
+
+def memory_meshes(spec: str) -> list[tuple[int, int]]:
+    """`--memory-meshes`: comma-separated LEVELxCOPIES (or LEVEL for one copy)."""
+    out = []
+    for item in spec.split(","):
+        level, _, copies = item.strip().partition("x")
+        if not level.isdigit() or not (copies or "1").isdigit() or int(copies or 1) < 1:
+            raise argparse.ArgumentTypeError(f"--memory-meshes: {item!r} is not LEVEL or LEVELxCOPIES")
+        out.append((int(level), int(copies or 1)))
+    return out
 
 
 def python_command() -> str:
@@ -428,6 +452,10 @@ def main(argv=None) -> int:
     ap.add_argument("--leak-rays", type=int, help="watertight rays (default 600, the suite's)")
     ap.add_argument("--spp", type=int, help="Mitsuba/raycheck samples per pixel (default 256)")
     ap.add_argument("--threads", type=int, default=2, help="threads of the render timings")
+    ap.add_argument("--memory-meshes", type=memory_meshes,
+                    help="memory: comma-separated LEVELxCOPIES, COPIES translated copies of the "
+                         "make_mesh blob of that level in one scene (default 8x1, --quick 5x1; "
+                         "9x2 is the 10.5M-triangle scene)")
     ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                     help="embree_rays: wall clock (default) or the tracing thread's CPU time, "
                          "which a loaded machine disturbs less (both are logged on stderr)")
@@ -458,7 +486,7 @@ def main(argv=None) -> int:
         if "precisions" in only:
             doc["precisions"] = precisions(run, quick, repeats, tmp)
         if "memory" in only:
-            doc["memory"] = memory(run, quick, repeats, tmp)
+            doc["memory"] = memory(run, args.memory_meshes or [(5 if quick else 8, 1)], repeats, tmp)
         if "mitsuba" in only:
             doc["mitsuba"] = mitsuba(run, spp, args.threads, repeats, tmp)
     log(f"load at end: {os.getloadavg()}")

@@ -1,7 +1,7 @@
 """Tests of reference/peers.py: the JSON schema of a --quick run (and that the schema check rejects
-altered documents), that the leak count catches a broken watertight export (a mesh with a hole
-where the ray leaves) in every mode, and that an llvm_ad_rgb that cannot run is recorded as null
-with the reason.
+altered documents), that --memory-meshes makes one row per mesh with its copies, that the leak
+count catches a broken watertight export (a mesh with a hole where the ray leaves) in every mode,
+and that an llvm_ad_rgb that cannot run is recorded as null with the reason.
 
     reference/.venv/bin/python reference/test_peers.py        # ~15-40 s (runs peers.py three times)
 
@@ -140,6 +140,18 @@ class TestPeers(unittest.TestCase):
             self.assertGreater(row["scalar_rgb_s"], 0, row)
         self.assertIn("llvm_ad_rgb on cornell_box: null (ImportError", err)
         self.assertIn("LLVM backend is inactive", err)
+
+    def test_memory_meshes_make_one_row_each_with_their_copies(self):
+        # Two copies of the level-3 blob are twice its triangles, in the same schema; a spec
+        # that is not LEVELxCOPIES is refused.
+        doc, _ = peers("--quick", "--only", "memory", "--memory-meshes", "3x2,3")
+        check_schema(doc)
+        two, one = doc["memory"]
+        self.assertEqual((two["mesh"], one["mesh"]), ("blob level 3 x2", "blob level 3"))
+        self.assertEqual(two["triangles"], 2 * one["triangles"])
+        self.assertGreater(one["triangles"], 0)
+        with self.assertRaises(RuntimeError):
+            peers("--quick", "--only", "memory", "--memory-meshes", "3x0")
 
 
 if __name__ == "__main__":
