@@ -137,11 +137,11 @@ impl<R: Real> Interval<R> {
         matches!(self.lo.cmp_zero(), Some(Less | Equal))
             && matches!(self.hi.cmp_zero(), Some(Greater | Equal))
     }
-    /// The enclosure of the exact product of two values: `&Interval::point(a) * &Interval::point(b)`
-    /// bit for bit, with one product instead of the four endpoint products (the four are the
-    /// same value, see the `Mul` impl; a hardware float's SSE2 kernel declines the zero products
-    /// of a normal's zero components, and the four-product hull it then falls back to costs far
-    /// more than the one product).
+    /// The enclosure of the exact product of two values, bit for bit
+    /// `&Interval::point(a) * &Interval::point(b)`, with one product instead of the four
+    /// endpoint products (the four are the same value, see the `Mul` impl; a hardware float's
+    /// SSE2 kernel declines the zero products of a normal's zero components, and the
+    /// four-product hull it then falls back to costs far more than the one product).
     #[must_use]
     #[inline(always)]
     pub fn product_of(a: &R, b: &R) -> Self {
