@@ -330,3 +330,75 @@ fn every_example_scene_renders_in_f32_f64_mp64() {
         }
     }
 }
+
+/// `Triangle::degenerate_from_f64` (the scene build's f64 shortcut for a precision that holds
+/// every f64 product) gives `Triangle::new`'s answer in that precision whenever it answers, on
+/// triangles made to be exactly degenerate, nearly degenerate, tiny (products underflowing in
+/// f64) and of mixed magnitudes (inexact f64 edges); it declines for the other precisions.
+#[test]
+fn degenerate_from_f64_agrees_with_triangle_new_in_mp() {
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+    use raycheck::geometry::Vec3;
+    use raycheck::real::{DoubleDouble, Mp, Real};
+    use raycheck::shapes::triangle::Triangle;
+
+    fn in_r<R: Real>(t: &[[f64; 3]; 3]) -> bool {
+        Triangle::new(
+            Vec3::<R>::from_f64(t[0]),
+            Vec3::<R>::from_f64(t[1]),
+            Vec3::<R>::from_f64(t[2]),
+        )
+        .is_err()
+    }
+    fn check<R: Real>(t: &[[f64; 3]; 3], decided: &mut [usize; 2]) {
+        if let Some(d) = Triangle::<R>::degenerate_from_f64(t) {
+            assert_eq!(d, in_r::<R>(t), "{} {t:?}", R::NAME);
+            decided[usize::from(d)] += 1;
+        }
+    }
+    let mut rng = SmallRng::seed_from_u64(0x7e1a);
+    let coord = |rng: &mut SmallRng| -> f64 {
+        match rng.random_range(0..8) {
+            0 => 0.0,
+            1 => f64::from(rng.random_range(-4i32..=4)) * 0.25,
+            2 => rng.random_range(-1.0..1.0),
+            3 => rng.random_range(-1.0..1.0) * 1e-160,
+            4 => rng.random_range(-1.0..1.0) * 1e30,
+            5 => rng.random_range(-1.0..1.0) * 1e-310,
+            6 => 0.1 * f64::from(rng.random_range(-3i32..=3)),
+            _ => rng.random_range(-1.0..1.0) * 1e-8,
+        }
+    };
+    let mut decided = [0usize; 2];
+    for i in 0..40_000 {
+        let a: [f64; 3] = std::array::from_fn(|_| coord(&mut rng));
+        let b: [f64; 3] = std::array::from_fn(|_| coord(&mut rng));
+        let c: [f64; 3] = match i % 4 {
+            // On the line through a and b (exactly when the f64 steps are exact).
+            0 => {
+                let k = f64::from(rng.random_range(-3i32..=3)) * 0.5;
+                std::array::from_fn(|j| a[j] + k * (b[j] - a[j]))
+            }
+            // A repeated vertex.
+            1 => a,
+            // Near the line: one coordinate stepped by an ulp.
+            2 => {
+                let mut c: [f64; 3] = std::array::from_fn(|j| 2.0 * b[j] - a[j]);
+                let j = rng.random_range(0..3);
+                c[j] = c[j].next_up();
+                c
+            }
+            _ => std::array::from_fn(|_| coord(&mut rng)),
+        };
+        for t in [[a, b, c], [c, a, b], [b, c, a]] {
+            check::<Mp<256>>(&t, &mut decided);
+            check::<Mp<128>>(&t, &mut decided);
+            assert_eq!(Triangle::<f64>::degenerate_from_f64(&t), None);
+            assert_eq!(Triangle::<Mp<53>>::degenerate_from_f64(&t), None);
+            assert_eq!(Triangle::<DoubleDouble>::degenerate_from_f64(&t), None);
+        }
+    }
+    // Both answers are given many times (the shortcut is exercised, not always declining).
+    assert!(decided[0] > 2_000 && decided[1] > 2_000, "{decided:?}");
+}

@@ -114,6 +114,14 @@ pub trait Real:
     /// that software arithmetic is spent on primitive tests only.
     const BVH_SCALAR: BvhScalar = BvhScalar::F64;
 
+    /// True when every finite `f64`, and every product of two finite `f64` values, is a value of
+    /// the type (so [`Real::lit`] of an `f64` is exact, and so is the product of two such values):
+    /// at least 106 bits of significand, correctly rounded, and an exponent range reaching
+    /// below `2^−2148`. MPFR's `Mp<BITS>` for `BITS ≥ 106` (its exponent range reaches about
+    /// `2^(−2³⁰)`). The scene build uses it to decide in `f64` what such a type would compute
+    /// exactly (a triangle's degeneracy, its box: [`crate::shapes::Triangle::degenerate_from_f64`]).
+    const EXACT_F64_PRODUCTS: bool = false;
+
     /// The type a formulation falls back to when a float decision is exactly ambiguous (the
     /// watertight triangle's edge functions): wide enough that the product of two values of
     /// `Self` is exact in it (at least `2·BITS` bits). `f32 → f64`, `f64 → Wider<f64>` (113

@@ -567,6 +567,9 @@ impl<const BITS: u32> Real for Mp<BITS> {
     } else {
         BvhScalar::F64
     };
+    // A product of two 53-bit significands has at most 106 bits; MPFR's exponent range is far
+    // wider than the 2^−2148 ... 2^2048 such products span.
+    const EXACT_F64_PRODUCTS: bool = BITS >= 2 * f64::MANTISSA_DIGITS;
     type Wide = Wider<Self>;
 
     mp_real_methods!(BITS, Mp, Wider::<Self>::BITS, Wider::wrap);

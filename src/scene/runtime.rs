@@ -184,6 +184,42 @@ impl<R: Real> Scene<R> {
                     Ok(d) => push(Shape::Disc(d), 0),
                     Err(e) => fail(e.to_string()),
                 },
+                Geometry::Triangles(tris) if R::EXACT_F64_PRODUCTS => {
+                    // The vertices are the f64 values themselves in R. Which triangles are kept
+                    // is decided first, in parallel, mostly in f64 (`degenerate_from_f64`: the
+                    // same answer as `Triangle::new` in R, without the MPFR edges and cross
+                    // product, the larger part of making an MPFR triangle); R decides where f64
+                    // cannot. The kept ones are then made in parallel straight into `prims`
+                    // (an indexed `par_extend` writes each in its place, in file order), each
+                    // as `Triangle::new` would have returned it.
+                    let kept: Vec<u32> = (0..tris.len() as u32)
+                        .into_par_iter()
+                        .filter(|&j| {
+                            let t = &tris[j as usize];
+                            match Triangle::<R>::degenerate_from_f64(t) {
+                                Some(degenerate) => !degenerate,
+                                None => Triangle::new(v(t[0]), v(t[1]), v(t[2])).is_ok(),
+                            }
+                        })
+                        .collect();
+                    prims.par_extend(kept.par_iter().map(|&j| {
+                        let t = &tris[j as usize];
+                        Prim {
+                            shape: Shape::Triangle(Triangle {
+                                v: [v(t[0]), v(t[1]), v(t[2])],
+                            }),
+                            shape_index: si,
+                            prim_index: j,
+                        }
+                    }));
+                    let degenerate = tris.len() - kept.len();
+                    if degenerate > 0 {
+                        fail(format!(
+                            "{degenerate} triangle(s) of {} degenerate",
+                            tris.len()
+                        ));
+                    }
+                }
                 Geometry::Triangles(tris) => {
                     // Rounded and checked in parallel (on the current rayon pool), a chunk at a
                     // time so that only one chunk is ever held twice; kept in file order.

@@ -61,6 +61,59 @@ impl<R: Real> Triangle<R> {
         Ok(t)
     }
 
+    /// Whether [`Triangle::new`] in `R` of the vertices `R::lit(v[k])` fails, decided in `f64`
+    /// without building the triangle in `R`: `None` when `R` is not
+    /// [`EXACT_F64_PRODUCTS`](Real::EXACT_F64_PRODUCTS) or when `f64` cannot decide exactly
+    /// (then the caller builds the triangle in `R` and asks it).
+    ///
+    /// Why it is the same answer. In such an `R` the vertices are the `f64` values themselves;
+    /// an edge `vᵢ − v₀` whose `f64` difference is exact (TwoSum's error is zero) is that
+    /// difference in `R` too, a value of `f64`; each component of the cross product is
+    /// `difference_of_products(a, b, c, d)` of four such values, where `c·d` is exact in `R`
+    /// (at most 106 bits), so Kahan's error term is zero and the component is `a·b − c·d`
+    /// rounded once: zero exactly when `a·b = c·d` (a correctly rounded non-zero is non-zero;
+    /// the range is far wider than the products'). With TwoProduct error-free (no underflow of
+    /// its error term: each product is zero with a zero factor, or at least `2^−900` in
+    /// magnitude), `a·b = c·d` exactly when their `(p, e)` pairs are equal (`p` is the product
+    /// rounded to nearest, a function of the value, and `e` the rest). Nothing overflows (the
+    /// scene's coordinates are at most 1e30; non-finite vertices are left to `R`), and every
+    /// component is finite in `R`, so the triangle is degenerate exactly when all three
+    /// components are zero.
+    #[must_use]
+    pub fn degenerate_from_f64(v: &[[f64; 3]; 3]) -> Option<bool> {
+        if !R::EXACT_F64_PRODUCTS || !v.iter().flatten().all(|x| x.is_finite()) {
+            return None;
+        }
+        // The edge v[k] − v[0] on axis a, when the f64 difference is exact.
+        let edge = |k: usize, a: usize| -> Option<f64> {
+            let (s, e) = two_sum(&v[k][a], &-v[0][a]);
+            (e == 0.0).then_some(s)
+        };
+        let e1 = [edge(1, 0)?, edge(1, 1)?, edge(1, 2)?];
+        let e2 = [edge(2, 0)?, edge(2, 1)?, edge(2, 2)?];
+        // a·b as an error-free (p, e) pair, when TwoProduct is error-free for it.
+        let product = |a: f64, b: f64| -> Option<(f64, f64)> {
+            let (p, e) = two_product(&a, &b);
+            let exact = if p == 0.0 {
+                a == 0.0 || b == 0.0
+            } else {
+                p.is_finite() && p.abs() >= 2f64.powi(-900)
+            };
+            exact.then_some((p, e))
+        };
+        // Whether a·b − c·d is exactly zero.
+        let zero = |a: f64, b: f64, c: f64, d: f64| -> Option<bool> {
+            let (ab, cd) = (product(a, b)?, product(c, d)?);
+            Some(ab.0 == cd.0 && ab.1 == cd.1)
+        };
+        // The components of `unnormalised_normal` (`cross`), in its order.
+        Some(
+            zero(e1[1], e2[2], e1[2], e2[1])?
+                && zero(e1[2], e2[0], e1[0], e2[2])?
+                && zero(e1[0], e2[1], e1[1], e2[0])?,
+        )
+    }
+
     /// `(v1 − v0) × (v2 − v0)` (FMA-accurate cross product).
     #[must_use]
     pub fn unnormalised_normal(&self) -> Vec3<R> {
