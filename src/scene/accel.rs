@@ -49,31 +49,36 @@ pub(super) fn prim_bounds<R: Real>(s: &Shape<R>) -> Option<Aabb<R>> {
     }
 }
 
+/// The box of a triangle with vertices `v` in `S`, rounded outward to `T`, taken from the
+/// rounded vertices directly (rounding is monotone, so the least rounded-down coordinate is the
+/// rounded-down least one: the same box as [`rounded_outward`] of the box in `S`, without
+/// building that box first).
+fn triangle_outward<S: Real, T: BvhFloat>(v: &[Vec3<S>; 3]) -> Aabb<T> {
+    let least = |x: T, y: T| if y < x { y } else { x };
+    let most = |x: T, y: T| if y > x { y } else { x };
+    let lo = |a: usize| {
+        least(
+            least(T::below(&v[0][a]), T::below(&v[1][a])),
+            T::below(&v[2][a]),
+        )
+    };
+    let hi = |a: usize| {
+        most(
+            most(T::above(&v[0][a]), T::above(&v[1][a])),
+            T::above(&v[2][a]),
+        )
+    };
+    Aabb {
+        min: Vec3::new(lo(0), lo(1), lo(2)),
+        max: Vec3::new(hi(0), hi(1), hi(2)),
+    }
+}
+
 /// The box of a bounded primitive (every shape but a plane), rounded outward to `T`
-/// ([`rounded_outward`]). A triangle's is taken from its rounded vertices directly (rounding is
-/// monotone, so the least rounded-down coordinate is the rounded-down least one: the same box,
-/// without building the box in `R` first).
+/// ([`rounded_outward`]; a triangle's by [`triangle_outward`]).
 fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
     if let Shape::Triangle(t) = s {
-        let v = &t.v;
-        let least = |x: T, y: T| if y < x { y } else { x };
-        let most = |x: T, y: T| if y > x { y } else { x };
-        let lo = |a: usize| {
-            least(
-                least(T::below(&v[0][a]), T::below(&v[1][a])),
-                T::below(&v[2][a]),
-            )
-        };
-        let hi = |a: usize| {
-            most(
-                most(T::above(&v[0][a]), T::above(&v[1][a])),
-                T::above(&v[2][a]),
-            )
-        };
-        return Aabb {
-            min: Vec3::new(lo(0), lo(1), lo(2)),
-            max: Vec3::new(hi(0), hi(1), hi(2)),
-        };
+        return triangle_outward(&t.v);
     }
     rounded_outward(&prim_bounds(s).expect("every shape but a plane is bounded"))
 }
@@ -81,14 +86,29 @@ fn outward_bounds<R: Real, T: BvhFloat>(s: &Shape<R>) -> Aabb<T> {
 /// The BVH in the float `T` over the primitives `bounded` of `prims`, their boxes computed in
 /// parallel (on the current rayon pool) and rounded outward as they are computed
 /// ([`outward_bounds`]): one body for the `f32` and the `f64` BVH of [`SceneBvh::build`].
+///
+/// `f64_vertices(prim)` gives the `f64` vertices a triangle was made from when each is exactly
+/// its vertex in `R` ([`Real::EXACT_F64_PRODUCTS`]); its box is then rounded from those `f64`
+/// values instead of from the MPFR ones. The same box: `T::below`/`T::above` depend only on the
+/// value (signed zeros included: MPFR keeps a zero's sign from the `f64` and gives it back), and
+/// the values are equal; in `f64` each rounding is the value itself, where from MPFR it is an
+/// `mpfr_get_d` (18 of them a triangle: 0.3 to 0.5 s of the 4.2 to 4.7 s `mp:256` build of a
+/// 1 310 720-triangle mesh, measured on a loaded machine, against about 0.07 s from `f64`).
 fn rounded<R: Real, T: BvhFloat>(
     prims: &[Prim<R>],
     bounded: &[PrimId],
+    f64_vertices: &(impl Fn(&Prim<R>) -> Option<[[f64; 3]; 3]> + Sync),
     options: &BuildOptions,
 ) -> Bvh<T> {
     let boxes: Vec<Aabb<T>> = bounded
         .par_iter()
-        .map(|&i| outward_bounds(&prims[i as usize].shape))
+        .map(|&i| {
+            let p = &prims[i as usize];
+            match f64_vertices(p) {
+                Some(v) => triangle_outward::<f64, T>(&v.map(Vec3::from_f64)),
+                None => outward_bounds(&p.shape),
+            }
+        })
         .collect();
     Bvh::build(&boxes, options)
 }
@@ -96,8 +116,13 @@ fn rounded<R: Real, T: BvhFloat>(
 impl<R: Real> SceneBvh<R> {
     /// Builds the BVH over the primitives `bounded` of `prims` (BVH id `i` is `bounded[i]`) in
     /// `R`'s BVH scalar. The boxes are computed in parallel (on the current rayon pool); a
-    /// software precision's are rounded outward as they are computed, never held in `R`.
-    pub(super) fn build(prims: &[Prim<R>], bounded: &[PrimId]) -> Self {
+    /// software precision's are rounded outward as they are computed, never held in `R` (a
+    /// triangle's from the `f64` vertices `f64_vertices` gives, see [`rounded`]).
+    pub(super) fn build(
+        prims: &[Prim<R>],
+        bounded: &[PrimId],
+        f64_vertices: impl Fn(&Prim<R>) -> Option<[[f64; 3]; 3]> + Sync,
+    ) -> Self {
         let options = BuildOptions::default();
         let shape = |i: &PrimId| &prims[*i as usize].shape;
         match R::BVH_SCALAR {
@@ -108,8 +133,8 @@ impl<R: Real> SceneBvh<R> {
                     .collect();
                 SceneBvh::Native(Bvh::build(&boxes, &options))
             }
-            BvhScalar::F32 => SceneBvh::F32(rounded(prims, bounded, &options)),
-            BvhScalar::F64 => SceneBvh::F64(rounded(prims, bounded, &options)),
+            BvhScalar::F32 => SceneBvh::F32(rounded(prims, bounded, &f64_vertices, &options)),
+            BvhScalar::F64 => SceneBvh::F64(rounded(prims, bounded, &f64_vertices, &options)),
         }
     }
 

@@ -266,7 +266,21 @@ impl<R: Real> Scene<R> {
         }
         let (bounded, unbounded): (Vec<PrimId>, Vec<PrimId>) = (0..prims.len() as PrimId)
             .partition(|&i| !matches!(prims[i as usize].shape, Shape::Plane(_)));
-        let bvh = SceneBvh::build(&prims, &bounded);
+        // A triangle's f64 vertices from the description, when they are its vertices in R
+        // exactly (`Real::EXACT_F64_PRODUCTS`): its BVH box is rounded from them (see
+        // `SceneBvh::build`).
+        let f64_vertices = |p: &Prim<R>| -> Option<[[f64; 3]; 3]> {
+            if !R::EXACT_F64_PRODUCTS {
+                return None;
+            }
+            match (&p.shape, &spec.shapes[p.shape_index as usize].geometry) {
+                (Shape::Triangle(_), Geometry::Triangles(tris)) => {
+                    Some(tris[p.prim_index as usize])
+                }
+                _ => None,
+            }
+        };
+        let bvh = SceneBvh::build(&prims, &bounded, f64_vertices);
         let lights = build_lights::<R>(spec);
         let area_lights: Vec<usize> = (0..lights.len())
             .filter(|&i| matches!(lights[i], Light::Area(_)))
