@@ -182,6 +182,72 @@ const MODES: [BoxTest; 4] = [
     BoxTest::ExitMarginOnly,
 ];
 
+/// The traversal's stack of pending nodes: at most one sibling per level and the depth is at
+/// most [`MAX_DEPTH`], so a fixed array, each entry a node and the distance at which the ray
+/// enters its box (a pending node is skipped once a closer hit is known).
+///
+/// The entries are left uninitialised when a ray starts: only a push writes one. Why: setting
+/// the 64 distances to `None` per ray (as the stack did, with `Option<R>` entries) was 512 bytes
+/// of stores for every `f32` ray before its first node load, and a store per pop; without them
+/// `examples/peer_rays.rs` (10k triangles, 256² rays, one pass, build included) runs 2.1 % fewer
+/// instructions (cachegrind: 357.7 → 350.1 M). An MPFR distance left on the stack when a query
+/// stops early is dropped with the stack.
+struct Pending<R> {
+    link: [MaybeUninit<Link>; MAX_DEPTH],
+    t: [MaybeUninit<R>; MAX_DEPTH],
+    /// Entries `0..len` are written and not yet popped.
+    len: usize,
+}
+
+impl<R> Pending<R> {
+    /// The empty stack (nothing written).
+    #[inline(always)]
+    fn new() -> Self {
+        Pending {
+            link: [MaybeUninit::uninit(); MAX_DEPTH],
+            t: [const { MaybeUninit::uninit() }; MAX_DEPTH],
+            len: 0,
+        }
+    }
+
+    /// Pushes `link`, entered at `t`.
+    ///
+    /// # Panics
+    /// Beyond [`MAX_DEPTH`] entries (the build never nests deeper).
+    #[inline(always)]
+    fn push(&mut self, link: Link, t: R) {
+        self.link[self.len] = MaybeUninit::new(link);
+        self.t[self.len].write(t);
+        self.len += 1;
+    }
+
+    /// The top entry, removed; `None` when empty.
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(Link, R)> {
+        self.len = self.len.checked_sub(1)?;
+        // SAFETY: entry `len` (below the old length) was written by the push that raised the
+        // length past it, and is read once: the length now excludes it.
+        unsafe {
+            Some((
+                self.link[self.len].assume_init(),
+                self.t[self.len].assume_init_read(),
+            ))
+        }
+    }
+}
+
+impl<R> Drop for Pending<R> {
+    /// Drops the distances still on the stack (an MPFR value owns memory; a float needs nothing).
+    fn drop(&mut self) {
+        if std::mem::needs_drop::<R>() {
+            for t in &mut self.t[..self.len] {
+                // SAFETY: entries `0..len` are written and not popped; each is dropped once.
+                unsafe { t.assume_init_drop() };
+            }
+        }
+    }
+}
+
 /// What the leaf visitor tells the traversal after one primitive test.
 enum Step<R> {
     /// No (closer) hit.
@@ -487,13 +553,8 @@ impl<R: Real> Bvh<R> {
         if ctx.enter::<SLACK>(&root.bounds, &t_lo, &t_hi).is_none() {
             return;
         }
-        // Fixed stack: at most one pending sibling per level, and the depth is ≤ MAX_DEPTH. The
-        // entry distance is kept so a pending node is skipped once a closer hit is known.
-        // The links uninitialised: the stack is below every ray, and zeroing it (with the entry
-        // distances, 1 KiB for f32) was measured to cost a `memset` call a ray.
-        let mut stack_link = [MaybeUninit::<Link>::uninit(); MAX_DEPTH];
-        let mut stack_t: [Option<R>; MAX_DEPTH] = [const { None }; MAX_DEPTH];
-        let mut sp = 0usize;
+        // The pending siblings, nearest on top ([`Pending`]).
+        let mut stack = Pending::<R>::new();
         // The node being visited, whose box the ray has met.
         let mut link = root.link;
         loop {
@@ -524,9 +585,7 @@ impl<R: Real> Bvh<R> {
                         } else {
                             (n.links[0], n.links[1], tb)
                         };
-                        stack_link[sp] = MaybeUninit::new(far);
-                        stack_t[sp] = Some(t_far_child);
-                        sp += 1;
+                        stack.push(far, t_far_child);
                         link = near;
                         continue;
                     }
@@ -543,17 +602,12 @@ impl<R: Real> Bvh<R> {
             }
             // Pop the nearest pending node that still starts before the closest hit.
             loop {
-                if sp == 0 {
+                let Some((pending, t_enter)) = stack.pop() else {
                     return;
-                }
-                sp -= 1;
-                if let Some(t_enter) = stack_t[sp].take() {
-                    if t_enter <= t_hi {
-                        // SAFETY: entries below the stack pointer were written by the push
-                        // that raised it past them (the entry distance is `Some` only then).
-                        link = unsafe { stack_link[sp].assume_init() };
-                        break;
-                    }
+                };
+                if t_enter <= t_hi {
+                    link = pending;
+                    break;
                 }
             }
         }
