@@ -24,6 +24,18 @@ impl Counters {
     fn add(c: &AtomicU64, n: u64) {
         c.fetch_add(n, Ordering::Relaxed);
     }
+    /// Adds every count of `other` (a tile's own counters) to these.
+    pub fn absorb(&self, other: &Counters) {
+        for (mine, theirs) in [
+            (&self.primary, &other.primary),
+            (&self.secondary, &other.secondary),
+            (&self.shadow, &other.shadow),
+            (&self.shadow_self_hits, &other.shadow_self_hits),
+            (&self.secondary_self_hits, &other.secondary_self_hits),
+        ] {
+            Self::add(mine, theirs.load(Ordering::Relaxed));
+        }
+    }
     /// Counts a camera ray.
     pub fn primary(&self) {
         Self::add(&self.primary, 1);

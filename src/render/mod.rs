@@ -104,12 +104,17 @@ fn run<R: Real, I: Integrator<R>>(
             let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
             let mut px = vec![0f64; ((x1 - x0) * (y1 - y0)) as usize * names.len()];
             let mut cells = px.chunks_exact_mut(names.len());
+            // The tile counts into its own counters, added to the render's once at its end: the
+            // render's are shared by the threads, and an atomic add per ray on that one cache
+            // line made the cores take it from each other on every ray.
+            let tile_counters = Counters::default();
             for y in y0..y1 {
                 for x in x0..x1 {
                     let out = cells.next().expect("one cell per pixel of the tile");
-                    integ.pixel(scene, x, y, &counters, out);
+                    integ.pixel(scene, x, y, &tile_counters, out);
                 }
             }
+            counters.absorb(&tile_counters);
             bar.inc(1);
             ((x0, y0), px)
         })
