@@ -106,7 +106,8 @@ fn run<R: Real, I: Integrator<R>>(
             let mut cells = px.chunks_exact_mut(names.len());
             // The tile counts into its own counters, added to the render's once at its end: the
             // render's are shared by the threads, and an atomic add per ray on that one cache
-            // line made the cores take it from each other on every ray.
+            // line makes the cores pass the line between them on every ray (not measurable on
+            // the 2-vCPU machine of the notes; a known limit with more cores).
             let tile_counters = Counters::default();
             for y in y0..y1 {
                 for x in x0..x1 {
