@@ -22,7 +22,9 @@ Sections (the schema the report reads):
                 with RTC_SCENE_FLAG_NONE (`robust=False`) and on one with
                 RTC_SCENE_FLAG_ROBUST (`robust=True`; NB: `EmbreeScene()`'s default in embreex 4.x
                 is robust=True). One thread each (embreex's loop is single-threaded), best of
-                --repeats, the scene committed (BVH built) by a one-ray cast beforehand; wall
+                --repeats, the scene committed (BVH built) by a one-ray cast beforehand; each
+                repeat also runs peer_rays once more (raycheck's best pass of all its runs is
+                kept), so the machine's speed changes touch both sides alike; wall
                 clock, or with --clock cpu the tracing thread's CPU time (both on stderr).
                 Hit masks are compared with raycheck's (stderr).
   embree_leaks  the rays of tests/watertight.rs's leak table (`examples/export_watertight.rs`:
@@ -162,14 +164,25 @@ def embree_rays(run: Runner, sizes: list[int], res: int, repeats: int, clock: st
         best = {m: float("inf") for m in scenes}
         best_cpu = dict(best)
         result = {}
-        # Step: interleave the two modes so a change of load affects both alike. Wall clock and
-        # this thread's CPU clock (embreex's loop runs in the calling thread).
+        # Step: interleave the two modes and one more raycheck pass per repeat, so that a change
+        # of the machine's speed affects all three alike (measured here: the same raycheck
+        # binary ran at about 180 or about 285 ns a ray from one minute to the next, and a
+        # ratio of passes made minutes apart moved with it). Wall clock and this thread's CPU
+        # clock (embreex's loop runs in the calling thread); raycheck's best pass of all its
+        # runs is kept.
+        rc_runs = [rc]
         for _ in range(repeats):
             for mode, (es, _) in scenes.items():
                 t0, c0 = time.perf_counter(), time.thread_time()
                 result[mode] = es.run(o, d, output=1)
                 best_cpu[mode] = min(best_cpu[mode], time.thread_time() - c0)
                 best[mode] = min(best[mode], time.perf_counter() - t0)
+            again = run.run(example("peer_rays", ["--triangles", n, "--res", res, "--repeats", 1,
+                                                  "--out", tmp / f"peer_rays_{n}_again.npz"]))
+            rc_runs.append(last_json_line(again.stdout))
+        rc = dict(rc, trace_s=min(r["trace_s"] for r in rc_runs))
+        if all(r.get("trace_cpu_s") for r in rc_runs):
+            rc["trace_cpu_s"] = min(r["trace_cpu_s"] for r in rc_runs)
         rays = len(o)
         rc_hit = a["hit"].astype(bool)
         for mode in scenes:
