@@ -29,6 +29,7 @@ per_precision!(
     tightened_boxes_are_caught_losing_hits,
     flat_boxes_axis_aligned_triangles,
     identical_boxes,
+    ties_go_to_the_lower_index,
     single_primitive,
     empty_bvh_never_calls_the_test,
     invalid_queries_miss,
@@ -155,9 +156,12 @@ fn bvh_closest<R: Real>(
 ) -> Option<(u32, Hit<R>)> {
     let mut last = t_max.clone();
     bvh.closest_hit(ray, t_min, t_max, |p, t_cur| {
-        // The interval only ever shrinks.
-        assert!(*t_cur <= last, "t_cur grew: {t_cur:?} > {last:?}");
-        last = t_cur.clone();
+        // The interval only ever shrinks, up to the one value above its end that a primitive of
+        // a lower index than the best so far is asked with (ties go to the lower index).
+        assert!(*t_cur <= last.next_up(), "t_cur grew: {t_cur:?} > {last:?}");
+        if *t_cur < last {
+            last = t_cur.clone();
+        }
         prims[p as usize]
             .hit(ray, t_min, t_cur)
             .map(|h| (h.t.clone(), h))
@@ -187,7 +191,13 @@ fn check_query<R: Real>(
         (None, None) => {}
         (Some((t, who)), Some((p, tm))) => {
             assert_eq!(t, tm, "closest t differs: {}", ctx());
-            assert!(who.contains(p), "prim {p} not an argmin {who:?}: {}", ctx());
+            // Ties go to the lower index, whatever the order (`who` is ascending).
+            assert_eq!(
+                *p,
+                who[0],
+                "prim {p} not the least argmin of {who:?}: {}",
+                ctx()
+            );
         }
         _ => panic!(
             "hit/miss differs: brute {brute:?} vs bvh {mine:?}: {}",
@@ -761,7 +771,70 @@ fn identical_boxes<R: Real>() {
     // Many identical hits at one t: the closest-hit tests stop shrinking (equal t is not closer),
     // and exactly one primitive is returned.
     let (p, h) = bvh_closest(&bvh, &prims, &hit, &R::zero(), &R::infinity()).unwrap();
-    assert!((p as usize) < 100 && h.t == R::one());
+    assert!(p == 0 && h.t == R::one(), "prim {p} at {:?}", h.t);
+}
+
+/// Copies of one triangle, each copy's box larger the higher its index, one per leaf: the
+/// traversal meets the higher indices first (their boxes start earlier along the ray), and every
+/// copy reports the same `t`. The closest hit is still copy 0, in both call styles: ties go to
+/// the lower index whatever the visiting order. (The rule it replaced, "the first tested wins",
+/// answers with a higher copy here.)
+fn ties_go_to_the_lower_index<R: Real>() {
+    let tri = Triangle::new(
+        Vec3::<R>::from_f64([0.0, 0.0, 0.0]),
+        Vec3::from_f64([1.0, 0.0, 0.0]),
+        Vec3::from_f64([0.0, 1.0, 0.0]),
+    )
+    .unwrap();
+    let copies = 9;
+    let prims: Vec<Prim<R>> = (0..copies).map(|_| Prim::Tri(tri.clone())).collect();
+    let tight = triangle_bounds(&tri);
+    let bounds: Vec<Aabb<R>> = (0..copies)
+        .map(|i| {
+            let grow = Vec3::<R>::from_f64([0.125 * i as f64; 3]);
+            Aabb {
+                min: &tight.min - &grow,
+                max: &tight.max + &grow,
+            }
+        })
+        .collect();
+    let options = BuildOptions {
+        max_leaf_size: 1,
+        ..BuildOptions::default()
+    };
+    let bvh = Bvh::build(&bounds, &options);
+    bvh.validate(&bounds).expect("BVH invariants");
+    for (o, d) in [
+        ([0.25, 0.25, 1.0], [0.0, 0.0, -1.0]),
+        ([0.1, 0.2, -3.0], [0.05, 0.1, 1.0]),
+        ([2.0, 2.0, 2.0], [-1.5, -1.6, -2.0]),
+    ] {
+        let ray = Ray::from_f64(o, d);
+        let (t_min, t_max) = (R::zero(), R::infinity());
+        // Which copy the traversal tests first (the weak rule's answer).
+        let mut order = Vec::new();
+        bvh.visit_candidates(&ray, &t_min, &t_max, |p, _| {
+            order.push(p);
+            None
+        });
+        // The case is one where order matters: the traversal meets a higher copy first.
+        assert_ne!(
+            order[0], 0,
+            "copy 0 tested first for {ray:?}: the case proves nothing"
+        );
+        let (p, h) = bvh_closest(&bvh, &prims, &ray, &t_min, &t_max).expect("a hit");
+        assert_eq!(
+            p, 0,
+            "renderer-style closest is copy {p} (order {order:?}) for {ray:?}"
+        );
+        let (q, tq) = bvh_closest_order_free(&bvh, &prims, BoxTest::Robust, &ray, &t_min, &t_max)
+            .expect("a hit");
+        assert_eq!(
+            q, 0,
+            "order-free closest is copy {q} (order {order:?}) for {ray:?}"
+        );
+        assert!(h.t == tq);
+    }
 }
 
 /// One primitive: the BVH is one leaf and answers as the primitive does.

@@ -402,3 +402,73 @@ fn degenerate_from_f64_agrees_with_triangle_new_in_mp() {
     // Both answers are given many times (the shortcut is exercised, not always declining).
     assert!(decided[0] > 2_000 && decided[1] > 2_000, "{decided:?}");
 }
+
+/// Twelve coplanar right triangles in the plane z = 0, legs 2¹¹, 2¹⁰, …, 1 along the axes from
+/// the origin, in that order in the file: their normals' lengths are powers of two, so all report
+/// exactly the same `t` for the rays below (checked). The closest hit must be the first in the
+/// file whatever the BVH visits first, in every precision's query (the native BVH of `f32`/`f64`,
+/// the rounded one of MPFR). The BVH puts the small triangles (low box centroids) in its first
+/// subtrees and, every entry being equal, tests them first: under the rule before ("the first
+/// tested wins") the answer was one of the last in the file.
+#[test]
+fn ties_between_coplanar_triangles_go_to_the_first_in_file() {
+    use raycheck::geometry::Ray;
+    use raycheck::real::{Mp, Real};
+    use raycheck::scene::{IntersectConfig, Scene};
+    use raycheck::shapes::Formulation;
+
+    fn check<R: Real>(loaded: &raycheck::scene::LoadedScene) {
+        let config = IntersectConfig::default();
+        let scene = Scene::<R>::build(loaded, config);
+        let method = Formulation::Triangle(config.triangle);
+        let mut decided = 0;
+        for i in 0..64 {
+            let (x, y) = (
+                0.05 + 0.0125 * f64::from(i % 8),
+                0.05 + 0.0125 * f64::from(i / 8),
+            );
+            let d = [
+                0.0625 * f64::from(1 + i % 3),
+                0.03125 * f64::from(i % 5),
+                -1.0,
+            ];
+            let ray = Ray::<R>::from_f64([x, y, 1.0], d);
+            let (t_min, t_max) = (R::zero(), R::infinity());
+            let alone: Vec<R> = scene
+                .prims
+                .iter()
+                .map(|p| {
+                    let h = p.shape.intersect(method, &ray, &t_min, &t_max);
+                    h.unwrap_or_else(|| panic!("[{}] ray {i} misses a triangle", R::NAME))
+                        .t
+                })
+                .collect();
+            if alone.iter().any(|t| *t != alone[0]) {
+                continue;
+            }
+            decided += 1;
+            let h = scene.closest(&ray, &t_min, &t_max, None).expect("a hit");
+            assert_eq!(
+                h.prim,
+                0,
+                "[{}] ray {i}: the tie went to a later triangle",
+                R::NAME
+            );
+        }
+        assert!(decided >= 32, "[{}] only {decided} rays tie", R::NAME);
+    }
+
+    let shapes: String = (0..12)
+        .map(|k| {
+            let leg = f64::from(1u32 << (11 - k));
+            format!(
+                "[[shapes]]\ntype = \"triangle\"\nvertices = [[0.0, 0.0, 0.0], [{leg:.1}, 0.0, 0.0], [0.0, {leg:.1}, 0.0]]\nmaterial = \"white\"\n"
+            )
+        })
+        .collect();
+    let loaded = parse(&with_camera(&shapes)).expect("scene");
+    check::<f32>(&loaded);
+    check::<f64>(&loaded);
+    check::<Mp<53>>(&loaded);
+    check::<Mp<256>>(&loaded);
+}

@@ -405,12 +405,26 @@ impl<R: Real> Bvh<R> {
         t_max: &R,
         mut test: impl FnMut(u32, &R) -> Option<(R, H)>,
     ) -> Option<(u32, H)> {
-        let mut best = None;
+        let mut best: Option<(u32, H)> = None;
+        // The best hit's index; 0 while there is none (no index is below it, so nothing is
+        // asked to tie with the query's own end).
+        let mut best_prim = 0;
         self.traverse(boxes, counters, ray, t_min, t_max, |prim, t_cur| {
-            match test(prim, t_cur) {
-                // Accept only a t strictly inside the current interval (the contract's guard).
-                Some((t, hit)) if t > *t_min && t < *t_cur => {
+            // Ties go to the lower index, whatever the visiting order: a primitive below the
+            // best so far is asked for hits up to and including t_cur (the open interval up to
+            // the next value above it), one above only for hits before t_cur.
+            let lower = prim < best_prim;
+            let t_far = if lower {
+                t_cur.next_up()
+            } else {
+                t_cur.clone()
+            };
+            match test(prim, &t_far) {
+                // Accept only a t strictly inside the current interval, or equal to its end for
+                // a lower index (the contract's guard).
+                Some((t, hit)) if t > *t_min && (t < *t_cur || (lower && t == *t_cur)) => {
                     best = Some((prim, hit));
+                    best_prim = prim;
                     Step::Closer(t)
                 }
                 _ => Step::Miss,

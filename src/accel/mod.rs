@@ -27,8 +27,8 @@
 //! for `f32`/`f64`: their clones are copies). At each interior node both children's boxes are
 //! tested and the one with the smaller entry distance is visited first (front to back); the other
 //! is pushed with its entry distance and skipped on pop if a closer hit was found meanwhile (on
-//! equal entries the first child is visited first; the visiting order decides ties between equal
-//! `t`, so it is part of the results).
+//! equal entries the first child is visited first). The visiting order is not part of the
+//! results: a tie between equal `t` goes to the lower primitive index (the callback contract).
 //!
 //! An interior node holds both children's boxes, by column (per axis `[min₀, min₁, max₀, max₁]`;
 //! an `f32` node is one 64-byte cache line), so one node fetch serves both tests. For `f32` and
@@ -76,8 +76,12 @@
 //!   hit in the open interval `(t_min, t_cur)` as `Some((t, hit))`, or `None`. A returned `t` not
 //!   strictly inside `(t_min, t_cur)` is ignored (so a sloppy test cannot make the answer depend on
 //!   the visiting order). The answer is the primitive with the least `t` and its `hit`; among
-//!   primitives reporting exactly the same least `t`, the one tested first wins (unspecified
-//!   which, since the order is the traversal's).
+//!   primitives reporting exactly the same least `t`, the one of the lowest index wins, whatever
+//!   the order in which they were tested: a primitive of a lower index than the best so far is
+//!   called with the next value above `t_cur` instead (its hits up to and including `t_cur`),
+//!   and a `t` equal to `t_cur` is taken from it. So the answer does not depend on the tree's
+//!   shape, and the same scene gives the same bits from any BVH (the renderer's non-certified
+//!   MPFR query, `Scene::closest`, applies the same rule).
 //! * [`Bvh::any_hit`]`(ray, t_min, t_max, test)` calls `test(prim, t_max)`, which returns whether
 //!   the primitive has a hit in `(t_min, t_max)`; the traversal stops at the first `true` and
 //!   returns that primitive (shadow rays: any occluder will do). Candidates are still visited
