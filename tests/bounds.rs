@@ -412,6 +412,47 @@ fn interval_product_of_two_values_is_the_point_product<R: Real>() {
     );
 }
 
+/// `Interval::quotient_hi(a, b)`, the upper end of `a / b` that the plane and disc hit bounds use
+/// (a residual's absolute value over a squared length), is `(a / b).hi` bit for bit: dividends of
+/// the random mix, their absolute values (the usual case, `[0, x]` and `[x, y]`, `x > 0`) and
+/// edge intervals, over random, edge and positive divisors. The weak variant, the largest
+/// quotient not stepped up, differs (so the comparison can fail).
+fn interval_quotient_hi_is_the_quotients_upper_end<R: Real>() {
+    let mut rng = st::rng(st::name_seed("interval_quotient_hi"));
+    let trials = st::scaled(if is_mpfr::<R>() { 20_000 } else { 100_000 });
+    let (mut weak_differs, mut usual) = (0u64, 0u64);
+    for i in 0..trials {
+        let a = match i % 3 {
+            0 => interval::<R>(&mut rng).abs(),
+            1 => interval::<R>(&mut rng),
+            _ => edge_interval::<R>(&mut rng),
+        };
+        let b = match i % 4 {
+            0 | 1 => interval::<R>(&mut rng).abs(),
+            2 => interval::<R>(&mut rng),
+            _ => edge_interval::<R>(&mut rng),
+        };
+        let got = a.quotient_hi(&b);
+        let want = (&a / &b).hi;
+        assert!(
+            same_bits(&got, &want),
+            "{}: quotient_hi({a:?}, {b:?}) = {got:?}, the division's upper end is {want:?}",
+            R::NAME
+        );
+        if a.lo >= R::zero() && a.hi.gt_zero() && b.lo.gt_zero() && b.hi.is_finite() {
+            usual += 1;
+            let plain = a.hi.clone() / &b.lo;
+            weak_differs += u64::from(!same_bits(&plain, &want));
+        }
+    }
+    assert!(usual * 10 > trials, "{}: only {usual} usual cases", R::NAME);
+    assert!(
+        weak_differs > 0,
+        "{}: the comparison never told the unstepped quotient apart",
+        R::NAME
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Hit-point error bounds
 // ---------------------------------------------------------------------------------------------
@@ -1659,6 +1700,7 @@ per_precision!(
     interval_division_underflow_from_a_numerator_containing_zero,
     interval_product_of_a_single_value_is_the_four_product_hull,
     interval_product_of_two_values_is_the_point_product,
+    interval_quotient_hi_is_the_quotients_upper_end,
     hit_point_bounds_contain_the_surface,
     zero_error_bound_is_reported,
     halved_hit_bound_is_reported,

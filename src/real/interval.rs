@@ -156,6 +156,29 @@ impl<R: Real> Interval<R> {
     pub fn scaled(k: &R, x: &Interval<R>) -> Self {
         product_hull([(k, &x.lo), (k, &x.hi)])
     }
+    /// The upper end of `self / o`, bit for bit `(self / o).hi`. For a dividend in `[0, ∞)` with
+    /// a positive upper end and a positive, finite divisor (a bound over a squared length, as
+    /// in `plane_residual_bound`), one quotient instead of four: the largest of the four is
+    /// `hi / o.lo` (rounding is monotone) and, being non-zero, it is stepped up by one value
+    /// whether or not another quotient underflowed, as the division does. Every other case
+    /// (NaN, zero or infinite ends, a largest quotient that underflowed to zero) is the
+    /// division's.
+    #[must_use]
+    #[inline]
+    pub fn quotient_hi(&self, o: &Self) -> R {
+        if self.lo >= R::zero()
+            && self.hi.gt_zero()
+            && self.hi.is_finite()
+            && o.lo.gt_zero()
+            && o.hi.is_finite()
+        {
+            let q = R::div_of(&self.hi, &o.lo);
+            if !q.is_zero() {
+                return q.into_up_one_rounding();
+            }
+        }
+        (self / o).hi
+    }
     /// The square, tighter than `self * self` when the interval straddles 0.
     #[must_use]
     #[inline(always)]

@@ -359,8 +359,9 @@ pub(crate) fn plane_residual_bound<R: Real>(
     let ni = interval_vec(n);
     let r = &interval_dot_of_points(p, n) - dist;
     let nn = &(&ni[0].sqr() + &ni[1].sqr()) + &ni[2].sqr();
-    let scale = &r.abs() / &nn;
-    let s = scale.hi;
+    // Only the quotient's upper end is used: `quotient_hi` is it, bit for bit, with one
+    // division instead of four in the usual case.
+    let s = r.abs().quotient_hi(&nn);
     let bound = |c: &R| (s.clone() * c.abs()).up_one_rounding();
     n.map(bound)
 }

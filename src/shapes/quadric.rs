@@ -301,11 +301,11 @@ impl<R: Real> Quadric<R> {
 
     /// The enclosure of the exact `f(s) = Q(o + s·d − origin)` at the point `s` of `R`.
     fn f_enclosure(&self, ray: &Ray<R>, s: &R) -> Interval<R> {
-        let si = Interval::point(s.clone());
+        // d·s by `Interval::product_of`: the point intervals' product bit for bit, one product
+        // instead of four (this runs twice per bracket step, up to six steps per root).
         let x: [Interval<R>; 3] = std::array::from_fn(|i| {
             let o = Interval::point(ray.o[i].clone());
-            let d = Interval::point(ray.d[i].clone());
-            &(&o + &(&d * &si)) - &Interval::point(self.origin[i].clone())
+            &(&o + &Interval::product_of(&ray.d[i], s)) - &Interval::point(self.origin[i].clone())
         });
         self.eval_interval(&x)
     }
@@ -522,10 +522,24 @@ impl<R: Real> Quadric<R> {
             // proof holds for the box reported; no outward rounding is needed.
             let e = g.map(|gi| lam.clone() * gi.abs());
             if e.is_finite() {
-                let fp = self.q_at_corner(p, &e, &up);
-                let fm = self.q_at_corner(p, &e, &down);
                 let pos = |i: &Interval<R>| i.lo.gt_zero();
                 let neg = |i: &Interval<R>| i.hi.lt_zero();
+                // The corner that can prove a sign change against Q(p) alone first: the one
+                // against g when Q(p) is proven positive, along g when negative. When it does,
+                // the other corner is not evaluated (one interval evaluation of Q saved);
+                // otherwise both are, and the decision is the four-way test below, so `e` is
+                // returned exactly when the four-way test on both corners holds.
+                let at_p_neg = neg(&at_p);
+                let first = self.q_at_corner(p, &e, if at_p_neg { &up } else { &down });
+                if (pos(&at_p) && neg(&first)) || (at_p_neg && pos(&first)) {
+                    return e;
+                }
+                let second = self.q_at_corner(p, &e, if at_p_neg { &down } else { &up });
+                let (fp, fm) = if at_p_neg {
+                    (first, second)
+                } else {
+                    (second, first)
+                };
                 let proven = (pos(&at_p) && neg(&fm))
                     || (neg(&at_p) && pos(&fp))
                     || (pos(&fp) && neg(&fm))
