@@ -769,7 +769,7 @@ fn identical_boxes<R: Real>() {
         "identical"
     ));
     // Many identical hits at one t: the closest-hit tests stop shrinking (equal t is not closer),
-    // and exactly one primitive is returned.
+    // and the lowest index is returned (ties go to it).
     let (p, h) = bvh_closest(&bvh, &prims, &hit, &R::zero(), &R::infinity()).unwrap();
     assert!(p == 0 && h.t == R::one(), "prim {p} at {:?}", h.t);
 }
