@@ -11,7 +11,9 @@
 # per render that fails; exits 1 if any does. Use it for every change meant to keep results, a
 # speed change above all (issue texts: "bit-identical, or re-blessed with a stated reason").
 # Build the binaries with plain `cargo build --release` (a `cargo test` build enables the test
-# kit and is another program).
+# kit and is another program). The path renders jitter their samples; the AOV renders sample
+# exact pixel centres, where rays meet shared edges exactly (cornell_box: the walls' edges), so
+# they are the ones that see a change in how ties between primitives are decided.
 set -eu
 cd "$(dirname "$0")/.."
 if [ $# -lt 2 ]; then
@@ -32,7 +34,7 @@ pairs=0
 for spec in "scenes/slide19.toml whitted" "scenes/mesh.toml aov" "scenes/cornell.toml whitted" \
     "reference/scenes/slide19_path.toml path" "reference/scenes/cornell_box.toml path" \
     "reference/scenes/glass.toml path" "reference/scenes/quadric.toml aov" \
-    "reference/scenes/quadric.toml direct"; do
+    "reference/scenes/quadric.toml direct" "reference/scenes/cornell_box.toml aov"; do
     scene=${spec% *}
     integrator=${spec#* }
     for p in "$@"; do

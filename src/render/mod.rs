@@ -107,7 +107,7 @@ fn run<R: Real, I: Integrator<R>>(
             // The tile counts into its own counters, added to the render's once at its end: the
             // render's are shared by the threads, and an atomic add per ray on that one cache
             // line makes the cores pass the line between them on every ray (not measurable on
-            // the 2-vCPU machine of the notes; a known limit with more cores).
+            // the 2-vCPU machine of commit 019c6a3's message; a known limit with more cores).
             let tile_counters = Counters::default();
             for y in y0..y1 {
                 for x in x0..x1 {
