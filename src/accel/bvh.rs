@@ -248,6 +248,44 @@ impl<R> Drop for Pending<R> {
     }
 }
 
+/// The closest-hit rule of every non-certified closest-hit query ([`Bvh::closest_hit`] and the
+/// scene's query over a rounded BVH): the least `t` wins, and of equal ones the lowest primitive
+/// index, whatever the visiting order. A primitive below the best so far is asked for hits up to
+/// and including `t_cur` (the open interval up to the next value above it), one above only for
+/// hits before `t_cur`.
+#[derive(Default)]
+pub(crate) struct LowerIndexTies {
+    /// The best hit's index; 0 while there is none (no index is below it, so nothing is asked to
+    /// tie with the query's own end).
+    best: u32,
+}
+
+impl LowerIndexTies {
+    /// The far end of the interval to ask primitive `prim` for hits in.
+    #[inline(always)]
+    pub(crate) fn far<R: Real>(&self, prim: u32, t_cur: &R) -> R {
+        if prim < self.best {
+            t_cur.next_up()
+        } else {
+            t_cur.clone()
+        }
+    }
+
+    /// Whether `prim`'s hit at `t` (asked for with [`LowerIndexTies::far`]) becomes the best:
+    /// `t` strictly inside `(t_min, t_cur)`, or equal to `t_cur` for a lower index (the BVH
+    /// contract's guard: a sloppy test cannot make the answer depend on the visiting order).
+    /// Records `prim` when it does.
+    #[inline(always)]
+    pub(crate) fn take<R: Real>(&mut self, prim: u32, t: &R, t_min: &R, t_cur: &R) -> bool {
+        let lower = prim < self.best;
+        let taken = t > t_min && (t < t_cur || (lower && t == t_cur));
+        if taken {
+            self.best = prim;
+        }
+        taken
+    }
+}
+
 /// What the leaf visitor tells the traversal after one primitive test.
 enum Step<R> {
     /// No (closer) hit.
@@ -406,25 +444,12 @@ impl<R: Real> Bvh<R> {
         mut test: impl FnMut(u32, &R) -> Option<(R, H)>,
     ) -> Option<(u32, H)> {
         let mut best: Option<(u32, H)> = None;
-        // The best hit's index; 0 while there is none (no index is below it, so nothing is
-        // asked to tie with the query's own end).
-        let mut best_prim = 0;
+        let mut ties = LowerIndexTies::default();
         self.traverse(boxes, counters, ray, t_min, t_max, |prim, t_cur| {
-            // Ties go to the lower index, whatever the visiting order: a primitive below the
-            // best so far is asked for hits up to and including t_cur (the open interval up to
-            // the next value above it), one above only for hits before t_cur.
-            let lower = prim < best_prim;
-            let t_far = if lower {
-                t_cur.next_up()
-            } else {
-                t_cur.clone()
-            };
-            match test(prim, &t_far) {
-                // Accept only a t strictly inside the current interval, or equal to its end for
-                // a lower index (the contract's guard).
-                Some((t, hit)) if t > *t_min && (t < *t_cur || (lower && t == *t_cur)) => {
+            let found = test(prim, &ties.far(prim, t_cur));
+            match found {
+                Some((t, hit)) if ties.take(prim, &t, t_min, t_cur) => {
                     best = Some((prim, hit));
-                    best_prim = prim;
                     Step::Closer(t)
                 }
                 _ => Step::Miss,

@@ -114,5 +114,6 @@ mod slab;
 
 pub use crate::mesh::IndexedMesh;
 pub use bounds::{sphere_bounds, triangle_bounds};
+pub(crate) use bvh::LowerIndexTies;
 pub use bvh::{BoxTest, BuildOptions, Bvh, BvhStats, TraversalCounters, MAX_DEPTH};
 pub use rounded::{rounded_outward, BvhFloat, RoundedRay};

@@ -17,6 +17,7 @@ use crate::shapes::{
 use super::accel::SceneBvh;
 use super::light::build_lights;
 use super::{AreaLight, Camera, Geometry, Light, LoadedScene, Material, WhittedDefects};
+use crate::accel::LowerIndexTies;
 
 /// Index of a primitive in [`Scene::prims`].
 pub type PrimId = u32;
@@ -421,28 +422,18 @@ impl<R: Real> Scene<R> {
             return best;
         }
         let start = t_best.clone();
-        // The BVH index of the best hit found in the BVH: ties go to the lower index, as in
-        // [`Bvh::closest_hit`].
-        let mut best_index: Option<u32> = None;
+        // Ties go to the lower BVH index, as in [`Bvh::closest_hit`].
+        let mut ties = LowerIndexTies::default();
         self.bvh.visit(ray, t_min, &start, |i| {
             let p = self.bounded[i as usize];
             if Some(p) == skip {
                 return None;
             }
-            let lower = best_index.is_some_and(|b| i < b);
-            let h = if lower {
-                self.intersect_prim(p, ray, t_min, &t_best.next_up())?
-            } else {
-                self.intersect_prim(p, ray, t_min, &t_best)?
-            };
-            // Accept only a t strictly inside the current interval, or equal to its end for a
-            // lower index (the BVH contract's guard: a sloppy test cannot make the answer
-            // depend on the visiting order).
-            if !(h.t > *t_min && (h.t < t_best || (lower && h.t == t_best))) {
+            let h = self.intersect_prim(p, ray, t_min, &ties.far(i, &t_best))?;
+            if !ties.take(i, &h.t, t_min, &t_best) {
                 return None;
             }
             t_best = h.t.clone();
-            best_index = Some(i);
             best = Some(SceneHit { hit: h, prim: p });
             Some(t_best.clone())
         });
