@@ -239,6 +239,16 @@ fn check_query<R: Real>(
     brute.is_some()
 }
 
+/// The triangle (0,0,0), (1,0,0), (0,1,0) in the plane z = 0.
+fn unit_triangle<R: Real>() -> Triangle<R> {
+    Triangle::new(
+        Vec3::<R>::from_f64([0.0, 0.0, 0.0]),
+        Vec3::from_f64([1.0, 0.0, 0.0]),
+        Vec3::from_f64([0.0, 1.0, 0.0]),
+    )
+    .expect("a non-degenerate triangle")
+}
+
 /// A random triangle of size ~`size` near `center` (non-degenerate in `R`).
 fn random_triangle<R: Real>(rng: &mut SmallRng, center: [f64; 3], size: f64) -> Triangle<R> {
     loop {
@@ -738,12 +748,7 @@ fn flat_boxes_axis_aligned_triangles<R: Real>() {
 /// All boxes identical (all centroids equal): the build splits lists in the middle, and the
 /// queries still equal brute force.
 fn identical_boxes<R: Real>() {
-    let tri = Triangle::new(
-        Vec3::<R>::from_f64([0.0, 0.0, 0.0]),
-        Vec3::from_f64([1.0, 0.0, 0.0]),
-        Vec3::from_f64([0.0, 1.0, 0.0]),
-    )
-    .unwrap();
+    let tri = unit_triangle::<R>();
     let prims: Vec<Prim<R>> = (0..100).map(|_| Prim::Tri(tri.clone())).collect();
     let bvh = build(&prims, 4);
     let s = bvh.stats();
@@ -780,12 +785,7 @@ fn identical_boxes<R: Real>() {
 /// the lower index whatever the visiting order. (The rule it replaced, "the first tested wins",
 /// answers with a higher copy here.)
 fn ties_go_to_the_lower_index<R: Real>() {
-    let tri = Triangle::new(
-        Vec3::<R>::from_f64([0.0, 0.0, 0.0]),
-        Vec3::from_f64([1.0, 0.0, 0.0]),
-        Vec3::from_f64([0.0, 1.0, 0.0]),
-    )
-    .unwrap();
+    let tri = unit_triangle::<R>();
     let copies = 9;
     let prims: Vec<Prim<R>> = (0..copies).map(|_| Prim::Tri(tri.clone())).collect();
     let tight = triangle_bounds(&tri);
