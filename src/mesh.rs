@@ -298,9 +298,7 @@ impl IndexedMesh {
         let v = self.vertices_in::<R>();
         self.triangles
             .iter()
-            .map(|t| Triangle {
-                v: t.map(|i| v[i as usize].clone()),
-            })
+            .map(|t| Triangle::from_vertices(t.map(|i| v[i as usize].clone())))
             .collect()
     }
 

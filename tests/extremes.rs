@@ -647,9 +647,7 @@ fn families<R: Real>(n: u64) -> Vec<Family> {
             std::array::from_fn(|j| c[j] + if j == (i + 1) % 3 { r } else { 0.0 }),
         ];
         big.push((
-            Shape::Triangle(Triangle {
-                v: v.map(Vec3::from_f64),
-            }),
+            Shape::Triangle(Triangle::from_vertices(v.map(Vec3::from_f64))),
             ray,
         ));
     }

@@ -9,7 +9,7 @@ mod support;
 
 use raycheck::geometry::Ray;
 use raycheck::real::{Mp, Precision, Real};
-use raycheck::shapes::{aabb::robust_far_scale, Formulation, Shape, ShapeKind};
+use raycheck::shapes::{aabb::robust_far_scale, Formulation, Shape, ShapeKind, Triangle};
 use support::{hit_bits, query};
 
 /// Queries per shape kind and distance.
@@ -70,6 +70,48 @@ fn mp24_reproduces_f32_bit_for_bit() {
 #[test]
 fn mp53_reproduces_f64_bit_for_bit() {
     sweep::<f64, Mp<53>>();
+}
+
+/// What a triangle keeps from its vertices ([`Real::Precomputed`]: the unit normal, the
+/// error-free normal of the accurate `t`) changes no bit of any hit: every triangle formulation
+/// on a triangle that keeps them and on the same triangle made without them, every field of the
+/// hit. (For the types that keep nothing both sides make them at the hit: the check holds
+/// trivially there and is run for the list's sake.)
+fn precomputed_normals_change_nothing<R: Real>() {
+    let mut hits = 0;
+    for distance in [1.0, 1e3, 1e5] {
+        for i in 0..QUERIES {
+            let (shape, ray) = query(ShapeKind::Triangle, distance, 11, i);
+            let Shape::Triangle(tri) = shape.cast::<R>() else {
+                unreachable!("a triangle query")
+            };
+            let bare = Triangle::without_precomputed(tri.v.clone());
+            let ray: Ray<R> = ray.cast();
+            for f in Formulation::ALL
+                .into_iter()
+                .filter(|f| f.kind() == ShapeKind::Triangle)
+            {
+                let (t_min, t_max) = (R::zero(), R::infinity());
+                let kept = Shape::Triangle(tri.clone()).intersect(f, &ray, &t_min, &t_max);
+                let made = Shape::Triangle(bare.clone()).intersect(f, &ray, &t_min, &t_max);
+                assert_eq!(
+                    kept.as_ref().map(hit_bits),
+                    made.as_ref().map(hit_bits),
+                    "{f} in {}: distance {distance}, query {i}\n kept: {kept:?}\n made: {made:?}",
+                    R::NAME
+                );
+                hits += usize::from(kept.is_some());
+            }
+        }
+    }
+    assert!(hits > QUERIES as usize, "too few hits: {hits}");
+}
+
+#[test]
+fn precomputed_normals_change_nothing_per_precision() {
+    for &p in Precision::ALL {
+        raycheck::with_real!(p, R => precomputed_normals_change_nothing::<R>());
+    }
 }
 
 /// The fallback of the watertight test maps alike: `f32 → f64` and `Mp<24> → Mp<53>`, `f64 →

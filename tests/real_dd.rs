@@ -188,6 +188,7 @@ impl<const K: u8> Real for Broken<K> {
     const MANTISSA_BITS: u32 = 106;
     const ROUNDING: Rounding = Dd::ROUNDING;
     type Wide = <Dd as Real>::Wide;
+    type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static> = raycheck::real::NotKept;
     fn lit(x: f64) -> Self {
         Broken(Dd::lit(x))
     }

@@ -30,6 +30,7 @@ impl Real for Adaptive {
     const CERTIFIED: bool = true;
     const BVH_SCALAR: BvhScalar = BvhScalar::Native;
     type Wide = f64;
+    type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static> = Option<T>;
 
     #[inline]
     fn lit(x: f64) -> Self {

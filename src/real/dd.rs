@@ -637,6 +637,7 @@ impl Real for DoubleDouble {
     const ROUNDING: Rounding = Rounding::Bounded(DD_BOUNDS);
     const COSTLY_OPS: bool = true;
     type Wide = Wider<DoubleDouble>;
+    type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static> = super::NotKept;
 
     #[inline]
     fn lit(x: f64) -> Self {

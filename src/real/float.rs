@@ -55,6 +55,7 @@ macro_rules! impl_real_for_ieee {
             const MANTISSA_BITS: u32 = <$t>::MANTISSA_DIGITS;
             const BVH_SCALAR: BvhScalar = BvhScalar::Native;
             type Wide = $wide;
+            type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static> = Option<T>;
 
             #[inline]
             fn lit(x: f64) -> Self {

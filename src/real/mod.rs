@@ -19,6 +19,7 @@ pub mod interval;
 pub mod mp;
 pub mod mp_alloc;
 pub mod precisions;
+pub mod precomputed;
 pub mod tracked;
 
 use std::fmt::{Debug, Display};
@@ -31,6 +32,7 @@ pub use dd::DoubleDouble;
 pub use interval::Interval;
 pub use mp::{Mp, Wider};
 pub use precisions::Precision;
+pub use precomputed::{NotKept, PrecomputedSlot};
 pub use tracked::Tracked;
 
 /// A real-number type the whole pipeline can run in.
@@ -128,6 +130,11 @@ pub trait Real:
     /// bits), `Mp<BITS> → Wider<Mp<BITS>>` with [`mp::wide_bits`] bits (`Mp<24>` → 53, `Mp<53>`
     /// → 113), so that `f32` and `Mp<24>` fall back alike, and `f64` and `Mp<53>`.
     type Wide: Real;
+
+    /// Where a primitive keeps a value of type `T` that it derives once from its own
+    /// ([`precomputed`]): [`Option`] for the hardware floats (kept, made at construction),
+    /// [`NotKept`] for software arithmetic (made where it is needed, by the same code).
+    type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static>: PrecomputedSlot<T>;
 
     /// `x` rounded to nearest (ties to even) in `Self`: the one way to write a constant.
     #[must_use]

@@ -571,6 +571,7 @@ impl<const BITS: u32> Real for Mp<BITS> {
     // wider than the 2^−2148 ... 2^2048 such products span.
     const EXACT_F64_PRODUCTS: bool = BITS >= 2 * f64::MANTISSA_DIGITS;
     type Wide = Wider<Self>;
+    type Precomputed<T: Clone + std::fmt::Debug + Send + Sync + 'static> = super::NotKept;
 
     mp_real_methods!(BITS, Mp, Wider::<Self>::BITS, Wider::wrap);
 }
@@ -580,6 +581,7 @@ impl<T: Real> Real for Wider<T> {
     const MANTISSA_BITS: u32 = Self::BITS;
     const COSTLY_OPS: bool = true;
     type Wide = Wider<Self>;
+    type Precomputed<V: Clone + std::fmt::Debug + Send + Sync + 'static> = super::NotKept;
 
     mp_real_methods!(Self::BITS, Self::wrap, Wider::<Self>::BITS, Wider::wrap);
 }

@@ -206,9 +206,11 @@ impl<R: Real> Scene<R> {
                     prims.par_extend(kept.par_iter().map(|&j| {
                         let t = &tris[j as usize];
                         Prim {
-                            shape: Shape::Triangle(Triangle {
-                                v: [v(t[0]), v(t[1]), v(t[2])],
-                            }),
+                            shape: Shape::Triangle(Triangle::from_vertices([
+                                v(t[0]),
+                                v(t[1]),
+                                v(t[2]),
+                            ])),
                             shape_index: si,
                             prim_index: j,
                         }

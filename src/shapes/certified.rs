@@ -699,9 +699,11 @@ pub fn static_answer<S: Real>(
 fn widen_shape<R: Real>(shape: &Shape<R>) -> Shape<R::Wide> {
     let w = |p: &Vec3<R>| p.map(R::to_wide);
     match shape {
-        Shape::Triangle(t) => Shape::Triangle(Triangle {
-            v: [w(&t.v[0]), w(&t.v[1]), w(&t.v[2])],
-        }),
+        Shape::Triangle(t) => Shape::Triangle(Triangle::without_precomputed([
+            w(&t.v[0]),
+            w(&t.v[1]),
+            w(&t.v[2]),
+        ])),
         Shape::Sphere(s) => Shape::Sphere(super::Sphere {
             center: w(&s.center),
             radius: s.radius.to_wide(),
@@ -952,7 +954,7 @@ fn make_hit<R: Real>(shape: &Shape<R>, ray: &Ray<R>, t: R) -> Option<Hit<R>> {
     let n = match shape {
         Shape::Triangle(tri) => {
             bary = Some(barycentrics(tri, &p));
-            unit_normal(&tri.unnormalised_normal())
+            tri.unit_normal()
         }
         Shape::Sphere(s) => {
             let local = &p - &s.center;

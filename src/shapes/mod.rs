@@ -454,9 +454,11 @@ impl<R: Real> Shape<R> {
                 normal: s.normal.cast(),
                 radius: cast_real(&s.radius),
             }),
-            Shape::Triangle(s) => Shape::Triangle(Triangle {
-                v: [s.v[0].cast(), s.v[1].cast(), s.v[2].cast()],
-            }),
+            Shape::Triangle(s) => Shape::Triangle(Triangle::from_vertices([
+                s.v[0].cast(),
+                s.v[1].cast(),
+                s.v[2].cast(),
+            ])),
             Shape::Quadric(s) => Shape::Quadric(Box::new(Quadric::from_parts(
                 std::array::from_fn(|i| cast_real(&s.coef[i])),
                 s.origin.cast(),

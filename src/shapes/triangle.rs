@@ -9,16 +9,38 @@
 //! error, not a defined answer).
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::Real;
+use crate::real::precomputed::Slot;
+use crate::real::{PrecomputedSlot, Real};
 
 use super::{in_range, Hit, ShapeError};
 use crate::real::{error_free, two_product, two_sum};
 
 /// A triangle with vertices `v[0], v[1], v[2]`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Triangle<R> {
-    /// The vertices, counter-clockwise seen from the side the normal points to.
+#[derive(Clone, Debug)]
+pub struct Triangle<R: Real> {
+    /// The vertices, counter-clockwise seen from the side the normal points to. Read them
+    /// freely; to move a triangle, build a new one ([`Triangle::from_vertices`]): the normals
+    /// it keeps are derived from them.
     pub v: [Vec3<R>; 3],
+    /// The normals every hit needs, made once from `v` when `R` keeps precomputed values
+    /// ([`Real::Precomputed`]); otherwise made at each hit by the same code.
+    normals: Slot<R, Normals<R>>,
+}
+
+/// Equal vertices (the normals are derived from them).
+impl<R: Real> PartialEq for Triangle<R> {
+    fn eq(&self, other: &Self) -> bool {
+        self.v == other.v
+    }
+}
+
+/// What a hit needs from the vertices alone: the unit normal it reports, and the error-free
+/// normal `hi + lo` of [`Triangle::supporting_plane_t`].
+#[derive(Clone, Debug)]
+struct Normals<R> {
+    unit: Vec3<R>,
+    hi: Vec3<R>,
+    lo: Vec3<R>,
 }
 
 // The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
@@ -53,12 +75,32 @@ impl<R: Real> Triangle<R> {
         if !(v0.is_finite() && v1.is_finite() && v2.is_finite()) {
             return Err(ShapeError::NotFinite { field: "vertices" });
         }
-        let t = Triangle { v: [v0, v1, v2] };
-        let n = t.unnormalised_normal();
+        let v = [v0, v1, v2];
+        let n = cross_of_edges(&v);
         if n.is_zero() || !n.is_finite() {
             return Err(ShapeError::Degenerate);
         }
-        Ok(t)
+        Ok(Self::from_vertices(v))
+    }
+
+    /// The triangle with vertices `v`, unchecked: a mesh keeps the triangles that rounding made
+    /// degenerate, so that it stays closed (intersectors report no hit for them), and a cast
+    /// keeps what it casts.
+    #[must_use]
+    pub fn from_vertices(v: [Vec3<R>; 3]) -> Self {
+        let normals = Slot::<R, Normals<R>>::filled(|| Normals::of(&v));
+        Triangle { v, normals }
+    }
+
+    /// [`Self::from_vertices`] keeping nothing: for a triangle built for one query and dropped
+    /// (the certified intersector's widened copy), which would make its normals for nothing,
+    /// and for the test that a kept normal changes no bit (`tests/genericity.rs`).
+    #[must_use]
+    pub fn without_precomputed(v: [Vec3<R>; 3]) -> Self {
+        Triangle {
+            v,
+            normals: Slot::<R, Normals<R>>::empty(),
+        }
     }
 
     /// Whether [`Triangle::new`] in `R` of the vertices `R::lit(v[k])` fails, decided in `f64`
@@ -117,7 +159,17 @@ impl<R: Real> Triangle<R> {
     /// `(v1 − v0) × (v2 − v0)` (FMA-accurate cross product).
     #[must_use]
     pub fn unnormalised_normal(&self) -> Vec3<R> {
-        (&self.v[1] - &self.v[0]).cross(&(&self.v[2] - &self.v[0]))
+        cross_of_edges(&self.v)
+    }
+
+    /// The unit normal a hit reports: [`Self::unnormalised_normal`] normalised
+    /// ([`super::unit_normal`]), kept or made now.
+    #[must_use]
+    pub fn unit_normal(&self) -> Vec3<R> {
+        match self.normals.get() {
+            Some(n) => n.unit.clone(),
+            None => super::unit_normal(&self.unnormalised_normal()),
+        }
     }
 
     /// The nearest hit in `(t_min, t_max)` with formulation `m`; `None` for invalid rays.
@@ -168,7 +220,7 @@ impl<R: Real> Triangle<R> {
             m.y.add_abs(&s1.y).add_abs(&s2.y) * &g7,
             m.z.add_abs(&s1.z).add_abs(&s2.z) * &g7,
         );
-        let n = super::unit_normal(&self.unnormalised_normal());
+        let n = self.unit_normal();
         Hit {
             t,
             p,
@@ -403,8 +455,8 @@ impl<R: Real> Triangle<R> {
         // products are carried as an unevaluated sum hi + lo, each part exact or with a second
         // order error (u²), and only the final sum and quotient round: the error is about
         // three ulps plus u²·(|vₖ − o|/height + 1/cos θ) ulps.
-        let [v0, v1, v2] = &self.v;
         if !error_free::<R>() {
+            let [v0, v1, v2] = &self.v;
             // Double-double: every residual below would be zero (`error_free`), so the
             // compensated form would be plain double-double arithmetic with zeros added; the
             // plain formula, in the type's own cross and dot products, is that arithmetic.
@@ -416,40 +468,23 @@ impl<R: Real> Triangle<R> {
             let t = n.dot(&(&self.v[vertex.min(2)] - &ray.o)) / den;
             return t.is_finite().then_some(t);
         }
-        // Edges as exact sums s + f (TwoSum per component).
-        let (s1, f1) = sub_exact(v1, v0);
-        let (s2, f2) = sub_exact(v2, v0);
-        // n = (s1 + f1) × (s2 + f2). Per component a·b − c·d of the rounded edges: both
-        // products exactly as p + r (TwoProduct), p1 − p2 exactly as h + l (TwoSum), so
-        // n = h + (l + r1 − r2) exactly; the edges' remainders add the first-order terms
-        // a·fb + fa·b − c·fd − fc·d (each about u·|n|; their own rounding is u²·|n|), and the
-        // product of two remainders (u²·|n|) is dropped.
-        // (The first-order sums a·fb + fa·b and c·fd + fc·d add their second product through
-        // one scratch value shared by the three components: `add_product_assign`, the same two
-        // roundings as the plain sum.)
-        let mut scratch = R::zero();
-        let mut component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
-            let (p1, r1) = two_product(a, b);
-            let (p2, r2) = two_product(c, d);
-            let (h, l) = two_sum(&p1, &-p2);
-            let mut first_ab = R::mul_of(a, fb);
-            first_ab.add_product_assign(fa, b, &mut scratch);
-            let mut first_cd = R::mul_of(c, fd);
-            first_cd.add_product_assign(fc, d, &mut scratch);
-            (h, l + (r1 - r2) + (first_ab - first_cd))
+        // The normal as the unevaluated sum n_hi + n_lo, kept or made now (`error_free_normal`).
+        let made;
+        let (n_hi, n_lo) = match self.normals.get() {
+            Some(n) => (&n.hi, &n.lo),
+            None => {
+                made = error_free_normal(&self.v);
+                (&made.0, &made.1)
+            }
         };
-        let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
-        let (ny, ly) = component(&s1.z, &s2.x, &s1.x, &s2.z, &f1.z, &f2.x, &f1.x, &f2.z);
-        let (nz, lz) = component(&s1.x, &s2.y, &s1.y, &s2.x, &f1.x, &f2.y, &f1.y, &f2.x);
-        let (n_hi, n_lo) = (Vec3::new(nx, ny, nz), Vec3::new(lx, ly, lz));
         // vₖ − o as an exact sum too.
         let (w, fw) = sub_exact(&self.v[vertex.min(2)], &ray.o);
         // n·(vₖ − o): the main products and their sum error-free (Ogita–Rump–Oishi Dot2), then
         // the first-order remainders n_hi·fw + n_lo·w, and n_lo·fw (second order, nearly free).
-        let (num_hi, num_err) = dot2(&n_hi, &w);
+        let (num_hi, num_err) = dot2(n_hi, &w);
         let num = num_hi + (num_err + n_hi.dot(&fw) + n_lo.dot(&w) + n_lo.dot(&fw));
         // n·d likewise (d is exact): its relative error stays about u down to grazing angles.
-        let (den_hi, den_err) = dot2(&n_hi, &ray.d);
+        let (den_hi, den_err) = dot2(n_hi, &ray.d);
         let den = den_hi + (den_err + n_lo.dot(&ray.d));
         if den.is_zero() {
             return None;
@@ -512,6 +547,55 @@ struct Sheared<R> {
     sz: R,
 }
 
+/// `(v1 − v0) × (v2 − v0)` (FMA-accurate cross product): [`Triangle::unnormalised_normal`].
+fn cross_of_edges<R: Real>([v0, v1, v2]: &[Vec3<R>; 3]) -> Vec3<R> {
+    (v1 - v0).cross(&(v2 - v0))
+}
+
+impl<R: Real> Normals<R> {
+    /// The normals of the triangle `v`, by the code a hit would run without them.
+    fn of(v: &[Vec3<R>; 3]) -> Self {
+        let (hi, lo) = error_free_normal(v);
+        Normals {
+            unit: super::unit_normal(&cross_of_edges(v)),
+            hi,
+            lo,
+        }
+    }
+}
+
+/// `(v1 − v0) × (v2 − v0)` as an unevaluated sum `hi + lo`, exact up to second-order terms
+/// (u²·|n|): the normal of [`Triangle::supporting_plane_t`] (whose comment says why).
+fn error_free_normal<R: Real>(v: &[Vec3<R>; 3]) -> (Vec3<R>, Vec3<R>) {
+    let [v0, v1, v2] = v;
+    // Edges as exact sums s + f (TwoSum per component).
+    let (s1, f1) = sub_exact(v1, v0);
+    let (s2, f2) = sub_exact(v2, v0);
+    // n = (s1 + f1) × (s2 + f2). Per component a·b − c·d of the rounded edges: both
+    // products exactly as p + r (TwoProduct), p1 − p2 exactly as h + l (TwoSum), so
+    // n = h + (l + r1 − r2) exactly; the edges' remainders add the first-order terms
+    // a·fb + fa·b − c·fd − fc·d (each about u·|n|; their own rounding is u²·|n|), and the
+    // product of two remainders (u²·|n|) is dropped.
+    // (The first-order sums a·fb + fa·b and c·fd + fc·d add their second product through
+    // one scratch value shared by the three components: `add_product_assign`, the same two
+    // roundings as the plain sum.)
+    let mut scratch = R::zero();
+    let mut component = |a: &R, b: &R, c: &R, d: &R, fa: &R, fb: &R, fc: &R, fd: &R| {
+        let (p1, r1) = two_product(a, b);
+        let (p2, r2) = two_product(c, d);
+        let (h, l) = two_sum(&p1, &-p2);
+        let mut first_ab = R::mul_of(a, fb);
+        first_ab.add_product_assign(fa, b, &mut scratch);
+        let mut first_cd = R::mul_of(c, fd);
+        first_cd.add_product_assign(fc, d, &mut scratch);
+        (h, l + (r1 - r2) + (first_ab - first_cd))
+    };
+    let (nx, lx) = component(&s1.y, &s2.z, &s1.z, &s2.y, &f1.y, &f2.z, &f1.z, &f2.y);
+    let (ny, ly) = component(&s1.z, &s2.x, &s1.x, &s2.z, &f1.z, &f2.x, &f1.x, &f2.z);
+    let (nz, lz) = component(&s1.x, &s2.y, &s1.y, &s2.x, &f1.x, &f2.y, &f1.y, &f2.x);
+    (Vec3::new(nx, ny, nz), Vec3::new(lx, ly, lz))
+}
+
 /// `a > b`, false when either is NaN.
 fn greater<R: Real>(a: &R, b: &R) -> bool {
     a > b
@@ -542,6 +626,11 @@ fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
     // `|x|` when `|x| > |y|` (`Real::abs_gt`) or `|y|` is NaN, so `larger` is its condition,
     // and the absolute value of the one kept is what it returns. For MPFR one value is made
     // instead of three.
+    // A hardware float takes that chain as written: two selects, where picking by reference
+    // compiles to branches on data-dependent comparisons (mispredicted on half the tests).
+    if !R::COSTLY_OPS {
+        return a.abs().max_of(b.abs()).max_of(c.abs());
+    }
     let larger = |x: &'_ R, y: &'_ R| x.abs_gt(y) || y.is_nan();
     let ab = if larger(a, b) { a } else { b };
     if larger(ab, c) {
