@@ -97,3 +97,42 @@ fn a_platform_call_is_caught() {
         assert!(platform_calls(passed).is_empty(), "{passed}");
     }
 }
+
+/// `libm::sincos` is `(libm::sin, libm::cos)` bit for bit on the sampling angles `2π·u`
+/// (`render::sampling::unit_circle` takes the pair from it: one argument reduction instead of
+/// two). Checked on 2 million angles from random `u ∈ [0, 1)`, the smallest `u` (where the tiny-
+/// argument branches of the three functions differ in their thresholds), and the multiples of
+/// π/4 around which the reduction switches quadrant; a weak pair (sine as `cos(π/2 − φ)`) is
+/// told apart.
+#[test]
+fn sincos_is_sin_and_cos() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(0x51_C05);
+    let mut angles: Vec<f64> = (0..2_000_000)
+        .map(|_| std::f64::consts::TAU * rng.random::<f64>())
+        .collect();
+    for k in -60..0 {
+        let u = 2f64.powi(k);
+        angles.extend([u, u.next_up(), u.next_down()].map(|u| std::f64::consts::TAU * u));
+    }
+    for q in 0..=8 {
+        let a = f64::from(q) * std::f64::consts::FRAC_PI_4;
+        angles.extend([a, a.next_up(), a.next_down()]);
+    }
+    angles.extend([0.0, f64::MIN_POSITIVE, 5e-324]);
+    let mut weak_differs = 0;
+    for &phi in &angles {
+        let (s, c) = libm::sincos(phi);
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (libm::sin(phi).to_bits(), libm::cos(phi).to_bits()),
+            "φ = {phi:e}"
+        );
+        let weak = libm::cos(std::f64::consts::FRAC_PI_2 - phi);
+        weak_differs += usize::from(weak.to_bits() != s.to_bits());
+    }
+    assert!(
+        weak_differs > angles.len() / 10,
+        "the weak pair went unnoticed"
+    );
+}

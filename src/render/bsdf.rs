@@ -14,7 +14,7 @@ use std::f64::consts::{FRAC_1_PI, PI, TAU};
 use glam::DVec3;
 use rand::Rng;
 
-use super::sampling::basis;
+use super::sampling::{basis, unit_circle};
 use crate::geometry::{reflect, refract, Refraction, Vec3};
 use crate::real::Real;
 use crate::scene::Material;
@@ -175,12 +175,12 @@ pub fn sample<R: Real>(
             // coordinates are random numbers; the frame and the world direction are in R.
             let (u1, u2): (f64, f64) = (rng.random(), rng.random());
             let r = u1.sqrt();
-            let phi = TAU * u2;
+            let (c, s) = unit_circle(u2);
             let (t, b) = basis(n);
             let z = (1.0 - u1).max(0.0).sqrt();
             let wi = t
-                .scale(&R::lit(r * libm::cos(phi)))
-                .add_scaled(&b, &R::lit(r * libm::sin(phi)))
+                .scale(&R::lit(r * c))
+                .add_scaled(&b, &R::lit(r * s))
                 .add_scaled(n, &R::lit(z))
                 .normalize();
             let (f, pdf) = eval(m, n.to_dvec3(), wo.to_dvec3(), wi.to_dvec3());

@@ -160,6 +160,7 @@ pub fn sample_point<R: Real>(emitter: &Emitter<R>, rng: &mut impl Rng) -> Emitte
         }
         Emitter::Triangles {
             vertices,
+            normals,
             areas,
             area,
         } => {
@@ -180,7 +181,7 @@ pub fn sample_point<R: Real>(emitter: &Emitter<R>, rng: &mut impl Rng) -> Emitte
             let p = &(&a.scale(&b0) + &b.scale(&b1)) + &c.scale(&b2);
             EmitterSample {
                 p,
-                n: (b - a).cross(&(c - a)).normalize(),
+                n: normals[k].clone(),
                 pdf_area: 1.0 / area,
             }
         }

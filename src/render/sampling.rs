@@ -47,5 +47,9 @@ pub fn basis<R: Real>(n: &Vec3<R>) -> (Vec3<R>, Vec3<R>) {
 /// (the one transcendental step of sampling), so `f64`; callers make the geometry from it in `R`.
 pub(crate) fn unit_circle(u: f64) -> (f64, f64) {
     let phi = std::f64::consts::TAU * u;
-    (libm::cos(phi), libm::sin(phi))
+    // One argument reduction for both: `libm::sincos` runs `sin`'s and `cos`'s own kernels on
+    // the one reduced argument, so the pair is `(libm::cos(φ), libm::sin(φ))` bit for bit
+    // (tests/portable_math.rs, `sincos_is_sin_and_cos`).
+    let (s, c) = libm::sincos(phi);
+    (c, s)
 }

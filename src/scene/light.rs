@@ -74,6 +74,9 @@ pub enum Emitter<R> {
     Triangles {
         /// Vertices in `R`.
         vertices: Vec<[Vec3<R>; 3]>,
+        /// Each triangle's unit normal, `(v1 − v0) × (v2 − v0)` normalised in `R`: what every
+        /// sample on it reports, made once here.
+        normals: Vec<Vec3<R>>,
         /// Each triangle's area (`f64`, from the file's vertices): the pick weights.
         areas: Vec<f64>,
         /// Their sum, in order.
@@ -114,8 +117,15 @@ impl<R: Real> Emitter<R> {
                     })
                     .collect();
                 let area = areas.iter().sum();
+                let vertices: Vec<[Vec3<R>; 3]> =
+                    tris.iter().map(|t| t.map(Vec3::from_f64)).collect();
+                let normals = vertices
+                    .iter()
+                    .map(|[a, b, c]| (b - a).cross(&(c - a)).normalize())
+                    .collect();
                 Emitter::Triangles {
-                    vertices: tris.iter().map(|t| t.map(Vec3::from_f64)).collect(),
+                    vertices,
+                    normals,
                     areas,
                     area,
                 }
