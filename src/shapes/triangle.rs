@@ -626,11 +626,6 @@ fn max_abs3<R: Real>([a, b, c]: &[R; 3]) -> R {
     // `|x|` when `|x| > |y|` (`Real::abs_gt`) or `|y|` is NaN, so `larger` is its condition,
     // and the absolute value of the one kept is what it returns. For MPFR one value is made
     // instead of three.
-    // A hardware float takes that chain as written: two selects, where picking by reference
-    // compiles to branches on data-dependent comparisons (mispredicted on half the tests).
-    if !R::COSTLY_OPS {
-        return a.abs().max_of(b.abs()).max_of(c.abs());
-    }
     let larger = |x: &'_ R, y: &'_ R| x.abs_gt(y) || y.is_nan();
     let ab = if larger(a, b) { a } else { b };
     if larger(ab, c) {
