@@ -291,8 +291,8 @@ impl IndexedMesh {
     }
 
     /// The triangles in `R`, sharing bit-identical vertices. Triangles that became degenerate by
-    /// rounding are kept (as the struct, not through [`Triangle::new`]) so the mesh stays closed;
-    /// intersectors report no hit for them.
+    /// rounding are kept ([`Triangle::from_vertices`], not [`Triangle::new`]) so the mesh stays
+    /// closed; intersectors report no hit for them.
     #[must_use]
     pub fn triangles<R: Real>(&self) -> Vec<Triangle<R>> {
         let v = self.vertices_in::<R>();
