@@ -163,7 +163,7 @@ impl<R: Real> Triangle<R> {
     }
 
     /// The unit normal a hit reports: [`Self::unnormalised_normal`] normalised
-    /// ([`super::unit_normal`]), kept or made now.
+    /// (the shapes' `unit_normal`), kept or made now.
     #[must_use]
     pub fn unit_normal(&self) -> Vec3<R> {
         match self.normals.get() {
