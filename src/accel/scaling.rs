@@ -56,9 +56,10 @@ impl<R: Real> MeshScene<R> {
             ray,
             &t_min,
             &R::infinity(),
+            // The traversal has checked the ray (`Bvh::traverse_in`): the tests need not.
             |p, t_cur| {
                 self.triangles[p as usize]
-                    .intersect(TriangleMethod::Watertight, ray, &t_min, t_cur)
+                    .intersect_valid_ray(TriangleMethod::Watertight, ray, &t_min, t_cur)
                     .map(|h| (h.t.clone(), h))
             },
         )

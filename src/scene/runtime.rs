@@ -383,6 +383,20 @@ impl<R: Real> Scene<R> {
         s.intersect(self.formulation(s), ray, t_min, t_max)
     }
 
+    /// [`Scene::intersect_prim`] inside the native BVH's traversal, which has checked the ray
+    /// (`Bvh::traverse_in` returns for an invalid one): [`Shape::intersect_valid_ray`].
+    #[inline]
+    fn intersect_prim_in_traversal(
+        &self,
+        prim: PrimId,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
+        let s = &self.prims[prim as usize].shape;
+        s.intersect_valid_ray(self.formulation(s), ray, t_min, t_max)
+    }
+
     /// The nearest hit in `(t_min, t_max)`, ignoring primitive `skip`.
     #[must_use]
     pub fn closest(
@@ -415,7 +429,7 @@ impl<R: Real> Scene<R> {
                 if Some(p) == skip {
                     return None;
                 }
-                self.intersect_prim(p, ray, t_min, t_far)
+                self.intersect_prim_in_traversal(p, ray, t_min, t_far)
                     .map(|h| (h.t.clone(), (p, h)))
             });
             if let Some((_, (p, h))) = found {
@@ -503,26 +517,34 @@ impl<R: Real> Scene<R> {
         // asks for the certified decision alone, with no `t` and no hit record
         // ([`crate::shapes::certified::hits`]).
         let query = R::CERTIFIED.then(|| Query::new(ray, t_min));
-        let blocks = |p: PrimId| {
+        // `in_traversal`: inside the native BVH's traversal, which has checked the ray.
+        let blocks = |p: PrimId, in_traversal: bool| {
             Some(p) != skip
                 && match &query {
                     Some(q) => q.hits(&self.prims[p as usize].shape, t_max),
+                    None if in_traversal => self
+                        .intersect_prim_in_traversal(p, ray, t_min, t_max)
+                        .is_some(),
                     None => self.intersect_prim(p, ray, t_min, t_max).is_some(),
                 }
         };
         for &p in &self.unbounded {
-            if blocks(p) {
+            if blocks(p, false) {
                 return true;
             }
         }
         // Directly for a hardware precision, as in `closest`.
         if let SceneBvh::Native(bvh) = &self.bvh {
             return bvh
-                .any_hit(ray, t_min, t_max, |i, _| blocks(self.bounded[i as usize]))
+                .any_hit(ray, t_min, t_max, |i, _| {
+                    blocks(self.bounded[i as usize], true)
+                })
                 .is_some();
         }
         self.bvh
-            .any(ray, t_min, t_max, |i| blocks(self.bounded[i as usize]))
+            .any(ray, t_min, t_max, |i| {
+                blocks(self.bounded[i as usize], false)
+            })
             .is_some()
     }
 

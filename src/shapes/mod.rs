@@ -438,6 +438,27 @@ impl<R: Real> Shape<R> {
         }
     }
 
+    /// [`Shape::intersect`] for a ray the caller has checked ([`Ray::is_valid`]): a BVH
+    /// traversal's primitive test (`Bvh::traverse_in` returns for an invalid ray). A triangle
+    /// of a precision that is not certified skips the check it would repeat per primitive
+    /// ([`Triangle::intersect_valid_ray`]); every other shape is [`Shape::intersect`].
+    #[must_use]
+    #[inline]
+    pub(crate) fn intersect_valid_ray(
+        &self,
+        f: Formulation,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
+        match (self, f) {
+            (Shape::Triangle(s), Formulation::Triangle(m)) if !R::CERTIFIED => {
+                s.intersect_valid_ray(m, ray, t_min, t_max)
+            }
+            _ => self.intersect(f, ray, t_min, t_max),
+        }
+    }
+
     /// Converts the shape's parameters to another `Real` type (correctly rounded).
     #[must_use]
     pub fn cast<S: Real>(&self) -> Shape<S> {

@@ -192,6 +192,24 @@ impl<R: Real> Triangle<R> {
         if !ray.is_valid() {
             return None;
         }
+        self.intersect_valid_ray(m, ray, t_min, t_max)
+    }
+
+    /// [`Self::intersect`] for a ray known to be valid ([`Ray::is_valid`]) and a precision that is
+    /// not certified: a BVH traversal's primitive tests, whose ray the traversal has checked once
+    /// (`Bvh::traverse_in` returns for any other without calling a test, which
+    /// `tests/bvh.rs::invalid_queries_miss` holds it to), so that they do not check it again on
+    /// every triangle (about 2 % of an `f32` path render's instructions).
+    #[must_use]
+    #[inline]
+    pub(crate) fn intersect_valid_ray(
+        &self,
+        m: TriangleMethod,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
+        debug_assert!(ray.is_valid() && !R::CERTIFIED);
         match m {
             TriangleMethod::PlaneBased => self.intersect_plane_based(ray, t_min, t_max),
             TriangleMethod::EdgeBased => self.intersect_edge_based(ray, t_min, t_max),
