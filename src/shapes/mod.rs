@@ -427,15 +427,7 @@ impl<R: Real> Shape<R> {
     /// When `f` is a formulation of another kind of primitive.
     #[must_use]
     pub fn intersect(&self, f: Formulation, ray: &Ray<R>, t_min: &R, t_max: &R) -> Option<Hit<R>> {
-        match (self, f) {
-            (Shape::Sphere(s), Formulation::Sphere(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Plane(s), Formulation::Plane(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Disc(s), Formulation::Disc(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Triangle(s), Formulation::Triangle(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Quadric(s), Formulation::Quadric(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Box(s), Formulation::Box(m)) => s.intersect(m, ray, t_min, t_max),
-            (s, f) => panic!("formulation {f} does not apply to a {:?}", s.kind()),
-        }
+        self.dispatch::<false>(f, ray, t_min, t_max)
     }
 
     /// [`Shape::intersect`] for a ray the caller has checked ([`Ray::is_valid`]): a BVH
@@ -451,11 +443,30 @@ impl<R: Real> Shape<R> {
         t_min: &R,
         t_max: &R,
     ) -> Option<Hit<R>> {
+        self.dispatch::<true>(f, ray, t_min, t_max)
+    }
+
+    /// The one dispatch of both (`RAY_CHECKED`: [`Shape::intersect_valid_ray`]), so that the
+    /// checked entry costs the other shapes no second match.
+    #[inline(always)]
+    fn dispatch<const RAY_CHECKED: bool>(
+        &self,
+        f: Formulation,
+        ray: &Ray<R>,
+        t_min: &R,
+        t_max: &R,
+    ) -> Option<Hit<R>> {
         match (self, f) {
-            (Shape::Triangle(s), Formulation::Triangle(m)) if !R::CERTIFIED => {
+            (Shape::Sphere(s), Formulation::Sphere(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Plane(s), Formulation::Plane(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Disc(s), Formulation::Disc(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Triangle(s), Formulation::Triangle(m)) if RAY_CHECKED && !R::CERTIFIED => {
                 s.intersect_valid_ray(m, ray, t_min, t_max)
             }
-            _ => self.intersect(f, ray, t_min, t_max),
+            (Shape::Triangle(s), Formulation::Triangle(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Quadric(s), Formulation::Quadric(m)) => s.intersect(m, ray, t_min, t_max),
+            (Shape::Box(s), Formulation::Box(m)) => s.intersect(m, ray, t_min, t_max),
+            (s, f) => panic!("formulation {f} does not apply to a {:?}", s.kind()),
         }
     }
 
