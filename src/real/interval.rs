@@ -226,6 +226,16 @@ impl<R: Real> Interval<R> {
             }
         }
     }
+    /// `self + [0, 0]` up to the sign of a zero end: each non-zero end stepped outward by one
+    /// value (the sum's outward rounding of an exact sum), a zero end kept.
+    #[must_use]
+    #[inline(always)]
+    pub fn stepped_out(self) -> Self {
+        Interval {
+            lo: down(self.lo),
+            hi: up(self.hi),
+        }
+    }
     /// The larger absolute value of the endpoints: a bound on `|x|` for every `x` inside.
     #[must_use]
     #[inline]

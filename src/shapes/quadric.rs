@@ -303,11 +303,20 @@ impl<R: Real> Quadric<R> {
     fn f_enclosure(&self, ray: &Ray<R>, s: &R) -> Interval<R> {
         // d·s by `Interval::product_of`: the point intervals' product bit for bit, one product
         // instead of four (this runs twice per bracket step, up to six steps per root).
-        let x: [Interval<R>; 3] = std::array::from_fn(|i| {
-            let o = Interval::point(ray.o[i].clone());
-            &(&o + &Interval::product_of(&ray.d[i], s)) - &Interval::point(self.origin[i].clone())
-        });
-        self.eval_interval(&x)
+        // Written out per axis (through `array::from_fn` each component was a call: measured
+        // 502.3 against 492.0 M instructions on slide19_path, f32, 96×72, 8 spp).
+        #[inline(always)]
+        fn component<R: Real>(o: &R, d: &R, s: &R, origin: &R) -> Interval<R> {
+            let o = Interval::point(o.clone());
+            &(&o + &Interval::product_of(d, s)) - &Interval::point(origin.clone())
+        }
+        let (o, d, c) = (&ray.o, &ray.d, &self.origin);
+        let x = [
+            component(&o.x, &d.x, s, &c.x),
+            component(&o.y, &d.y, s, &c.y),
+            component(&o.z, &d.z, s, &c.z),
+        ];
+        self.eval_interval_signs(&x)
     }
 
     /// `[lo, hi]` around the computed root `t` across which the exact `f` certainly changes sign
@@ -460,6 +469,55 @@ impl<R: Real> Quadric<R> {
         self.points_in_bounds(ray, &t.lo, &t.hi)
     }
 
+    /// [`Self::eval_interval`] for a caller that reads only the signs and magnitudes of the
+    /// ends (the bracket's and the hit bound's sign-change tests): the terms of the zero
+    /// coefficients are not computed. The ends are those of `eval_interval` except, possibly,
+    /// the sign of a zero end.
+    ///
+    /// Why it is the same: a zero coefficient times a finite interval is an exact zero, and a
+    /// sum with an exact zero is the other operand stepped outward by one value (`x + 0 = x`
+    /// exactly, then the sum's outward step), unless that operand's end is zero too, which
+    /// stays zero (of a sign that may differ). So each sum is kept, as a step, and only the
+    /// products are skipped; with no zero coefficient this is `eval_interval`'s arithmetic.
+    /// The products are finite when every end of `x` is at most 2⁶² in magnitude (a product of
+    /// two is at most 2¹²⁴, below the least maximum of the types, `f32`'s 2¹²⁸); otherwise
+    /// (overflow, ∞ or NaN, where `0·∞` is NaN) this is `eval_interval`. The sparse
+    /// coefficients are the axis-aligned quadrics' (cylinders, cones, paraboloids: no cross
+    /// terms), whose bracket costs most of a quadric's test.
+    fn eval_interval_signs(&self, x: &[Interval<R>; 3]) -> Interval<R> {
+        let limit = R::lit(4_611_686_018_427_387_904.0); // 2⁶²
+                                                         // Written so that a NaN end fails.
+        if !x.iter().all(|v| v.lo.abs() <= limit && v.hi.abs() <= limit) {
+            return self.eval_interval(x);
+        }
+        // `None` stands for an exact zero term (a zero coefficient).
+        #[inline(always)]
+        fn term<R: Real>(k: &R, v: impl FnOnce() -> Interval<R>) -> Option<Interval<R>> {
+            (!k.is_zero()).then(|| Interval::scaled(k, &v()))
+        }
+        let k = |i: usize| &self.coef[i];
+        let add = |a: Option<Interval<R>>, b: Option<Interval<R>>| match (a, b) {
+            (Some(a), Some(b)) => Some(a + b),
+            (Some(v), None) | (None, Some(v)) => Some(v.stepped_out()),
+            (None, None) => None,
+        };
+        let [x, y, z] = x;
+        let quad = add(
+            add(term(k(0), || x.sqr()), term(k(1), || y.sqr())),
+            term(k(2), || z.sqr()),
+        );
+        let mixed = add(
+            add(term(k(3), || x * y), term(k(4), || x * z)),
+            term(k(5), || y * z),
+        );
+        let lin = add(
+            add(term(k(6), || x.clone()), term(k(7), || y.clone())),
+            term(k(8), || z.clone()),
+        );
+        let constant = (!self.coef[9].is_zero()).then(|| Interval::point(self.coef[9].clone()));
+        add(add(add(quad, mixed), lin), constant).unwrap_or_else(|| Interval::point(R::zero()))
+    }
+
     /// `Q` over the local interval box `x`, term by term in interval arithmetic.
     fn eval_interval(&self, x: &[Interval<R>; 3]) -> Interval<R> {
         // Each coefficient is a value: `Interval::scaled` is its point interval's product, bit
@@ -484,7 +542,7 @@ impl<R: Real> Quadric<R> {
             };
             &c - &Interval::point(self.origin[i].clone())
         });
-        self.eval_interval(&x)
+        self.eval_interval_signs(&x)
     }
 
     /// The certified hit-point bound (module documentation): `e = λ·|g|` with `g ≈ ∇Q(p)`,
@@ -623,4 +681,74 @@ fn expand_about_world_origin<R: Real>(k: &[R; 10], c: &Vec3<R>) -> [R; 10] {
         lin.z,
         eval_with(k, &neg_c),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::SmallRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    /// A value exact in every precision of the list (an `f32` times a power of two), zero half
+    /// the time when `sparse`.
+    fn value(rng: &mut SmallRng, sparse: bool) -> f64 {
+        if sparse && rng.random_bool(0.5) {
+            return 0.0;
+        }
+        let scale = 2f64.powi(rng.random_range(-30..=30));
+        f64::from(rng.random::<f32>() - 0.5) * scale
+    }
+
+    /// `eval_interval_signs` gives `eval_interval`'s ends (equal as values: only the sign of a
+    /// zero end may differ) on random sparse quadrics and random boxes: points, boxes that
+    /// contain zero, exact zeros, tiny and huge ends, ends beyond its 2⁶² limit and infinite ones
+    /// (where it is `eval_interval` itself). It fails, at every precision, for a variant that
+    /// drops the outward step of a sum with a skipped term, and for one without the limit.
+    fn sparse_eval_is_the_dense_one<R: Real>() {
+        let mut rng = SmallRng::seed_from_u64(0x5eed_0a0d);
+        let zero = Vec3::new(R::zero(), R::zero(), R::zero());
+        let bounds = Aabb {
+            min: zero.clone(),
+            max: zero.clone(),
+        };
+        for case in 0..4000 {
+            let coef: [R; 10] = std::array::from_fn(|_| R::lit(value(&mut rng, true)));
+            let q = Quadric::from_parts(coef, zero.clone(), bounds.clone());
+            let x: [Interval<R>; 3] = std::array::from_fn(|_| {
+                let kind = rng.random_range(0..8);
+                let a = match kind {
+                    0 => 0.0,
+                    // Beyond the 2⁶² limit (the dense evaluation; `f32` may overflow).
+                    1 => value(&mut rng, false) * 2f64.powi(70),
+                    _ => value(&mut rng, false),
+                };
+                let w = match kind {
+                    0 | 2 => 0.0,
+                    3 => a.abs() * 2.0,
+                    _ => value(&mut rng, false).abs(),
+                };
+                let lo = R::lit(a);
+                match kind {
+                    // An infinite end (the dense products of a zero coefficient are NaN there,
+                    // whose hull is the whole line).
+                    6 => Interval::new(lo, R::infinity()),
+                    7 => Interval::new(-R::infinity(), lo),
+                    _ => {
+                        let hi = lo.clone() + R::lit(w);
+                        Interval::new(lo, hi)
+                    }
+                }
+            });
+            let (dense, sparse) = (q.eval_interval(&x), q.eval_interval_signs(&x));
+            let same = |a: &R, b: &R| a == b || (a.is_nan() && b.is_nan());
+            assert!(
+                same(&dense.lo, &sparse.lo) && same(&dense.hi, &sparse.hi),
+                "case {case}: {:?} over {x:?}: dense {dense:?}, sparse {sparse:?}",
+                q.coef
+            );
+        }
+    }
+
+    crate::per_precision_tests!(sparse_eval_is_the_dense_one);
 }
