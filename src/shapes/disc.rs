@@ -89,8 +89,9 @@ impl<R: Real> Disc<R> {
         intersect_plane(
             &self.normal,
             &self.center,
-            // The Hesse distance n·c, rounded as a plane's cached `dist` is.
-            || self.normal.dot(&self.center),
+            // The Hesse distance n·c, rounded as a plane's cached `dist` is; a disc keeps no
+            // bound's enclosures (a lamp's disc is hit far less often than a floor).
+            (|| self.normal.dot(&self.center), None),
             pm,
             ray,
             (t_min, t_max),

@@ -347,21 +347,21 @@ pub(crate) fn interval_dot_of_points<R: Real>(a: &Vec3<R>, b: &Vec3<R>) -> Inter
     &(&p(0) + &p(1)) + &p(2)
 }
 
-/// A-posteriori bound for a point `p` near the plane `n·x = dist` (`dist` given as an enclosure): encloses the residual
-/// `r = n·p − dist` in interval arithmetic; the point `p − r·n/|n|²` lies exactly on the plane, so
-/// `|r|·|n_i| / |n|²` bounds each component's distance to it.
+/// A-posteriori bound for a point `p` near the plane `n·x = dist` (`dist` and `nn = |n|²` given
+/// as enclosures, [`plane::PlaneBound`]): encloses the residual `r = n·p − dist` in interval
+/// arithmetic; the point `p − r·n/|n|²` lies exactly on the plane, so `|r|·|n_i| / |n|²` bounds
+/// each component's distance to it.
 #[must_use]
 pub(crate) fn plane_residual_bound<R: Real>(
     p: &Vec3<R>,
     n: &Vec3<R>,
     dist: &Interval<R>,
+    nn: &Interval<R>,
 ) -> Vec3<R> {
-    let ni = interval_vec(n);
     let r = &interval_dot_of_points(p, n) - dist;
-    let nn = &(&ni[0].sqr() + &ni[1].sqr()) + &ni[2].sqr();
     // Only the quotient's upper end is used: `quotient_hi` is it, bit for bit, with one
     // division instead of four in the usual case.
-    let s = r.abs().quotient_hi(&nn);
+    let s = r.abs().quotient_hi(nn);
     let bound = |c: &R| (s.clone() * c.abs()).up_one_rounding();
     n.map(bound)
 }

@@ -15,8 +15,9 @@
 //! Both report the same a-posteriori bound on the hit point, against the represented plane.
 
 use crate::geometry::{Ray, Vec3};
+use crate::real::precomputed::Slot;
 use crate::real::tracked::underflow_term;
-use crate::real::{Real, Tracked};
+use crate::real::{PrecomputedSlot, Real, Tracked};
 
 use crate::real::Interval;
 
@@ -26,8 +27,11 @@ use super::{
 };
 
 /// The plane `n·(x − point) = 0` with `n` a unit normal as rounded in `R`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Plane<R> {
+///
+/// Read the fields freely; to move a plane, build a new one ([`Plane::new`],
+/// [`Plane::from_parts`]): the values it keeps are derived from them.
+#[derive(Clone, Debug)]
+pub struct Plane<R: Real> {
     /// Unit normal (rounded to `R`; the represented plane uses this exact value).
     pub normal: Vec3<R>,
     /// A point on the plane (exact: the represented plane passes through it).
@@ -35,6 +39,38 @@ pub struct Plane<R> {
     /// `n·point` rounded to `R`: the Hesse form's distance from the origin (a cached value of the
     /// Hesse formulation, not part of the plane's definition).
     pub dist: R,
+    /// What every hit's bound needs from `normal` and `point` alone, made once when `R` keeps
+    /// precomputed values ([`Real::Precomputed`]); otherwise made at each hit by the same code.
+    bound: Slot<R, PlaneBound<R>>,
+}
+
+/// Equal normal, point and Hesse distance (the kept values are derived from the first two).
+impl<R: Real> PartialEq for Plane<R> {
+    fn eq(&self, other: &Self) -> bool {
+        self.normal == other.normal && self.point == other.point && self.dist == other.dist
+    }
+}
+
+/// The parts of a hit's a-posteriori bound ([`super::plane_residual_bound`]) that depend on the
+/// plane alone: `n·q` and `|n|²` of the exact normal `n` and point `q`, enclosed.
+#[derive(Clone, Debug)]
+pub(crate) struct PlaneBound<R: Real> {
+    /// `n·q` enclosed: the represented plane is `n·x = n·q`.
+    dist: Interval<R>,
+    /// `|n|²` enclosed.
+    nn: Interval<R>,
+}
+
+impl<R: Real> PlaneBound<R> {
+    /// The enclosures of the plane through `q` with normal `n`: the code each hit ran before
+    /// they were kept, so kept or made they are the same bits.
+    pub(crate) fn of(n: &Vec3<R>, q: &Vec3<R>) -> Self {
+        let ni = interval_vec(n);
+        PlaneBound {
+            dist: interval_dot_of_points(n, q),
+            nn: &(&ni[0].sqr() + &ni[1].sqr()) + &ni[2].sqr(),
+        }
+    }
 }
 
 // The names (command line, tables) are clap `ValueEnum`'s: the variant in kebab case.
@@ -76,10 +112,12 @@ impl<R: Real> Plane<R> {
     #[must_use]
     pub fn from_parts(point: Vec3<R>, normal: Vec3<R>) -> Self {
         let dist = normal.dot(&point);
+        let bound = Slot::<R, PlaneBound<R>>::filled(|| PlaneBound::of(&normal, &point));
         Plane {
             normal,
             point,
             dist,
+            bound,
         }
     }
 
@@ -98,7 +136,7 @@ impl<R: Real> Plane<R> {
         intersect_plane(
             &self.normal,
             &self.point,
-            || self.dist.clone(),
+            (|| self.dist.clone(), self.bound.get()),
             m,
             ray,
             (t_min, t_max),
@@ -119,15 +157,16 @@ impl<R: Real> Plane<R> {
 
 /// The plane `n·(x − q) = 0` through `q` with unit normal `n` hit by `ray` with formulation `m`,
 /// the one intersector of planes and of discs (their supporting plane): `hesse_dist` gives the
-/// Hesse form's rounded `n·q` (a plane's cached `dist`, a disc's `n·c` rounded the same way), and
-/// `reject` decides on the hit point whether the hit is dropped (a disc's rim test; a plane drops
-/// none).
+/// Hesse form's rounded `n·q` (a plane's cached `dist`, a disc's `n·c` rounded the same way)
+/// and `kept` the hit bound's enclosures of `n` and `q` when the primitive keeps them (else
+/// they are made per hit); `reject` decides on the hit point whether the hit is dropped (a
+/// disc's rim test; a plane drops none).
 /// A ray parallel to the plane (`n·d = 0`), including one lying in it, has no isolated hit.
 #[must_use]
 pub(crate) fn intersect_plane<R: Real>(
     n: &Vec3<R>,
     q: &Vec3<R>,
-    hesse_dist: impl FnOnce() -> R,
+    (hesse_dist, kept): (impl FnOnce() -> R, Option<&PlaneBound<R>>),
     m: PlaneMethod,
     ray: &Ray<R>,
     (t_min, t_max): (&R, &R),
@@ -156,8 +195,15 @@ pub(crate) fn intersect_plane<R: Real>(
     }
     // The bound is against the represented plane n·x = n·q, with n·q enclosed (not the rounded
     // Hesse distance, which is that formulation's approximation of it).
-    let dist = interval_dot_of_points(n, q);
-    let p_error = plane_residual_bound(&p, n, &dist);
+    let made;
+    let b = match kept {
+        Some(b) => b,
+        None => {
+            made = PlaneBound::of(n, q);
+            &made
+        }
+    };
+    let p_error = plane_residual_bound(&p, n, &b.dist, &b.nn);
     Some(Hit {
         t,
         p,
