@@ -205,10 +205,7 @@ impl<R: Real> Quadric<R> {
         // Certified path: bracket both roots (one exact root in each, and distinct), then take
         // the first whose bracket is certainly in range and whose points are certainly in the
         // clip box; a straddled bound goes to the exact answer.
-        let brackets = match (self.bracket(&t0, ray), self.bracket(&t1, ray)) {
-            (Some(b0), Some(b1)) if t0 < t1 && b0.1 < b1.0 => Some([b0, b1]),
-            _ => None,
-        };
+        let brackets = self.brackets(&t0, &t1, ray);
         if let Some(brackets) = brackets {
             for (t, (lo, hi)) in [t0, t1].into_iter().zip(brackets) {
                 let accept = match in_open_range(&lo, &hi, t_min, t_max) {
@@ -299,8 +296,9 @@ impl<R: Real> Quadric<R> {
         self.make_hit(m, ray, t)
     }
 
-    /// The enclosure of the exact `f(s) = Q(o + s·d − origin)` at the point `s` of `R`.
-    fn f_enclosure(&self, ray: &Ray<R>, s: &R) -> Interval<R> {
+    /// The enclosure of the local point `o + s·d − origin` at the point `s` of `R`, at which
+    /// [`Self::eval_interval_signs`] encloses the exact `f(s) = Q(o + s·d − origin)`.
+    fn f_box(&self, ray: &Ray<R>, s: &R) -> [Interval<R>; 3] {
         // d·s by `Interval::product_of`: the point intervals' product bit for bit, one product
         // instead of four (this runs twice per bracket step, up to six steps per root).
         // Written out per axis (through `array::from_fn` each component was a call: measured
@@ -311,12 +309,32 @@ impl<R: Real> Quadric<R> {
             &(&o + &Interval::product_of(d, s)) - &Interval::point(origin.clone())
         }
         let (o, d, c) = (&ray.o, &ray.d, &self.origin);
-        let x = [
+        [
             component(&o.x, &d.x, s, &c.x),
             component(&o.y, &d.y, s, &c.y),
             component(&o.z, &d.z, s, &c.z),
-        ];
-        self.eval_interval_signs(&x)
+        ]
+    }
+
+    /// Both computed roots `t0 ≤ t1` bracketed apart (`bracket` of each, the brackets
+    /// disjoint, `t0 < t1`), or `None`.
+    ///
+    /// Each bracket is a function of its root alone, so the order they are made in changes
+    /// nothing: nothing is made for equal roots, and the root nearer the ray's origin is
+    /// bracketed first, whose bracket fails most often (a ray spawned from the surface has a
+    /// root within rounding of 0, where a few ulps of `t` move no coordinate), so that then the
+    /// other is not made (`tests::bracket_pairs_are_the_definition`).
+    fn brackets(&self, t0: &R, t1: &R, ray: &Ray<R>) -> Option<[(R, R); 2]> {
+        // Unequal roots in order (false for NaN).
+        if t0.partial_cmp(t1) != Some(Ordering::Less) {
+            return None;
+        }
+        let near_first = t0.abs() <= t1.abs();
+        let (first, second) = if near_first { (t0, t1) } else { (t1, t0) };
+        let bf = self.bracket(first, ray)?;
+        let bs = self.bracket(second, ray)?;
+        let (b0, b1) = if near_first { (bf, bs) } else { (bs, bf) };
+        (b0.1 < b1.0).then_some([b0, b1])
     }
 
     /// `[lo, hi]` around the computed root `t` across which the exact `f` certainly changes sign
@@ -334,9 +352,14 @@ impl<R: Real> Quadric<R> {
             // rounding is needed (and `next_up(0)` in MPFR is 2^(−2³⁰), a huge rational).
             let lo = t.clone() - &h;
             let hi = t.clone() + &h;
-            let (fl, fh) = (self.f_enclosure(ray, &lo), self.f_enclosure(ray, &hi));
-            let change =
-                (fl.lo.gt_zero() && fh.hi.lt_zero()) || (fl.hi.lt_zero() && fh.lo.gt_zero());
+            let (xl, xh) = (self.f_box(ray, &lo), self.f_box(ray, &hi));
+            // The same point box at both ends (the step moved no coordinate of the rounded
+            // point): the same enclosure of f at both, which cannot show a sign change, so it
+            // is not evaluated. (Equal as values: a zero's sign changes no end but a zero's.)
+            let change = xl != xh && {
+                let (fl, fh) = (self.eval_interval_signs(&xl), self.eval_interval_signs(&xh));
+                (fl.lo.gt_zero() && fh.hi.lt_zero()) || (fl.hi.lt_zero() && fh.lo.gt_zero())
+            };
             if change {
                 return Some((lo, hi));
             }
@@ -684,6 +707,39 @@ fn expand_about_world_origin<R: Real>(k: &[R; 10], c: &Vec3<R>) -> [R; 10] {
 }
 
 #[cfg(test)]
+impl<R: Real> Quadric<R> {
+    /// [`Self::bracket`] by its definition: both ends' enclosures at every step.
+    fn bracket_by_definition(&self, t: &R, ray: &Ray<R>) -> Option<(R, R)> {
+        if !t.is_finite() {
+            return None;
+        }
+        let mut h = R::lit(4.0) * t.ulp();
+        for _ in 0..6 {
+            let lo = t.clone() - &h;
+            let hi = t.clone() + &h;
+            let fl = self.eval_interval(&self.f_box(ray, &lo));
+            let fh = self.eval_interval(&self.f_box(ray, &hi));
+            if (fl.lo.gt_zero() && fh.hi.lt_zero()) || (fl.hi.lt_zero() && fh.lo.gt_zero()) {
+                return Some((lo, hi));
+            }
+            h *= R::lit(16.0);
+        }
+        None
+    }
+
+    /// [`Self::brackets`] by its definition: both brackets, in order.
+    fn brackets_by_definition(&self, t0: &R, t1: &R, ray: &Ray<R>) -> Option<[(R, R); 2]> {
+        match (
+            self.bracket_by_definition(t0, ray),
+            self.bracket_by_definition(t1, ray),
+        ) {
+            (Some(b0), Some(b1)) if t0 < t1 && b0.1 < b1.0 => Some([b0, b1]),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use rand::rngs::SmallRng;
     use rand::{Rng, SeedableRng};
@@ -750,5 +806,101 @@ mod tests {
         }
     }
 
-    crate::per_precision_tests!(sparse_eval_is_the_dense_one);
+    /// The computed roots of `ray` on `q` in the object frame, `t0 ≤ t1` (the textbook formula:
+    /// any estimate will do, these are the values the brackets are asked about).
+    fn roots<R: Real>(q: &Quadric<R>, ray: &Ray<R>) -> Option<(R, R)> {
+        let (a, b, c) = ray_coefficients(&q.coef, &(&ray.o - &q.origin), &ray.d);
+        let disc = b.sqr() - R::lit(4.0) * &a * &c;
+        if a.is_zero() || disc.lt_zero() {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let two_a = R::lit(2.0) * &a;
+        let (r0, r1) = ((-b.clone() - &sq) / &two_a, (sq - &b) / &two_a);
+        Some(if r0 <= r1 { (r0, r1) } else { (r1, r0) })
+    }
+
+    /// `bracket` and `brackets` (which skip evaluations and order the two roots) give what
+    /// their definitions give (every step's enclosures, both roots in turn) on the kit's random
+    /// quadric queries at distances 1, 10 and 10³: at the computed roots, at values a few ulps
+    /// and a few per cent off, at equal roots, and for a ray spawned from each root's point
+    /// (a root within rounding of 0, the case the skips are for). It fails when the skip
+    /// compares one coordinate of the point box instead of all three, and when the pair drops
+    /// the test that the brackets are disjoint.
+    fn bracket_pairs_are_the_definition<R: Real>() {
+        use crate::shapes::{Shape, ShapeKind};
+        let mut checked = [0usize; 2];
+        for (i, distance) in (0..600u64).flat_map(|i| [(i, 1.0), (i, 10.0), (i, 1e3)]) {
+            let (shape, ray) = crate::testkit::queries::query(ShapeKind::Quadric, distance, 31, i);
+            let Shape::Quadric(q) = shape.cast::<R>() else {
+                unreachable!("a quadric query")
+            };
+            let ray = ray.cast::<R>();
+            let Some((t0, t1)) = roots(&q, &ray) else {
+                continue;
+            };
+            let mut rays = vec![ray.clone()];
+            for t in [&t0, &t1] {
+                // From the root's point, onwards and back along the ray, and sideways.
+                let p = ray.at(t);
+                for d in [
+                    ray.d.clone(),
+                    -ray.d.clone(),
+                    Vec3::new(ray.d.y.clone(), ray.d.z.clone(), ray.d.x.clone()),
+                ] {
+                    rays.push(Ray::new(p.clone(), d));
+                }
+            }
+            for r in &rays {
+                let Some((t0, t1)) = roots(&q, r) else {
+                    continue;
+                };
+                let near = |t: &R, k: f64| t.clone() * R::lit(1.0 + k);
+                let ts = [
+                    t0.clone(),
+                    t1.clone(),
+                    t0.step_ulps(3),
+                    t1.step_ulps(-40),
+                    near(&t0, 0.03),
+                    near(&t1, -0.01),
+                ];
+                for t in &ts {
+                    let got = q.bracket(t, r);
+                    assert!(
+                        got == q.bracket_by_definition(t, r),
+                        "query {i} at {distance}: t = {t:?}"
+                    );
+                    checked[0] += usize::from(got.is_some());
+                }
+                // Apart, equal, and a value or two apart (whose brackets overlap).
+                let (t0_up, t1_down) = (t0.step_ulps(1), t1.step_ulps(-2));
+                let pairs = [
+                    (&t0, &t1),
+                    (&t0, &t0),
+                    (&ts[2], &t1),
+                    (&t0, &ts[3]),
+                    (&t0, &t0_up),
+                    (&t1_down, &t1),
+                ];
+                for (a, b) in pairs {
+                    let got = q.brackets(a, b, r);
+                    assert!(
+                        got == q.brackets_by_definition(a, b, r),
+                        "query {i} at {distance}: roots {a:?}, {b:?}"
+                    );
+                    checked[1] += usize::from(got.is_some());
+                }
+            }
+        }
+        // Both kinds of answer were seen.
+        assert!(
+            checked[0] > 1000 && checked[1] > 500,
+            "too few brackets: {checked:?}"
+        );
+    }
+
+    crate::per_precision_tests!(
+        sparse_eval_is_the_dense_one,
+        bracket_pairs_are_the_definition
+    );
 }
