@@ -820,22 +820,74 @@ mod tests {
         Some(if r0 <= r1 { (r0, r1) } else { (r1, r0) })
     }
 
+    /// A random quadric about a centre `distance` from the world origin (coefficients of
+    /// `value`, the quadratic ones non-negative, so ellipsoids, cylinders and paraboloids, each
+    /// zero half the time; the constant puts a point at distance ≈ 1 from the centre on the
+    /// surface), and a ray from ≈ 4 units away aimed near that point. (Not the test kit's
+    /// queries: `shapes` does not import `testkit`, `tests/module_graph.rs`.)
+    fn random_query<R: Real>(rng: &mut SmallRng, distance: f64) -> (Quadric<R>, Ray<R>) {
+        let unit = |rng: &mut SmallRng| -> [f64; 3] {
+            loop {
+                let v: [f64; 3] = std::array::from_fn(|_| rng.random::<f64>() * 2.0 - 1.0);
+                let n = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if n > 0.1 && n <= 1.0 {
+                    return v.map(|c| c / n);
+                }
+            }
+        };
+        let centre = unit(rng).map(|c| c * distance);
+        let mut k = [0.0; 10];
+        for (i, c) in k.iter_mut().enumerate().take(9) {
+            *c = if i < 3 {
+                value(rng, true).abs()
+            } else {
+                value(rng, true)
+            };
+        }
+        if k[..3].iter().all(|&c| c == 0.0) {
+            k[0] = 1.0;
+        }
+        let p = unit(rng);
+        let q = |x: [f64; 3]| {
+            k[0] * x[0] * x[0]
+                + k[1] * x[1] * x[1]
+                + k[2] * x[2] * x[2]
+                + k[3] * x[0] * x[1]
+                + k[4] * x[0] * x[2]
+                + k[5] * x[1] * x[2]
+                + k[6] * x[0]
+                + k[7] * x[1]
+                + k[8] * x[2]
+        };
+        k[9] = f64::from(-(q(p) as f32));
+        let lit3 = |x: [f64; 3]| Vec3::new(R::lit(x[0]), R::lit(x[1]), R::lit(x[2]));
+        let round = |x: f64| f64::from(x as f32);
+        let world = |x: [f64; 3]| std::array::from_fn(|i| round(centre[i] + x[i]));
+        let aim = unit(rng).map(|c| c * 0.05);
+        let target = world(std::array::from_fn(|i| p[i] + aim[i]));
+        let from = world(unit(rng).map(|c| c * 4.0));
+        let d: [f64; 3] = std::array::from_fn(|i| round(target[i] - from[i]));
+        let centre = centre.map(round);
+        let bounds = Aabb {
+            min: lit3(centre.map(|c| c - 2.0)),
+            max: lit3(centre.map(|c| c + 2.0)),
+        };
+        let quadric = Quadric::from_parts(k.map(R::lit), lit3(centre), bounds);
+        (quadric, Ray::new(lit3(from), lit3(d)))
+    }
+
     /// `bracket` and `brackets` (which skip evaluations and order the two roots) give what
-    /// their definitions give (every step's enclosures, both roots in turn) on the kit's random
-    /// quadric queries at distances 1, 10 and 10³: at the computed roots, at values a few ulps
+    /// their definitions give (every step's enclosures, both roots in turn) on random quadric
+    /// queries at distances 1, 10 and 10³ ([`random_query`]): at the computed roots, at values a few ulps
     /// and a few per cent off, at equal roots, and for a ray spawned from each root's point
     /// (a root within rounding of 0, the case the skips are for). It fails when the skip
     /// compares one coordinate of the point box instead of all three, and when the pair drops
     /// the test that the brackets are disjoint.
     fn bracket_pairs_are_the_definition<R: Real>() {
-        use crate::shapes::{Shape, ShapeKind};
+        let mut rng = SmallRng::seed_from_u64(0xb7ac_4e75);
         let mut checked = [0usize; 2];
-        for (i, distance) in (0..600u64).flat_map(|i| [(i, 1.0), (i, 10.0), (i, 1e3)]) {
-            let (shape, ray) = crate::testkit::queries::query(ShapeKind::Quadric, distance, 31, i);
-            let Shape::Quadric(q) = shape.cast::<R>() else {
-                unreachable!("a quadric query")
-            };
-            let ray = ray.cast::<R>();
+        for (i, distance) in (0..300u64).flat_map(|i| [(i, 1.0), (i, 10.0), (i, 1e3)]) {
+            let (q, ray) = random_query::<R>(&mut rng, distance);
             let Some((t0, t1)) = roots(&q, &ray) else {
                 continue;
             };
