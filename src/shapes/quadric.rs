@@ -508,8 +508,8 @@ impl<R: Real> Quadric<R> {
     /// coefficients are the axis-aligned quadrics' (cylinders, cones, paraboloids: no cross
     /// terms), whose bracket costs most of a quadric's test.
     fn eval_interval_signs(&self, x: &[Interval<R>; 3]) -> Interval<R> {
-        let limit = R::lit(4_611_686_018_427_387_904.0); // 2⁶²
-                                                         // Written so that a NaN end fails.
+        // 2⁶²; the test is written so that a NaN end fails.
+        let limit = R::lit(4_611_686_018_427_387_904.0);
         if !x.iter().all(|v| v.lo.abs() <= limit && v.hi.abs() <= limit) {
             return self.eval_interval(x);
         }
