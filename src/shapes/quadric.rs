@@ -356,9 +356,16 @@ impl<R: Real> Quadric<R> {
             // The same point box at both ends (the step moved no coordinate of the rounded
             // point): the same enclosure of f at both, which cannot show a sign change, so it
             // is not evaluated. (Equal as values: a zero's sign changes no end but a zero's.)
+            // The change is `fl > 0 > fh` or `fl < 0 < fh`: an enclosure at `lo` that holds zero
+            // (the usual failed step: the step is still within the rounding of the point)
+            // decides it false, and the end at `hi` is then not evaluated.
             let change = xl != xh && {
-                let (fl, fh) = (self.eval_interval_signs(&xl), self.eval_interval_signs(&xh));
-                (fl.lo.gt_zero() && fh.hi.lt_zero()) || (fl.hi.lt_zero() && fh.lo.gt_zero())
+                let fl = self.eval_interval_signs(&xl);
+                let (pos, neg) = (fl.lo.gt_zero(), fl.hi.lt_zero());
+                (pos || neg) && {
+                    let fh = self.eval_interval_signs(&xh);
+                    (pos && fh.hi.lt_zero()) || (neg && fh.lo.gt_zero())
+                }
             };
             if change {
                 return Some((lo, hi));
