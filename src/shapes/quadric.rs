@@ -353,13 +353,18 @@ impl<R: Real> Quadric<R> {
             let lo = t.clone() - &h;
             let hi = t.clone() + &h;
             let (xl, xh) = (self.f_box(ray, &lo), self.f_box(ray, &hi));
-            // The same point box at both ends (the step moved no coordinate of the rounded
-            // point): the same enclosure of f at both, which cannot show a sign change, so it
-            // is not evaluated. (Equal as values: a zero's sign changes no end but a zero's.)
+            // Point boxes that share a point cannot show a sign change, so they are not
+            // evaluated: each enclosure of f holds the exact Q at every point of its box, and
+            // at a shared point that value would be both > 0 and < 0. (Equal boxes, where the
+            // step moved no coordinate of the rounded point, are the common case: a ray spawned
+            // from the surface has a root within rounding of 0.) A NaN end fails its axis's
+            // comparisons; its box's enclosure of f would be the entire line, which shows no
+            // sign, so such a step fails either way.
+            let apart = (0..3).any(|i| xl[i].hi < xh[i].lo || xh[i].hi < xl[i].lo);
             // The change is `fl > 0 > fh` or `fl < 0 < fh`: an enclosure at `lo` that holds zero
             // (the usual failed step: the step is still within the rounding of the point)
             // decides it false, and the end at `hi` is then not evaluated.
-            let change = xl != xh && {
+            let change = apart && {
                 let fl = self.eval_interval_signs(&xl);
                 let (pos, neg) = (fl.lo.gt_zero(), fl.hi.lt_zero());
                 (pos || neg) && {
@@ -887,8 +892,9 @@ mod tests {
     /// their definitions give (every step's enclosures, both roots in turn) on random quadric
     /// queries at distances 1, 10 and 10³ ([`random_query`]): at the computed roots, at values a few ulps
     /// and a few per cent off, at equal roots, and for a ray spawned from each root's point
-    /// (a root within rounding of 0, the case the skips are for). It fails when the skip
-    /// compares one coordinate of the point box instead of all three, and when the pair drops
+    /// (a root within rounding of 0, the case the skips are for). It fails when the skip of
+    /// boxes that share a point looks at one coordinate instead of all three, when a step skips
+    /// the end at `hi` also for an enclosure at `lo` that is negative, and when the pair drops
     /// the test that the brackets are disjoint.
     fn bracket_pairs_are_the_definition<R: Real>() {
         let mut rng = SmallRng::seed_from_u64(0xb7ac_4e75);
