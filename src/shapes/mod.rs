@@ -457,10 +457,23 @@ impl<R: Real> Shape<R> {
         t_max: &R,
     ) -> Option<Hit<R>> {
         match (self, f) {
+            // A certified precision's answer is the shape's, whatever the formulation: each
+            // primitive's own `intersect` gives it too, from a copy of itself as a `Shape` (for
+            // a quadric an allocation per test); this one is the shape itself.
+            (Shape::Sphere(_), Formulation::Sphere(_))
+            | (Shape::Plane(_), Formulation::Plane(_))
+            | (Shape::Disc(_), Formulation::Disc(_))
+            | (Shape::Triangle(_), Formulation::Triangle(_))
+            | (Shape::Quadric(_), Formulation::Quadric(_))
+            | (Shape::Box(_), Formulation::Box(_))
+                if R::CERTIFIED =>
+            {
+                certified::intersect(self, ray, t_min, t_max)
+            }
             (Shape::Sphere(s), Formulation::Sphere(m)) => s.intersect(m, ray, t_min, t_max),
             (Shape::Plane(s), Formulation::Plane(m)) => s.intersect(m, ray, t_min, t_max),
             (Shape::Disc(s), Formulation::Disc(m)) => s.intersect(m, ray, t_min, t_max),
-            (Shape::Triangle(s), Formulation::Triangle(m)) if RAY_CHECKED && !R::CERTIFIED => {
+            (Shape::Triangle(s), Formulation::Triangle(m)) if RAY_CHECKED => {
                 s.intersect_valid_ray(m, ray, t_min, t_max)
             }
             (Shape::Triangle(s), Formulation::Triangle(m)) => s.intersect(m, ray, t_min, t_max),
