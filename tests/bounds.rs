@@ -415,8 +415,9 @@ fn interval_product_of_two_values_is_the_point_product<R: Real>() {
 /// `Interval::quotient_hi(a, b)`, the upper end of `a / b` that the plane and disc hit bounds use
 /// (a residual's absolute value over a squared length), is `(a / b).hi` bit for bit: dividends of
 /// the random mix, their absolute values (the usual case, `[0, x]` and `[x, y]`, `x > 0`) and
-/// edge intervals, over random, edge and positive divisors. The weak variant, the largest
-/// quotient not stepped up, differs (so the comparison can fail).
+/// edge intervals, over random, edge and positive divisors; and dividends that are exactly
+/// zero, of either sign at each end. The weak variants, the largest quotient not stepped up and
+/// an unsigned zero for a zero dividend, differ (so the comparison can fail).
 fn interval_quotient_hi_is_the_quotients_upper_end<R: Real>() {
     let mut rng = st::rng(st::name_seed("interval_quotient_hi"));
     let trials = st::scaled(if is_mpfr::<R>() { 20_000 } else { 100_000 });
@@ -445,6 +446,34 @@ fn interval_quotient_hi_is_the_quotients_upper_end<R: Real>() {
             weak_differs += u64::from(!same_bits(&plain, &want));
         }
     }
+    // Zero dividends, of both signs at each end (a residual that is exactly zero), over
+    // positive divisors: the weak variant, an unsigned zero, differs for a negative `lo`.
+    let mut zero_weak_differs = 0u64;
+    let zeros = [R::zero(), -R::zero()];
+    for i in 0..st::scaled(4_000) as usize {
+        let a = Interval {
+            lo: zeros[i % 2].clone(),
+            hi: zeros[(i / 2) % 2].clone(),
+        };
+        let b = match i % 3 {
+            0 => interval::<R>(&mut rng).abs(),
+            1 => edge_interval::<R>(&mut rng).abs(),
+            _ => interval::<R>(&mut rng),
+        };
+        let got = a.quotient_hi(&b);
+        let want = (&a / &b).hi;
+        assert!(
+            same_bits(&got, &want),
+            "{}: quotient_hi({a:?}, {b:?}) = {got:?}, the division's upper end is {want:?}",
+            R::NAME
+        );
+        zero_weak_differs += u64::from(!same_bits(&R::zero(), &want));
+    }
+    assert!(
+        zero_weak_differs > 0,
+        "{}: the comparison never told an unsigned zero apart",
+        R::NAME
+    );
     assert!(usual * 10 > trials, "{}: only {usual} usual cases", R::NAME);
     assert!(
         weak_differs > 0,

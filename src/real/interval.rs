@@ -160,9 +160,9 @@ impl<R: Real> Interval<R> {
     /// a positive upper end and a positive, finite divisor (a bound over a squared length, as
     /// in `plane_residual_bound`), one quotient instead of four: the largest of the four is
     /// `hi / o.lo` (rounding is monotone) and, being non-zero, it is stepped up by one value
-    /// whether or not another quotient underflowed, as the division does. Every other case
-    /// (NaN, zero or infinite ends, a largest quotient that underflowed to zero) is the
-    /// division's.
+    /// whether or not another quotient underflowed, as the division does. A dividend that is
+    /// exactly zero over such a divisor gives `lo / o.lo` (below). Every other case (NaN, one
+    /// zero or an infinite end, a largest quotient that underflowed to zero) is the division's.
     #[must_use]
     #[inline]
     pub fn quotient_hi(&self, o: &Self) -> R {
@@ -175,6 +175,17 @@ impl<R: Real> Interval<R> {
             let q = R::div_of(&self.hi, &o.lo);
             if !q.is_zero() {
                 return q.into_up_one_rounding();
+            }
+        }
+        // A dividend that is exactly zero over the same divisors (a hit point exactly on its
+        // plane, as most floor hits of the reference scenes are: `o + t·d` rounds onto the
+        // plane's coordinate, and a residual of exact products is exactly zero): the four
+        // quotients are zeros, none underflowed, the first of the equal extremes is kept and a
+        // zero is not stepped, so the division's upper end is `lo / o.lo`, a zero of `lo`'s sign.
+        if self.lo.is_zero() && self.hi.is_zero() && o.lo.gt_zero() && o.hi.is_finite() {
+            let q = R::div_of(&self.lo, &o.lo);
+            if q.is_zero() {
+                return q;
             }
         }
         (self / o).hi
