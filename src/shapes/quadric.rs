@@ -36,7 +36,7 @@
 use std::cmp::Ordering;
 
 use crate::geometry::{Ray, Vec3};
-use crate::real::{Interval, Real};
+use crate::real::{error_free, Interval, Real};
 
 use super::{hull, in_open_range, in_range, Aabb, Decided, ExactRoots, Hit, ShapeError};
 
@@ -339,20 +339,24 @@ impl<R: Real> Quadric<R> {
 
     /// `[lo, hi]` around the computed root `t` across which the exact `f` certainly changes sign
     /// (so an exact root lies inside; a quadratic has at most two, and the odd sign change leaves
-    /// exactly one). The half-width starts at 4 ulps of `t` and grows 16-fold, six times (to
-    /// 2²⁶ ulps); `None` when no sign change is proven (a ray tangent to the surface, two roots
+    /// exactly one). The half-width starts at 4 ulps of `t` and grows 16-fold from step to
+    /// step, six steps (to 2²² ulps); `None` when no sign change is proven (a ray tangent to the surface, two roots
     /// closer than the bracket, or a computed root too far off).
     fn bracket(&self, t: &R, ray: &Ray<R>) -> Option<(R, R)> {
         if !t.is_finite() {
             return None;
         }
         let mut h = R::lit(4.0) * t.ulp();
-        for _ in 0..6 {
+        for step in 0..6 {
             // f is enclosed at exactly these two values, however they rounded: no outward
             // rounding is needed (and `next_up(0)` in MPFR is 2^(−2³⁰), a huge rational).
             let lo = t.clone() - &h;
             let hi = t.clone() + &h;
             let (xl, xh) = (self.f_box(ray, &lo), self.f_box(ray, &hi));
+            let apart = boxes_apart(&xl, &xh);
+            if step == 0 && !apart && self.no_later_step_apart(t, &h, 5, ray) {
+                return None;
+            }
             // Point boxes that share a point cannot show a sign change, so they are not
             // evaluated: each enclosure of f holds the exact Q at every point of its box, and
             // at a shared point that value would be both > 0 and < 0. (Equal boxes, where the
@@ -360,7 +364,6 @@ impl<R: Real> Quadric<R> {
             // from the surface has a root within rounding of 0.) A NaN end fails its axis's
             // comparisons; its box's enclosure of f would be the entire line, which shows no
             // sign, so such a step fails either way.
-            let apart = (0..3).any(|i| xl[i].hi < xh[i].lo || xh[i].hi < xl[i].lo);
             // The change is `fl > 0 > fh` or `fl < 0 < fh`: an enclosure at `lo` that holds zero
             // (the usual failed step: the step is still within the rounding of the point)
             // decides it false, and the end at `hi` is then not evaluated.
@@ -378,6 +381,45 @@ impl<R: Real> Quadric<R> {
             h *= R::lit(16.0);
         }
         None
+    }
+
+    /// Whether the last of [`Self::bracket`]'s steps, `later` steps after the one of half-width
+    /// `h` about `t`, has point boxes that share a point, in which case every step between has
+    /// too, and all of them fail: `bracket` asks after a first step whose boxes share a point
+    /// (a root within rounding of 0, where the six steps cost their point boxes for nothing)
+    /// and then returns `None` at once. Not for 24 bits (`f32`, `mp:24`): there the last
+    /// step's 2²² ulps of a `t` are `t/2` to `t`, so for such a root it often leaves the
+    /// rounding of the point, and the check cost more than it saved (slide19_path `f32`: +0.9 % instructions;
+    /// `f64` −3.1 %, `mp:53` on reference/scenes/quadric.toml −16 %).
+    ///
+    /// Why every step's: each end of each component of [`Self::f_box`]`(s)` is monotone in `s`
+    /// away from `s = 0` (non-decreasing for `dᵢ > 0`, non-increasing for `dᵢ < 0`; for
+    /// `dᵢ = 0` the same values at every finite `s`): the rounded product `dᵢ·s` is, and so are
+    /// its outward steps (an underflowed product is `[−tiny, +tiny]` on either side of 0; only
+    /// the exact zero at `s = 0` is `[0, 0]`), the rounded sum and difference, and `down`/`up`.
+    /// The steps' ends `t ∓ hₖ` are nested, `t − h₅ ≤ t − hₖ ≤ t + hₖ ≤ t + h₅` (rounding is
+    /// monotone), so on each axis with `dᵢ > 0`
+    /// `X(t − hₖ).hi ≥ X(t − h₅).hi ≥ X(t + h₅).lo ≥ X(t + hₖ).lo` (the middle one is the
+    /// last step sharing a point), and `X(t + hₖ).hi ≥ X(t − hₖ).hi ≥ X(t − hₖ).lo`; mirrored
+    /// for `dᵢ < 0`; boxes that share a point on every axis share a point. Conditions: correct
+    /// rounding (`error_free`: the monotonicity of each operation; not double-double), and no
+    /// later end `t ∓ hₖ` exactly 0 (`|t| = hₖ`, possible only for a subnormal `t`), where the
+    /// monotonicity does not hold.
+    fn no_later_step_apart(&self, t: &R, h: &R, later: usize, ray: &Ray<R>) -> bool {
+        if !error_free::<R>() || R::MANTISSA_BITS <= 24 || later == 0 {
+            return false;
+        }
+        // The later half-widths as `bracket` makes them; none may be |t|.
+        let abs_t = t.abs();
+        let mut h = h.clone();
+        for _ in 0..later {
+            h *= R::lit(16.0);
+            if h == abs_t {
+                return false;
+            }
+        }
+        let (lo, hi) = (t.clone() - &h, t.clone() + &h);
+        !boxes_apart(&self.f_box(ray, &lo), &self.f_box(ray, &hi))
     }
 
     /// Whether every point `o + s·d`, `s ∈ [lo, hi]`, lies in the closed clip box (`Some(true)`),
@@ -647,6 +689,12 @@ impl<R: Real> Quadric<R> {
     }
 }
 
+/// Whether two point boxes share no point (on some axis one lies wholly below the other). A
+/// NaN end fails its axis's comparisons.
+fn boxes_apart<R: Real>(a: &[Interval<R>; 3], b: &[Interval<R>; 3]) -> bool {
+    (0..3).any(|i| a[i].hi < b[i].lo || b[i].hi < a[i].lo)
+}
+
 /// `Q(x)` for coefficients `k`, term by term.
 fn eval_with<R: Real>(k: &[R; 10], p: &Vec3<R>) -> R {
     let [a, b, c, d, e, f, g, h, i, j] = k;
@@ -894,8 +942,10 @@ mod tests {
     /// and a few per cent off, at equal roots, and for a ray spawned from each root's point
     /// (a root within rounding of 0, the case the skips are for). It fails when the skip of
     /// boxes that share a point looks at one coordinate instead of all three, when a step skips
-    /// the end at `hi` also for an enclosure at `lo` that is negative, and when the pair drops
-    /// the test that the brackets are disjoint.
+    /// the end at `hi` also for an enclosure at `lo` that is negative, when the early end
+    /// (`no_later_step_apart`) gives up without looking at the last step (in `f64`, `mp:53` and
+    /// `mp:256`; `f32` does not take it), and when the pair drops the test that the brackets
+    /// are disjoint.
     fn bracket_pairs_are_the_definition<R: Real>() {
         let mut rng = SmallRng::seed_from_u64(0xb7ac_4e75);
         let mut checked = [0usize; 2];
