@@ -340,8 +340,8 @@ impl<R: Real> Quadric<R> {
     /// `[lo, hi]` around the computed root `t` across which the exact `f` certainly changes sign
     /// (so an exact root lies inside; a quadratic has at most two, and the odd sign change leaves
     /// exactly one). The half-width starts at 4 ulps of `t` and grows 16-fold from step to
-    /// step, six steps (to 2²² ulps); `None` when no sign change is proven (a ray tangent to the surface, two roots
-    /// closer than the bracket, or a computed root too far off).
+    /// step, six steps (to 2²² ulps); `None` when no sign change is proven (a ray tangent to
+    /// the surface, two roots closer than the bracket, or a computed root too far off).
     fn bracket(&self, t: &R, ray: &Ray<R>) -> Option<(R, R)> {
         if !t.is_finite() {
             return None;
@@ -389,8 +389,8 @@ impl<R: Real> Quadric<R> {
     /// (a root within rounding of 0, where the six steps cost their point boxes for nothing)
     /// and then returns `None` at once. Not for 24 bits (`f32`, `mp:24`): there the last
     /// step's 2²² ulps of a `t` are `t/2` to `t`, so for such a root it often leaves the
-    /// rounding of the point, and the check cost more than it saved (slide19_path `f32`: +0.9 % instructions;
-    /// `f64` −3.1 %, `mp:53` on reference/scenes/quadric.toml −16 %).
+    /// rounding of the point, and the check cost more than it saved (slide19_path `f32`:
+    /// +0.9 % instructions; `f64` −3.1 %, `mp:53` on reference/scenes/quadric.toml −16 %).
     ///
     /// Why every step's: each end of each component of [`Self::f_box`]`(s)` is monotone in `s`
     /// away from `s = 0` (non-decreasing for `dᵢ > 0`, non-increasing for `dᵢ < 0`; for
